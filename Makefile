@@ -1,0 +1,33 @@
+# FaceDrive developer commands. Each target sets up its own virtual environment first
+# (.venv, pinned by requirements.txt), so a fresh clone needs nothing but Python 3.11.
+#
+#   make demo    the main job on the bundled sample; results in out/demo/
+#   make test    the whole test suite (what CI runs)
+#   make bench   the benchmarks under bench/ (not tests; they print ratios)
+
+PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
+VENV   := .venv
+PY     := $(VENV)/bin/python
+READY  := $(VENV)/.ready
+
+.PHONY: demo test bench clean
+
+$(READY): requirements.txt
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else \
+	  "FaceDrive needs Python 3.11 (the Python of the bpy 5.0.1 module); found " + sys.version.split()[0] + \
+	  ". Run: make PYTHON=/path/to/python3.11")'
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --disable-pip-version-check --quiet -r requirements.txt
+	@touch $@
+
+demo: $(READY)
+	$(PY) scripts/demo.py --out out/demo
+
+test: $(READY)
+	$(PY) -m pytest
+
+bench: $(READY)
+	$(PY) bench/run_all.py
+
+clean:
+	rm -rf $(VENV) out build .pytest_cache
