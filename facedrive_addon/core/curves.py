@@ -1,0 +1,333 @@
+"""From tracked feature points to the five curves (SPEC §2).
+
+The chain: image pixels ``(F, 15, 2)`` → local frame (nose-tip origin, Y up, optional similarity
+stabilisation) → displacements from the neutral frame and the three openings → normalised raw samples
+``(F, 5)`` → fitted curves ``(F, 5)`` in [0, 1].
+
+The five curves, in column order (and the custom properties that carry them in Blender, SPEC §7):
+
+====  ==========  ===========  =================================================
+col   curve       property     made of
+====  ==========  ===========  =================================================
+0     l1 mouth    fd_mouth     B'_1: change of the P1–P2 distance, normalised
+1     l2 eye L    fd_eye_l     B'_2: change of the P5–P7 distance, normalised
+2     l3 eye R    fd_eye_r     B'_3: change of the P6–P8 distance, normalised
+3     l4 face     fd_face      F = (d'_3 + α d'_4 + β d'_9 + γ d'_10) / 4
+4     l5 brow     fd_brow      weighted mean of d'_11, d'_12, d'_13, d'_14
+====  ==========  ===========  =================================================
+
+Lost points (NaN samples) are bridged by linear interpolation in time before anything else and
+reported in :class:`GapReport`; they never reach the curves as NaN.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import points as P
+from .fitting import CurveFit, FitSettings, fit_curves
+
+__all__ = [
+    "CURVES", "CURVE_PROPS", "N_CURVES", "CurveParams", "GapReport", "CurveResult",
+    "to_local", "bridge_gaps", "normalise", "openings", "displacements", "raw_curves", "compute_curves",
+]
+
+CURVES = ("mouth", "eye_l", "eye_r", "face", "brow")
+"""Curve names in column order (l1 … l5)."""
+CURVE_PROPS = tuple(f"fd_{c}" for c in CURVES)
+"""The custom-property names of the curves on the face object (SPEC §7)."""
+N_CURVES = len(CURVES)
+
+
+@dataclass(frozen=True)
+class CurveParams:
+    """Parameters of the curves (SPEC §2).
+
+    Attributes
+    ----------
+    alpha, beta, gamma : float
+        Weights of d'_4 (right mouth corner), d'_9 and d'_10 (eye outer corners) in the face curve
+        F_j = (d'_3 + α d'_4 + β d'_9 + γ d'_10) / 4. The paper used α = 1, β = γ.
+    brow_weights : (4,) float
+        Weights of d'_11, d'_12, d'_13, d'_14 in the brow curve, a weighted mean (divided by the sum
+        of the weights). Must be non-negative with a positive sum.
+    neutral : int
+        Index (0-based, into the analysed frames) of the neutral frame; the paper uses the first.
+    stabilise : bool
+        Remove in-plane rotation and scale per frame, using the eye outer corners (SPEC §1, our
+        addition): head tilts and moves toward the camera then do not read as expression.
+    """
+
+    alpha: float = 1.0
+    beta: float = 1.0
+    gamma: float = 1.0
+    brow_weights: tuple[float, float, float, float] = (0.25, 0.25, 0.25, 0.25)
+    neutral: int = 0
+    stabilise: bool = False
+
+    def __post_init__(self):
+        for name in ("alpha", "beta", "gamma"):
+            v = getattr(self, name)
+            if not np.isfinite(v):
+                raise ValueError(f"face-curve weight {name} must be finite, got {v!r}")
+        w = np.asarray(self.brow_weights, dtype=float)
+        if w.shape != (4,) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+            raise ValueError(f"brow_weights must be 4 finite non-negative numbers with a positive sum, got {self.brow_weights!r}")
+        if int(self.neutral) != self.neutral or self.neutral < 0:
+            raise ValueError(f"neutral frame index must be a non-negative integer, got {self.neutral!r}")
+
+
+@dataclass
+class GapReport:
+    """Which samples were missing and bridged.
+
+    Attributes
+    ----------
+    bridged : (F, 15) bool
+        True where a point's position was interpolated (it was NaN or flagged invalid).
+    """
+
+    bridged: np.ndarray
+
+    @property
+    def any(self) -> bool:
+        return bool(self.bridged.any())
+
+    def per_point(self) -> dict[str, tuple[int, int]]:
+        """``{point id: (bridged frames, longest gap)}`` for every point with a gap."""
+        out = {}
+        for p in P.POINTS:
+            col = self.bridged[:, p.index]
+            if col.any():
+                out[p.id] = (int(col.sum()), _longest_run(col))
+        return out
+
+    def summary(self) -> str:
+        """One line for the user, e.g. ``"bridged: P5 12 frames (longest gap 7), N 1 frame"``."""
+        items = self.per_point()
+        if not items:
+            return "no gaps"
+        return "bridged: " + ", ".join(
+            f"{pid} {n} frame{'s' if n != 1 else ''} (longest gap {g})" for pid, (n, g) in items.items())
+
+
+@dataclass
+class CurveResult:
+    """The five curves of a clip.
+
+    Attributes
+    ----------
+    frames : (F,) float64
+        Frame numbers.
+    raw : (F, 5) float64
+        Normalised raw samples (B'_1, B'_2, B'_3, F, brow mean), in [0, 1] up to the face-curve
+        weights (weights above 1 can give F > 1).
+    fitted : (F, 5) float64
+        Fitted curves l1 … l5 at ``frames``, clamped to [0, 1].
+    fit : CurveFit
+        The fit itself (mode, reason, coefficient table; evaluable at any frame).
+    gaps : GapReport
+    warnings : list of str
+    """
+
+    frames: np.ndarray
+    raw: np.ndarray
+    fitted: np.ndarray
+    fit: CurveFit
+    gaps: GapReport
+    warnings: list[str] = field(default_factory=list)
+
+
+def _longest_run(mask: np.ndarray) -> int:
+    if not mask.any():
+        return 0
+    padded = np.concatenate([[0], mask.astype(np.int8), [0]])
+    edges = np.flatnonzero(np.diff(padded))
+    return int((edges[1::2] - edges[::2]).max())
+
+
+def _check_points(points_px) -> np.ndarray:
+    a = np.asarray(points_px, dtype=np.float64)
+    if a.ndim != 3 or a.shape[1:] != (P.N_POINTS, 2):
+        raise ValueError(f"points must have shape (F, {P.N_POINTS}, 2) (frames, points, xy), got {a.shape}")
+    if np.isinf(a).any():
+        raise ValueError("points contain infinite coordinates")
+    return a
+
+
+def bridge_gaps(points_px, valid=None) -> tuple[np.ndarray, GapReport]:
+    """Fill missing samples by linear interpolation in time.
+
+    Parameters
+    ----------
+    points_px : (F, 15, 2) float
+        Point positions; NaN where a point was lost.
+    valid : (F, 15) bool, optional
+        False marks samples not to trust even if they are finite (a tracker's "lost" flag).
+
+    Returns
+    -------
+    bridged_points : (F, 15, 2) float64
+        No NaN. Gaps at the start or end hold the nearest trusted sample.
+    report : GapReport
+
+    Raises
+    ------
+    ValueError
+        A point with no trusted sample in any frame (named), or wrong shapes.
+    """
+    a = _check_points(points_px).copy()
+    missing = np.isnan(a).any(axis=2)
+    if valid is not None:
+        v = np.asarray(valid, dtype=bool)
+        if v.shape != missing.shape:
+            raise ValueError(f"valid must have shape {missing.shape}, got {v.shape}")
+        missing |= ~v
+    t = np.arange(a.shape[0], dtype=np.float64)
+    never = [P.POINTS[i] for i in range(P.N_POINTS) if missing[:, i].all()]
+    if never:
+        names = ", ".join(f"{p.id} ({p.name})" for p in never)
+        raise ValueError(f"no trusted position in any frame for {names}: place or correct these points")
+    for i in np.flatnonzero(missing.any(axis=0)):
+        good = ~missing[:, i]
+        for c in range(2):
+            a[missing[:, i], i, c] = np.interp(t[missing[:, i]], t[good], a[good, i, c])
+    return a, GapReport(bridged=missing)
+
+
+def to_local(points_px, stabilise: bool = False, neutral: int = 0) -> np.ndarray:
+    """Image pixels → the paper's local frame: origin at the nose tip, X right, Y up.
+
+    Parameters
+    ----------
+    points_px : (F, 15, 2) float, finite
+    stabilise : bool
+        Also remove each frame's in-plane rotation and scale relative to the neutral frame, measured
+        on the eye outer corners P9–P10 (a similarity about the nose tip).
+    neutral : int
+        Neutral frame index (the reference of the stabilisation).
+
+    Returns
+    -------
+    (F, 15, 2) float64, pixels.
+    """
+    a = _check_points(points_px)
+    if np.isnan(a).any():
+        raise ValueError("points contain NaN: bridge gaps first (bridge_gaps)")
+    local = a - a[:, P.NOSE:P.NOSE + 1, :]
+    local[..., 1] *= -1.0
+    if stabilise:
+        i9, i10 = P.index_of("P9"), P.index_of("P10")
+        e = local[:, i10] - local[:, i9]                       # (F, 2)
+        ref = e[neutral]
+        norm = np.hypot(e[:, 0], e[:, 1])
+        if np.any(norm == 0) or np.hypot(*ref) == 0:
+            raise ValueError("cannot stabilise: the eye outer corners P9 and P10 coincide in some frame")
+        ang = np.arctan2(ref[1], ref[0]) - np.arctan2(e[:, 1], e[:, 0])
+        scale = np.hypot(*ref) / norm
+        c, s = np.cos(ang) * scale, np.sin(ang) * scale
+        x, y = local[..., 0].copy(), local[..., 1].copy()
+        local[..., 0] = c[:, None] * x - s[:, None] * y
+        local[..., 1] = s[:, None] * x + c[:, None] * y
+    return local
+
+
+def normalise(series) -> np.ndarray:
+    """Divide each column by its maximum over the frames (the paper's B' = B / max B).
+
+    A column whose maximum is 0 (no motion at all) normalises to zeros, not NaN.
+
+    Parameters
+    ----------
+    series : (F,) or (F, K) float, non-negative
+
+    Returns
+    -------
+    Same shape, float64.
+    """
+    s = np.asarray(series, dtype=np.float64)
+    m = s.max(axis=0)
+    safe = np.where(m > 0, m, 1.0)
+    return np.where(m > 0, s / safe, 0.0)
+
+
+def openings(local) -> np.ndarray:
+    """The openings A_1 (mouth, P1–P2), A_2 (left eye, P5–P7), A_3 (right eye, P6–P8); (F, 3)."""
+    pairs = (P.MOUTH_PAIR, P.EYE_L_PAIR, P.EYE_R_PAIR)
+    return np.stack([np.linalg.norm(local[:, a] - local[:, b], axis=-1) for a, b in pairs], axis=1)
+
+
+def displacements(local, neutral: int = 0) -> np.ndarray:
+    """|d_ij| = |p_ij − p_i,neutral|, the displacement magnitudes; (F, 15)."""
+    return np.linalg.norm(local - local[neutral:neutral + 1], axis=-1)
+
+
+def raw_curves(points_px, params: CurveParams = CurveParams()) -> np.ndarray:
+    """The five normalised raw samples per frame.
+
+    Parameters
+    ----------
+    points_px : (F, 15, 2) float, finite (bridge gaps first)
+    params : CurveParams
+
+    Returns
+    -------
+    (F, 5) float64: B'_1, B'_2, B'_3, F, brow mean.
+    """
+    a = _check_points(points_px)
+    if not (0 <= params.neutral < a.shape[0]):
+        raise ValueError(f"neutral frame index {params.neutral} is outside the {a.shape[0]} analysed frames")
+    local = to_local(a, params.stabilise, params.neutral)
+    A = openings(local)
+    B = normalise(np.abs(A - A[params.neutral]))
+    d = normalise(displacements(local, params.neutral))          # d'_ij, per point
+    i3, i4, i9, i10 = P.FACE_POINTS
+    face = (d[:, i3] + params.alpha * d[:, i4] + params.beta * d[:, i9] + params.gamma * d[:, i10]) / 4.0
+    w = np.asarray(params.brow_weights, dtype=np.float64)
+    brow = d[:, list(P.BROW_POINTS)] @ w / w.sum()
+    return np.column_stack([B, face, brow])
+
+
+def compute_curves(points_px, frames=None, valid=None, params: CurveParams = CurveParams(),
+                   fit: FitSettings = FitSettings()) -> CurveResult:
+    """Tracked points → the five fitted curves.
+
+    Parameters
+    ----------
+    points_px : (F, 15, 2) float
+        Image positions in pixels (x right, y down), NaN where lost.
+    frames : (F,) float, optional
+        Frame numbers (default 0 … F−1); the fit's x axis.
+    valid : (F, 15) bool, optional
+        Per-sample trust flags (False → bridged like NaN).
+    params : CurveParams
+    fit : FitSettings
+
+    Returns
+    -------
+    CurveResult
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 frames, wrong shapes, a point never found, a neutral frame outside the range.
+    """
+    a = _check_points(points_px)
+    n = a.shape[0]
+    if n < 2:
+        raise ValueError(f"the curves need at least 2 frames (the neutral frame and one more), got {n}")
+    f = np.arange(n, dtype=np.float64) if frames is None else np.asarray(frames, dtype=np.float64)
+    if f.shape != (n,):
+        raise ValueError(f"frames must have shape ({n},), got {f.shape}")
+    bridged, gaps = bridge_gaps(a, valid)
+    warnings = []
+    if gaps.any:
+        warnings.append(gaps.summary())
+        lost_at_neutral = [P.POINTS[i].id for i in np.flatnonzero(gaps.bridged[params.neutral])]
+        if lost_at_neutral:
+            warnings.append(f"neutral frame: {', '.join(lost_at_neutral)} bridged from other frames")
+    raw = raw_curves(bridged, params)
+    result = fit_curves(f, raw, fit)
+    warnings.extend(result.warnings)
+    return CurveResult(frames=f, raw=raw, fitted=result.evaluate(f), fit=result, gaps=gaps, warnings=warnings)
