@@ -337,8 +337,6 @@ class MuscleField:
         self._build_matrix(fields)
 
     def _build_matrix(self, fields):
-        from scipy.sparse import csc_matrix
-
         pos = np.full(self.n_vertices, -1, dtype=np.int64)
         pos[self.active] = np.arange(self.active.size)
         rows, cols, vals = [], [], []
@@ -348,14 +346,28 @@ class MuscleField:
             rows.append(r.ravel())
             cols.append(np.full(r.size, j, dtype=np.int64))
             vals.append(f[idx].ravel())
-        shape = (3 * self.active.size, len(fields))
-        if rows:
-            self.matrix = csc_matrix((np.concatenate(vals).astype(np.float32),
-                                      (np.concatenate(rows), np.concatenate(cols))), shape=shape)
-        else:
-            self.matrix = csc_matrix(shape, dtype=np.float32)
-        self.matrix.sum_duplicates()
-        self.matrix.eliminate_zeros()
+        self._coo = (np.concatenate(rows) if rows else np.zeros(0, np.int64),
+                     np.concatenate(cols) if cols else np.zeros(0, np.int64),
+                     np.concatenate(vals).astype(np.float32) if vals else np.zeros(0, np.float32))
+        self.matrix = self.matrix_for(self.active)
+
+    def matrix_for(self, order) -> "scipy.sparse.csr_matrix":
+        """The operator with its rows in a given vertex order: (3·len(order), M), rows 3k…3k+2 for
+        vertex ``order[k]``. ``order`` must contain every vertex a muscle touches (:attr:`active`)."""
+        from scipy.sparse import csr_matrix
+
+        order = np.asarray(order, dtype=np.int64)
+        where = np.full(self.n_vertices, -1, dtype=np.int64)
+        where[order] = np.arange(order.size)
+        new_pos = where[self.active]
+        if np.any(new_pos < 0):
+            raise ValueError("the vertex order leaves out vertices that muscles move")
+        rows, cols, vals = self._coo
+        remapped = 3 * new_pos[rows // 3] + rows % 3
+        m = csr_matrix((vals, (remapped, cols)), shape=(3 * order.size, len(self.names)))
+        m.sum_duplicates()
+        m.eliminate_zeros()
+        return m
 
     @property
     def n_muscles(self) -> int:

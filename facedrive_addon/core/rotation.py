@@ -55,6 +55,23 @@ class Rotor:
         self._perp = (v - np.outer(v @ k, k)).astype(np.float32)
         self._tangent = np.cross(k, v).astype(np.float32)
 
+    def local_offsets(self, angle: float, out=None) -> np.ndarray:
+        """Offsets of the weighted vertices only (:attr:`index` order), (K, 3) float32.
+
+        With ``out`` ((K, 3) float32) the offsets are *added* to it.
+        """
+        if not np.isfinite(angle):
+            raise ValueError(f"rotation angle must be finite, got {angle!r}")
+        phi = self.weights * np.float32(angle)
+        c = np.cos(phi)
+        c -= 1.0
+        s = np.sin(phi)
+        if out is None:
+            return self._perp * c[:, None] + self._tangent * s[:, None]
+        out += self._perp * c[:, None]
+        out += self._tangent * s[:, None]
+        return out
+
     def offsets(self, angle: float, out=None) -> np.ndarray:
         """Offsets for a rotation by ``angle`` (radians, times each vertex's weight).
 
@@ -74,6 +91,5 @@ class Rotor:
             out = np.zeros((self.n_vertices, 3), dtype=np.float32)
         if angle == 0.0 or self.index.size == 0:
             return out
-        phi = self.weights * np.float32(angle)
-        out[self.index] += self._perp * (np.cos(phi) - 1.0)[:, None] + self._tangent * np.sin(phi)[:, None]
+        out[self.index] += self.local_offsets(angle)
         return out

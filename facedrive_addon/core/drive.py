@@ -1,0 +1,176 @@
+"""The per-frame function: five curve values → vertex offsets (SPEC §3–6).
+
+    offsets = Σ_m Δl_m · U_m            muscles (U_m: unit field of muscle m, Δl_m = gain · max · curve)
+            + jaw rotation by β          β = linkage(θ2), θ2 from the mouth curve (or time)
+            + lid rotations              upper and lower lid of each eye, by the eye's curve
+
+Every term is computed from the rest pose, so the result is a pure function of (rest, rig, curve
+values, gains, crank angle): deterministic, and independent of the order in which frames are visited.
+
+:class:`FaceDriver` precomputes everything that does not change per frame; :func:`frame_offsets` is
+the same computation as one call, for one-off use.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .curves import N_CURVES
+from .linkage import crank_amplitude, crank_continuous, crank_from_curve, jaw_angle
+from .muscles import MuscleField, check_rest
+from .rig import Rig
+from .rotation import Rotor
+
+__all__ = ["FaceDriver", "frame_offsets"]
+
+
+class FaceDriver:
+    """A rig bound to the rest positions of one mesh.
+
+    Parameters
+    ----------
+    rest : (N, 3) float
+        Rest positions, object space.
+    rig : Rig
+
+    Raises
+    ------
+    ValueError
+        Bad rest positions, or rig arrays that do not match the mesh.
+    """
+
+    def __init__(self, rest, rig: Rig):
+        p = check_rest(rest)
+        rig.check_vertices(p.shape[0])
+        self.rig = rig
+        self.n_vertices = p.shape[0]
+        self.muscles = MuscleField(p, [m.muscle for m in rig.muscles], [m.exclude for m in rig.muscles])
+        self._curve_of = np.array([m.curve for m in rig.muscles], dtype=np.int64)
+        self._scale = np.array([m.max_contraction for m in rig.muscles], dtype=np.float64)
+        self.jaw = None if rig.jaw is None else Rotor(p, rig.jaw.pivot, rig.jaw.axis, rig.jaw.weights)
+        self.lids = tuple(
+            (lid, Rotor(p, lid.centre, lid.axis, lid.upper_weights), Rotor(p, lid.centre, lid.axis, lid.lower_weights))
+            for lid in rig.eyelids)
+        self._layout()
+
+    def _layout(self):
+        """One compact buffer over every vertex anything moves: the jaw's vertices first (a slice),
+        then the rest; the muscle operator writes straight into it, one flat scatter places it."""
+        jaw_idx = self.jaw.index if self.jaw is not None else np.zeros(0, np.int64)
+        others = [self.muscles.active] + [r.index for _, u, l in self.lids for r in (u, l)]
+        rest_idx = np.setdiff1d(np.unique(np.concatenate(others)), jaw_idx)
+        self.touched = np.concatenate([jaw_idx, rest_idx]).astype(np.int64)
+        self._flat = (3 * self.touched[:, None] + np.arange(3)).ravel()
+        self._matrix = self.muscles.matrix_for(self.touched)
+        where = np.full(self.n_vertices, -1, dtype=np.int64)
+        where[self.touched] = np.arange(self.touched.size)
+        self._lid_flat = tuple(
+            ((3 * where[u.index][:, None] + np.arange(3)).ravel(), (3 * where[l.index][:, None] + np.arange(3)).ravel())
+            for _, u, l in self.lids)
+        self._n_jaw = jaw_idx.size
+
+    # --- the pieces ---------------------------------------------------------------------------
+
+    @staticmethod
+    def check_curves(curves) -> np.ndarray:
+        """Validate five curve values; returns them clamped to [0, 1] as float64 (5,)."""
+        c = np.asarray(curves, dtype=np.float64)
+        if c.shape != (N_CURVES,):
+            raise ValueError(f"curve values must have shape ({N_CURVES},) (mouth, eye_l, eye_r, face, brow), got {c.shape}")
+        if not np.all(np.isfinite(c)):
+            raise ValueError(f"curve values contain NaN or infinite values: {c.tolist()}")
+        return np.clip(c, 0.0, 1.0)
+
+    def contractions(self, curves, gains=None) -> np.ndarray:
+        """Δl per muscle (M,), object units: gain × max_contraction × value of the muscle's curve."""
+        c = self.check_curves(curves)
+        g = self.rig.default_gains() if gains is None else np.asarray(gains, dtype=np.float64)
+        if g.shape != self._scale.shape:
+            raise ValueError(f"gains must have shape ({self._scale.size},), one per muscle, got {g.shape}")
+        if not np.all(np.isfinite(g)):
+            raise ValueError("gains contain NaN or infinite values")
+        return g * self._scale * c[self._curve_of]
+
+    def crank_angle(self, mouth: float) -> float:
+        """θ2 for the default ``"AMPLITUDE"`` jaw mode."""
+        return float(crank_amplitude(mouth, self.rig.jaw.alpha))
+
+    def crank_series(self, frames, mouth, fps: float) -> np.ndarray:
+        """θ2 at each frame for the rig's jaw mode.
+
+        Parameters
+        ----------
+        frames : (F,) float
+            Consecutive frame numbers from the start of the clip.
+        mouth : (F,) float
+            l1 at those frames.
+        fps : float
+            Frames per second (> 0).
+
+        Returns
+        -------
+        (F,) float, radians.
+        """
+        jaw = self.rig.jaw
+        if jaw is None:
+            raise ValueError("this rig has no jaw")
+        f = np.asarray(frames, dtype=np.float64)
+        if not fps > 0:
+            raise ValueError(f"fps must be > 0, got {fps!r}")
+        if jaw.mode == "AMPLITUDE":
+            return crank_amplitude(mouth, jaw.alpha)
+        if jaw.mode == "CONTINUOUS":
+            return crank_continuous((f - f[0]) / fps, jaw.omega)
+        return crank_from_curve(mouth, 1.0 / fps, jaw.alpha, jaw.omega)
+
+    # --- the frame ----------------------------------------------------------------------------
+
+    def offsets(self, curves, gains=None, crank=None, out=None) -> np.ndarray:
+        """Vertex offsets of one frame.
+
+        Parameters
+        ----------
+        curves : (5,) float
+            l1 … l5 at the frame (clamped to [0, 1]).
+        gains : (M,) float, optional
+            Per-muscle gains (default: the rig's).
+        crank : float, optional
+            Crank angle θ2 (radians) of the frame; default: the ``"AMPLITUDE"`` mode's θ2_max · l1.
+            Pass it for the other jaw modes (:meth:`crank_series`).
+        out : (N, 3) float32, optional
+            Written into (overwritten) and returned.
+
+        Returns
+        -------
+        (N, 3) float32, object space: deformed = rest + offsets.
+        """
+        c = self.check_curves(curves)
+        dl = self.contractions(c, gains).astype(np.float32)
+        if out is None:
+            out = np.zeros((self.n_vertices, 3), dtype=np.float32)
+        else:
+            if out.shape != (self.n_vertices, 3) or out.dtype != np.float32 or not out.flags.c_contiguous:
+                raise ValueError(f"out must be a C-contiguous float32 ({self.n_vertices}, 3) array, got {out.dtype} {out.shape}")
+            out.fill(0.0)
+        if self.touched.size == 0:
+            return out
+        buf = self._matrix @ dl                                  # (3·T,) muscles, compact
+        if self.jaw is not None and self._n_jaw:
+            theta2 = self.crank_angle(c[0]) if crank is None else float(crank)
+            beta = jaw_angle(theta2, self.rig.jaw.alpha)
+            if beta != 0.0:
+                self.jaw.local_offsets(beta, out=buf[:3 * self._n_jaw].reshape(-1, 3))
+        for (lid, upper, lower), (fu, fl) in zip(self.lids, self._lid_flat):
+            closing = c[lid.curve]
+            if closing > 0.0:
+                buf[fu] += upper.local_offsets(closing * lid.upper_angle).ravel()
+                buf[fl] += lower.local_offsets(-closing * lid.lower_angle).ravel()
+        out.reshape(-1)[self._flat] = buf
+        return out
+
+
+def frame_offsets(rest, rig: Rig, curves, gains=None, crank=None) -> np.ndarray:
+    """One frame's vertex offsets (N, 3) float32; see :meth:`FaceDriver.offsets`.
+
+    Builds the driver every call: for many frames of one mesh, make a :class:`FaceDriver` once.
+    """
+    return FaceDriver(rest, rig).offsets(curves, gains, crank)

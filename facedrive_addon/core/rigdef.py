@@ -1,0 +1,462 @@
+"""The mesh-independent rig definition, and building a :class:`~facedrive_addon.core.rig.Rig` from it.
+
+Every muscle is written in the face frame of :mod:`facedrive_addon.core.landmarks` (u across to the
+subject's left, v up, w out of the face; lengths in E, the outer-eye-corner distance), anchored on
+landmarks. Bilateral muscles are written once for the left side; the right one is the mirror image
+(left and right landmarks swapped, u negated). So one definition fits any face mesh whose landmarks
+are known: :func:`build_rig`.
+
+Which curve drives what (the paper, §2.2 and §4): l1 (mouth) opens the jaw through the linkage; l4
+(face) drives the face muscles — the paper's seven plus the virtual quadratus labii superioris; l5
+(brow) the frontalis and corrugator; l2 / l3 close the left / right eyelids (SPEC §5).
+
+Per-vertex data (jaw and lid weights, lip masks, eyeball exclusion) are made from the geometry in the
+face frame (:func:`regions`); an optional user mask excludes further vertices (teeth, tongue …) from
+all muscles.
+
+Beyond the paper (our definitions, documented in the README): the lateral part of orbicularis oculi
+(a small sphincter at each eye's outer corner, driven by l4) — in a real smile the eye outer corners
+move, and the face curve F mixes their motion in (d'_9, d'_10); without it a face driven by l4 could
+not reproduce its own face curve.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .curves import CURVES
+from .landmarks import FaceFrame, check_landmarks, face_frame
+from .linkage import DEFAULT_OMEGA
+from .muscles import LinearMuscle, SheetMuscle, SphincterMuscle, check_rest
+from .rig import Eyelid, Jaw, Rig, RigMuscle
+
+__all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "DEFAULT_DEFINITION",
+           "Regions", "regions", "build_rig", "mirror_id"]
+
+_SWAP = {"P3": "P4", "P5": "P6", "P7": "P8", "P9": "P10", "P11": "P12", "P13": "P14", "EYE_L": "EYE_R"}
+_SWAP.update({v: k for k, v in list(_SWAP.items())})
+
+
+def mirror_id(landmark: str) -> str:
+    """The landmark on the other side (itself on the midline)."""
+    return _SWAP.get(landmark, landmark)
+
+
+def _smoothstep(a, b, x):
+    """0 at x ≤ a, 1 at x ≥ b, smooth between (a > b gives the falling version)."""
+    t = np.clip((np.asarray(x, dtype=np.float64) - a) / (b - a), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+@dataclass(frozen=True)
+class Anchor:
+    """A point in the face frame: the mean of some landmarks plus an offset (u, v, w) in units of E.
+
+    With ``depth`` set, w is not taken from the landmarks but from the mesh: the point lies ``depth``
+    (units of E) behind the skin surface at its (u, v). Muscle origins are placed this way, on the bone
+    under the skin whatever the face's shape, with the muscle running along the skin.
+    """
+
+    landmarks: tuple[str, ...]
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    depth: float | None = None
+
+    def mirrored(self) -> "Anchor":
+        return Anchor(tuple(mirror_id(k) for k in self.landmarks),
+                      (-self.offset[0], self.offset[1], self.offset[2]), self.depth)
+
+    def resolve(self, q: dict[str, np.ndarray], surface=None) -> np.ndarray:
+        """Face coordinates (3,) given landmark face coordinates ``q`` and, for ``depth``, a function
+        ``surface(u, v) -> w`` of the skin."""
+        p = np.mean([q[k] for k in self.landmarks], axis=0) + np.asarray(self.offset, dtype=np.float64)
+        if self.depth is not None and surface is not None:
+            w = surface(p[0], p[1])
+            if w is not None:
+                p[2] = w - self.depth
+        return p
+
+
+@dataclass(frozen=True)
+class MuscleDef:
+    """One muscle of the definition (for bilateral ones: the left side).
+
+    Linear: ``origin``, ``insertion``, ``zone_angle_deg``; ``r_start``/``r_finish`` as multiples of
+    the muscle length. Sheet: the same plus ``half_width`` and ``depth`` (units of E).
+    Sphincter: ``origin`` is the centre; ``semi_x``/``semi_y`` are multiples of half the mouth width,
+    ``depth`` in E.
+    """
+
+    name: str
+    kind: str                      # "linear" | "sheet" | "sphincter"
+    origin: Anchor
+    insertion: Anchor | None = None
+    curve: str = "face"
+    max_contraction: float = 0.05  # units of E, at curve 1 and gain 1
+    gain: float = 1.0
+    k: float = 1.0
+    zone_angle_deg: float = 25.0
+    r_start: float = 0.9
+    r_finish: float = 1.4
+    half_width: float = 0.2
+    depth: float = 0.2
+    semi_x: float = 1.3
+    semi_y: float = 1.0
+    size_of: str = "mouth"         # sphincter semi-axes: multiples of half the mouth width, or of E ("E")
+    bilateral: bool = True
+    exclude: str | None = None     # "upper_lip" | "lower_lip" | None
+    group: str = "mouth"
+
+
+@dataclass(frozen=True)
+class JawDef:
+    """The jaw: pivot from the ``JAW`` landmark, axis along u; α in degrees; the crank mode."""
+
+    alpha_deg: float = 10.0
+    mode: str = "AMPLITUDE"
+    omega: float = DEFAULT_OMEGA
+    lip_band: float = 0.03         # E: width of the upper/lower transition across the lips
+    cheek_band: float = 0.35       # E: the same on the cheeks beyond the mouth corners
+
+
+@dataclass(frozen=True)
+class LidDef:
+    """The eyelids: closing angles come from the landmarks (the lids meet at ``meet`` of the way
+    from the lower to the upper lid margin); ``fold_deg``: how far above (below) the margin the
+    upper (lower) lid weights fall to zero, as an angle about the eyeball centre."""
+
+    meet: float = 0.3
+    upper_fold_deg: float = 40.0
+    lower_fold_deg: float = 30.0
+
+
+@dataclass(frozen=True)
+class RigDefinition:
+    muscles: tuple[MuscleDef, ...]
+    jaw: JawDef = field(default_factory=JawDef)
+    lids: LidDef = field(default_factory=LidDef)
+
+    def with_jaw(self, **kw) -> "RigDefinition":
+        return replace(self, jaw=replace(self.jaw, **kw))
+
+
+A = Anchor
+DEFAULT_DEFINITION = RigDefinition(muscles=(
+    # --- face muscles, driven by l4 (the paper's seven + the virtual quadratus) ---------------
+    # Origins lie on the bone, `depth` behind the skin; insertions just under the skin.
+    MuscleDef("zygomatic_major", "linear", A(("P9",), (0.24, -0.32, 0), depth=0.12),
+              A(("P3",), (0.01, 0.0, 0), depth=0.03), max_contraction=0.10, zone_angle_deg=22,
+              r_start=0.92, r_finish=1.3, group="cheek"),
+    MuscleDef("risorius", "linear", A(("P3",), (0.42, 0.03, 0), depth=0.10), A(("P3",), depth=0.03),
+              max_contraction=0.05, zone_angle_deg=20, r_start=0.92, r_finish=1.25, group="cheek"),
+    MuscleDef("levator_labii_superioris", "linear", A(("P9", "P5"), (-0.10, -0.34, 0), depth=0.10),
+              A(("P1", "P3"), (0.0, 0.02, 0), depth=0.02), max_contraction=0.035, zone_angle_deg=20,
+              r_start=0.92, r_finish=1.2, exclude="lower_lip", group="mouth"),
+    MuscleDef("quadratus_labii_superioris", "linear", A(("N",), (0.16, 0.08, 0), depth=0.10),
+              A(("P1",), (0.07, 0.0, 0), depth=0.02), max_contraction=0.03, zone_angle_deg=20,
+              r_start=0.92, r_finish=1.2, exclude="lower_lip", group="mouth"),
+    MuscleDef("depressor_anguli_oris", "linear", A(("P3",), (0.10, -0.42, 0), depth=0.08),
+              A(("P3",), depth=0.03), max_contraction=0.02, zone_angle_deg=20, r_start=0.92,
+              r_finish=1.2, exclude="upper_lip", group="mouth"),
+    MuscleDef("masseter", "linear", A(("P9",), (0.30, -0.42, 0), depth=0.10),
+              A(("P3",), (0.48, -0.48, 0), depth=0.05), max_contraction=0.03, zone_angle_deg=18,
+              r_start=0.9, r_finish=1.25, group="cheek"),
+    MuscleDef("orbicularis_oris", "sphincter", A(("P1", "P2", "P3", "P4"), (0.0, 0.0, -0.05)),
+              max_contraction=0.015, semi_x=1.45, semi_y=1.0, depth=0.22, bilateral=False, group="mouth"),
+    MuscleDef("depressor_labii_inferioris", "sheet", A(("P2",), (0.0, -0.40, 0), depth=0.08),
+              A(("P2",), depth=0.02), max_contraction=0.025, half_width=0.2, r_start=0.9, r_finish=1.12,
+              depth=0.2, bilateral=False, exclude="upper_lip", group="mouth"),
+    # Our addition (module docstring): the lateral part of orbicularis oculi, which in a smile draws
+    # the skin at the eye's outer corner inward (crow's feet); its ellipse leaves the lid middles out.
+    MuscleDef("orbicularis_oculi", "sphincter", A(("P9",), (0.04, -0.05, 0), depth=0.03),
+              max_contraction=0.025, semi_x=0.16, semi_y=0.13, size_of="E", depth=0.15, group="cheek"),
+    # --- brows, driven by l5 ------------------------------------------------------------------
+    MuscleDef("frontalis_inner", "linear", A(("P11",), (-0.02, 0.55, 0), depth=0.08), A(("P11",), depth=0.02),
+              curve="brow", max_contraction=0.06, zone_angle_deg=28, r_start=1.0, r_finish=1.15, group="brow"),
+    MuscleDef("frontalis_outer", "linear", A(("P13",), (-0.04, 0.5, 0), depth=0.08), A(("P13",), depth=0.02),
+              curve="brow", max_contraction=0.05, zone_angle_deg=28, r_start=1.0, r_finish=1.15, group="brow"),
+    MuscleDef("corrugator", "linear", A(("P11", "P12"), (0.04, -0.05, 0), depth=0.08), A(("P11",), depth=0.02),
+              curve="brow", max_contraction=0.025, gain=0.5, zone_angle_deg=25, r_start=0.95, r_finish=1.2,
+              group="brow"),
+))
+del A
+
+
+@dataclass
+class Regions:
+    """Per-vertex geometry of a face mesh in its face frame.
+
+    Attributes
+    ----------
+    face : (N, 3) float64
+        Vertex face coordinates (u, v, w), units of E.
+    jaw : (N,) float32
+        Jaw weights.
+    upper_lip, lower_lip : (N,) bool
+        Vertices of the upper / lower lip region (above / below the mouth slit, near the mouth).
+    eyeball : (N,) bool
+        Vertices on the eyeballs (never moved by muscles or lids).
+    lids : dict side → (upper (N,) float32, lower (N,) float32, centre (3,) object, upper_angle, lower_angle)
+    separate_lips : bool
+        Whether the mesh has separate lips (coincident but unconnected vertices along the slit). With
+        fused lips the jaw weights blend across the lips, which then stretch as the mouth opens.
+    """
+
+    face: np.ndarray
+    jaw: np.ndarray
+    upper_lip: np.ndarray
+    lower_lip: np.ndarray
+    eyeball: np.ndarray
+    lids: dict
+    separate_lips: bool = False
+
+
+def _slit(q: dict, u: np.ndarray) -> np.ndarray:
+    """Height v of the mouth slit at across-position u: a parabola through the corners and the
+    middle of the lips, held level beyond the corners."""
+    (u4, v4), (u3, v3) = q["P4"][:2], q["P3"][:2]
+    um, vm = 0.5 * (q["P1"][:2] + q["P2"][:2])
+    coef = np.polyfit([u4, um, u3], [v4, vm, v3], 2)
+    inside = np.polyval(coef, np.clip(u, u4, u3))
+    return inside
+
+
+def _nearer_edge(p, edges, upper, lower, limit):
+    """+1 / −1 for vertices nearer (along mesh edges, within ``limit``) to the ``upper`` / ``lower``
+    vertex sets, 0 where neither is within reach."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    n = len(p)
+    length = np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1) + 1e-12
+    s_up, s_lo = n, n + 1                   # two virtual sources, joined to each edge set
+    rows = np.concatenate([edges[:, 0], np.full(len(upper), s_up), np.full(len(lower), s_lo)])
+    cols = np.concatenate([edges[:, 1], upper, lower])
+    vals = np.concatenate([length, np.full(len(upper) + len(lower), 1e-12)])
+    big = coo_matrix((vals, (rows, cols)), shape=(n + 2, n + 2)).tocsr()
+    dist = dijkstra(big, directed=False, indices=[s_up, s_lo], limit=limit)
+    du, dl = dist[0, :n], dist[1, :n]
+    side = np.where(du < dl, 1, -1)
+    return np.where(np.isfinite(np.minimum(du, dl)), side, 0)
+
+
+def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITION, edges=None) -> Regions:
+    """Per-vertex regions and weights of a face mesh (see :class:`Regions`).
+
+    Parameters
+    ----------
+    rest : (N, 3) float
+    landmarks : dict id → (3,)
+    definition : RigDefinition
+    edges : (E, 2) int, optional
+        The mesh's edges. With them, a vertex on the mouth slit is put on the side of its neighbours,
+        which is what tells the upper lip from the lower one where they touch; without them, the
+        lips are told apart by height alone and blend over ``JawDef.lip_band``.
+    """
+    p = check_rest(rest)
+    lm = check_landmarks(landmarks)
+    frame = face_frame(lm)
+    q = {k: frame.to_face(v) for k, v in lm.items()}
+    f = frame.to_face(p)
+    u, v, w = f[:, 0], f[:, 1], f[:, 2]
+
+    # Eyeballs: vertices on or inside the sphere through the lid margins.
+    eyeball = np.zeros(p.shape[0], dtype=bool)
+    radii = {}
+    for side, (up_id, lo_id, eye_id) in {"L": ("P5", "P7", "EYE_L"), "R": ("P6", "P8", "EYE_R")}.items():
+        c = q[eye_id]
+        r = 0.5 * (np.linalg.norm(q[up_id] - c) + np.linalg.norm(q[lo_id] - c))
+        radii[side] = r
+        eyeball |= np.linalg.norm(f - c, axis=1) < 0.97 * r
+
+    # Mouth: the slit, the lip regions, the jaw weights.
+    slit = _slit(q, u)
+    mouth_u = 0.5 * (q["P3"][0] + q["P4"][0])
+    half_mouth = 0.5 * (q["P3"][0] - q["P4"][0])
+    beyond = np.abs(u - mouth_u) - half_mouth          # > 0 outside the mouth corners
+    rel = v - slit
+    separate = False
+    if edges is not None:
+        # Separate lips show as coincident, unconnected vertex pairs along the slit: they *are* the
+        # slit. Fit it through them, and put each pair's members on the side of their neighbours.
+        e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        zone = np.flatnonzero((beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball)
+        if zone.size > 1:
+            from scipy.spatial import cKDTree
+            pairs = cKDTree(p[zone]).query_pairs(1e-7 * frame.unit, output_type="ndarray")
+            if len(pairs) >= 3:
+                separate = True
+                a, b = zone[pairs[:, 0]], zone[pairs[:, 1]]
+                total, count = np.zeros(len(v)), np.zeros(len(v))
+                np.add.at(total, e[:, 0], v[e[:, 1]])
+                np.add.at(total, e[:, 1], v[e[:, 0]])
+                np.add.at(count, e.ravel(), 1.0)
+                nb = total / np.maximum(count, 1.0)
+                upper = np.where(nb[a] >= nb[b], a, b)
+                lower = np.where(nb[a] >= nb[b], b, a)
+                pu = np.concatenate([u[upper], [q["P3"][0], q["P4"][0]]])
+                pv = np.concatenate([v[upper], [q["P3"][1], q["P4"][1]]])
+                coef = np.polyfit(pu, pv, 2)
+                rel = v - np.polyval(coef, np.clip(u, q["P4"][0], q["P3"][0]))
+                # Height alone cannot tell the lips apart where they touch (a lip's underside can lie
+                # level with the slit): a vertex near the slit belongs to the lip whose edge is
+                # nearer along the surface.
+                side = _nearer_edge(p, e, upper, lower, limit=0.12 * frame.unit)
+                near = (np.abs(rel) < 0.04) & (beyond < 0.02) & (side != 0)
+                rel = np.where(near, side * (np.abs(rel) + 0.003), rel)
+    lip_band = 0.004 if separate else definition.jaw.lip_band
+    lateral = _smoothstep(0.0, 0.3, beyond)
+    band = lip_band + (definition.jaw.cheek_band - lip_band) * lateral
+    lo = -0.5 * lip_band * (1 - lateral) - 0.05 * lateral
+    jaw_w = 1.0 - _smoothstep(lo, lo + band, rel)
+    pivot_w = q["JAW"][2]
+    jaw_w *= _smoothstep(pivot_w - 0.12, pivot_w + 0.12, w)        # nothing behind the jaw joint
+    chin_v = q["P2"][1] - 0.55
+    jaw_w *= _smoothstep(chin_v - 0.35, chin_v, v)                 # fade out down the neck
+    jaw_w[eyeball] = 0.0
+    near_mouth = (np.abs(u - mouth_u) < 1.35 * half_mouth) & (v > q["P2"][1] - 0.45) & (v < q["N"][1]) \
+        & (w > pivot_w)
+    upper_lip = near_mouth & (rel > 0)
+    lower_lip = near_mouth & (rel <= 0)
+
+    # Eyelids: weights by the angle about the eyeball centre's horizontal axis.
+    lids = {}
+    L = definition.lids
+    for side, (up_id, lo_id, corner_id, eye_id) in {"L": ("P5", "P7", "P9", "EYE_L"),
+                                                    "R": ("P6", "P8", "P10", "EYE_R")}.items():
+        c = q[eye_id]
+        r = radii[side]
+        d = f - c
+        rho = np.linalg.norm(d, axis=1)
+        ang = np.arctan2(d[:, 1], d[:, 2])            # 0 straight out of the face, + up
+        a_up = math.atan2(*(q[up_id] - c)[[1, 2]])
+        a_lo = math.atan2(*(q[lo_id] - c)[[1, 2]])
+        a_meet = a_lo + L.meet * (a_up - a_lo)
+        half_eye = abs(q[corner_id][0] - c[0]) * 1.05
+        across = 1.0 - _smoothstep(0.6 * half_eye, 1.1 * half_eye, np.abs(d[:, 0]))
+        shell = (1.0 - _smoothstep(1.35 * r, 1.9 * r, rho)) * (rho >= 0.97 * r)
+        front = d[:, 2] > -0.2 * r
+        up_fold = math.radians(L.upper_fold_deg)
+        lo_fold = math.radians(L.lower_fold_deg)
+        upper = (1.0 - _smoothstep(a_up + 0.25 * up_fold, a_up + up_fold, ang)) * (ang > a_meet)
+        lower = (1.0 - _smoothstep(a_lo - 0.25 * lo_fold, a_lo - lo_fold, ang)) * (ang < a_meet)
+        lower = lower * (ang > a_lo - lo_fold - 0.1)
+        upper = upper * (ang < a_up + up_fold + 0.1)
+        wu = (upper * across * shell * front).astype(np.float32)
+        wl = (lower * across * shell * front).astype(np.float32)
+        wu[eyeball] = 0.0
+        wl[eyeball] = 0.0
+        lids[side] = (wu, wl, frame.to_object(c), a_up - a_meet, a_meet - a_lo)
+    return Regions(face=f, jaw=jaw_w.astype(np.float32), upper_lip=upper_lip, lower_lip=lower_lip,
+                   eyeball=eyeball, lids=lids, separate_lips=separate)
+
+
+def _place(md: MuscleDef, q: dict, frame: FaceFrame, mirrored: bool, surface):
+    origin = md.origin.mirrored() if mirrored else md.origin
+    name = md.name + ((".R" if mirrored else ".L") if md.bilateral else "")
+    o = frame.to_object(origin.resolve(q, surface))
+    if md.kind == "sphincter":
+        if md.size_of == "E":
+            sx, sy = md.semi_x * frame.unit, md.semi_y * frame.unit
+        else:
+            half_mouth = 0.5 * frame.unit * np.linalg.norm(q["P3"] - q["P4"])
+            lip_h = frame.unit * np.linalg.norm(q["P1"] - q["P2"])
+            sx, sy = md.semi_x * half_mouth, md.semi_y * max(lip_h, 0.5 * half_mouth)
+        return name, SphincterMuscle(name, tuple(o), tuple(frame.axes[0]), tuple(frame.axes[1]),
+                                     semi_x=sx, semi_y=sy, depth=md.depth * frame.unit, k=md.k)
+    ins = md.insertion.mirrored() if mirrored else md.insertion
+    m = frame.to_object(ins.resolve(q, surface))
+    length = float(np.linalg.norm(m - o))
+    if length < 1e-9:
+        raise ValueError(f"muscle {name!r}: origin and insertion coincide on this face")
+    if md.kind == "linear":
+        return name, LinearMuscle(name, tuple(o), tuple(m), math.radians(md.zone_angle_deg),
+                                  md.r_start * length, md.r_finish * length, md.k)
+    if md.kind == "sheet":
+        return name, SheetMuscle(name, tuple(o), tuple(m), tuple(frame.axes[0]), md.half_width * frame.unit,
+                                 md.r_start * length, md.r_finish * length, md.depth * frame.unit, md.k)
+    raise ValueError(f"muscle {md.name!r}: unknown kind {md.kind!r}")
+
+
+def skin_surface(face_coords, usable=None, radius: float = 0.04):
+    """A function ``(u, v) -> w`` giving the front-most skin at (u, v) (face coordinates, units of E),
+    or None where the mesh has no vertex within ``radius``."""
+    from scipy.spatial import cKDTree
+
+    f = np.asarray(face_coords, dtype=np.float64)
+    if usable is not None:
+        f = f[np.asarray(usable, dtype=bool)]
+    tree = cKDTree(f[:, :2])
+
+    def surface(u, v):
+        idx = tree.query_ball_point([u, v], radius)
+        return float(f[idx, 2].max()) if idx else None
+
+    return surface
+
+
+def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITION,
+              exclude=None, edges=None, regions_: Regions | None = None) -> Rig:
+    """Fit the rig definition to one face mesh.
+
+    Parameters
+    ----------
+    rest : (N, 3) float
+        Rest positions, object space.
+    landmarks : dict
+        ``{id: (3,)}`` for every id of :data:`facedrive_addon.core.landmarks.LANDMARK_IDS`, object space.
+    definition : RigDefinition
+    exclude : (N,) bool, optional
+        Vertices no muscle may move (teeth, tongue, …: a user mask).
+    edges : (E, 2) int, optional
+        The mesh's edges (see :func:`regions`); needed to keep separate lips apart.
+    regions_ : Regions, optional
+        Precomputed :func:`regions` of this mesh and these landmarks.
+
+    Returns
+    -------
+    Rig
+
+    Raises
+    ------
+    ValueError
+        Missing or impossible landmarks (named), bad rest positions.
+    """
+    p = check_rest(rest)
+    lm = check_landmarks(landmarks)
+    frame = face_frame(lm)
+    q = {k: frame.to_face(v) for k, v in lm.items()}
+    reg = regions(p, lm, definition, edges) if regions_ is None else regions_
+    base_excl = reg.eyeball.copy()
+    if exclude is not None:
+        ex = np.asarray(exclude, dtype=bool)
+        if ex.shape != (p.shape[0],):
+            raise ValueError(f"exclude mask must have shape ({p.shape[0]},), got {ex.shape}")
+        base_excl |= ex
+    surface = skin_surface(reg.face, ~base_excl)
+    muscles = []
+    for md in definition.muscles:
+        if md.curve not in CURVES:
+            raise ValueError(f"muscle {md.name!r}: curve must be one of {CURVES}, got {md.curve!r}")
+        mask = base_excl.copy()
+        if md.exclude == "upper_lip":
+            mask |= reg.upper_lip
+        elif md.exclude == "lower_lip":
+            mask |= reg.lower_lip
+        excl = np.flatnonzero(mask)
+        for mirrored in ((False, True) if md.bilateral else (False,)):
+            name, muscle = _place(md, q, frame, mirrored, surface)
+            muscles.append(RigMuscle(muscle, CURVES.index(md.curve), md.max_contraction * frame.unit,
+                                     md.gain, excl, md.group))
+    jd = definition.jaw
+    jaw = Jaw(pivot=lm["JAW"], axis=frame.axes[0], alpha=math.radians(jd.alpha_deg), weights=reg.jaw,
+              mode=jd.mode, omega=jd.omega)
+    lids = []
+    for side, curve in (("L", CURVES.index("eye_l")), ("R", CURVES.index("eye_r"))):
+        wu, wl, centre, up_angle, lo_angle = reg.lids[side]
+        if exclude is not None:
+            wu = np.where(np.asarray(exclude, bool), 0, wu)
+            wl = np.where(np.asarray(exclude, bool), 0, wl)
+        lids.append(Eyelid(side, curve, centre, frame.axes[0], max(up_angle, 0.0), max(lo_angle, 0.0), wu, wl))
+    return Rig(muscles=tuple(muscles), jaw=jaw, eyelids=tuple(lids))

@@ -1,0 +1,110 @@
+"""The per-frame function on the sample head: pure, order-independent, and doing what each curve says."""
+import math
+
+import numpy as np
+import pytest
+
+from facedrive_addon.core.drive import FaceDriver, frame_offsets
+from facedrive_addon.core.linkage import jaw_angle
+
+
+@pytest.fixture(scope="module")
+def driver(sample_head):
+    head, rig = sample_head
+    return FaceDriver(head.vertices, rig)
+
+
+def test_neutral_curves_move_nothing(driver):
+    assert np.all(driver.offsets(np.zeros(5)) == 0.0)
+
+
+def test_pure_and_independent_of_frame_order(driver):
+    rng = np.random.default_rng(0)
+    frames = rng.uniform(0, 1, (12, 5))
+    forward = [driver.offsets(c).copy() for c in frames]
+    backward = [driver.offsets(c).copy() for c in frames[::-1]][::-1]
+    for a, b in zip(forward, backward):
+        np.testing.assert_array_equal(a, b)
+    head_vertices = driver.muscles.n_vertices
+    assert forward[0].shape == (head_vertices, 3) and forward[0].dtype == np.float32
+
+
+def test_one_call_function_matches_the_driver(sample_head, driver):
+    head, rig = sample_head
+    c = np.array([0.3, 0.1, 0.0, 0.7, 0.2])
+    np.testing.assert_array_equal(frame_offsets(head.vertices, rig, c), driver.offsets(c))
+
+
+def test_mouth_curve_opens_the_jaw_and_parts_the_lips(sample_head, driver):
+    head, rig = sample_head
+    off = driver.offsets([1, 0, 0, 0, 0])
+    upper, lower = head.groups["upper_lip_edge"], head.groups["lower_lip_edge"]
+    assert np.abs(off[upper]).max() < 1e-6                 # the upper lip stays
+    gap = np.linalg.norm(off[lower], axis=1)
+    assert gap.min() > 0.004                                # the lower lip comes down by > 4 mm
+    # A jaw-weight-1 vertex rotates by exactly β = 2α about the jaw axis.
+    j = int(np.argmax(rig.jaw.weights))
+    v = head.vertices[j] - rig.jaw.pivot
+    r = np.linalg.norm(v - (v @ rig.jaw.axis) * rig.jaw.axis)
+    beta = jaw_angle(math.pi + 2 * rig.jaw.alpha, rig.jaw.alpha)
+    assert np.linalg.norm(off[j]) == pytest.approx(2 * r * math.sin(beta / 2), rel=1e-4)
+
+
+def test_eye_curves_close_the_lids(sample_head, driver):
+    head, rig = sample_head
+    lm = head.landmarks
+    verts = head.vertices
+    idx = {k: int(np.argmin(np.linalg.norm(verts - lm[k], axis=1))) for k in ("P5", "P7", "P6", "P8")}
+    open_l = np.linalg.norm(verts[idx["P5"]] - verts[idx["P7"]])
+    closed = verts + driver.offsets([0, 1, 0, 0, 0])
+    assert np.linalg.norm(closed[idx["P5"]] - closed[idx["P7"]]) < 0.1 * open_l       # left lids meet
+    assert np.linalg.norm(closed[idx["P6"]] - closed[idx["P8"]]) == pytest.approx(
+        np.linalg.norm(verts[idx["P6"]] - verts[idx["P8"]]), abs=1e-6)                 # right eye untouched
+
+
+def test_face_and_brow_curves_move_their_regions(sample_head, driver):
+    head, _ = sample_head
+    lm, verts = head.landmarks, head.vertices
+    near = lambda k: int(np.argmin(np.linalg.norm(verts - lm[k], axis=1)))
+    smile = driver.offsets([0, 0, 0, 1, 0])
+    corner = smile[near("P3")]
+    assert corner[2] > 0.002 and corner[0] > 0.002          # mouth corner up and out (subject's left, +X)
+    assert np.linalg.norm(smile[near("P9")]) > 0.0005       # the eye outer corner moves too (for F)
+    brow = driver.offsets([0, 0, 0, 0, 1])
+    assert brow[near("P11"), 2] > 0.003                     # brows rise
+    assert np.abs(brow[near("P2")]).max() == 0              # the mouth does not
+
+
+def test_muscles_are_mirror_images(sample_head):
+    _, rig = sample_head
+    by_name = {m.name: m.muscle for m in rig.muscles}
+    for name, m in by_name.items():
+        if name.endswith(".L"):
+            r = by_name[name[:-2] + ".R"]
+            for attr in ("origin", "insertion", "centre"):
+                if hasattr(m, attr):
+                    a, b = np.array(getattr(m, attr)), np.array(getattr(r, attr))
+                    np.testing.assert_allclose(a * (-1, 1, 1), b, atol=2e-3, err_msg=f"{name}.{attr}")
+
+
+def test_gains_scale_the_muscles(sample_head, driver):
+    _, rig = sample_head
+    c = np.array([0, 0, 0, 1, 0])
+    g = rig.default_gains()
+    j = rig.muscle_names.index("zygomatic_major.L")
+    g2 = g.copy()
+    g2[j] = 0.0
+    diff = driver.offsets(c, gains=g) - driver.offsets(c, gains=g2)
+    np.testing.assert_allclose(diff, driver.muscles.unit_field(j) * rig.muscles[j].max_contraction * g[j], atol=1e-7)
+
+
+def test_bad_input(driver, sample_head):
+    _, rig = sample_head
+    with pytest.raises(ValueError, match=r"shape \(5,\)"):
+        driver.offsets([0.1, 0.2])
+    with pytest.raises(ValueError, match="NaN"):
+        driver.offsets([0, np.nan, 0, 0, 0])
+    with pytest.raises(ValueError, match="one per muscle"):
+        driver.offsets(np.zeros(5), gains=np.ones(3))
+    with pytest.raises(ValueError, match="mesh has 10"):
+        FaceDriver(np.zeros((10, 3)), rig)

@@ -1,0 +1,72 @@
+"""Landmarks and the rig definition: validation, and one definition on different meshes."""
+import numpy as np
+import pytest
+
+from facedrive_addon.core.landmarks import LANDMARK_IDS, check_landmarks, face_frame
+from facedrive_addon.core.rigdef import build_rig, regions
+
+
+def test_face_frame_of_the_sample_head(sample_head):
+    head, _ = sample_head
+    f = face_frame(head.landmarks)
+    np.testing.assert_allclose(f.axes[0], [1, 0, 0], atol=1e-9)          # u: toward the subject's left, +X
+    assert f.axes[1] @ [0, 0, 1] > np.cos(np.radians(20))               # v: up (tilted back by the face's slope)
+    assert f.axes[2] @ [0, -1, 0] > np.cos(np.radians(20))              # w: out of the face, toward −Y
+    assert f.unit == pytest.approx(0.09, abs=0.005)
+    q = f.to_face(head.landmarks["P1"])
+    np.testing.assert_allclose(f.to_object(q), head.landmarks["P1"], atol=1e-12)
+
+
+def test_rig_is_complete(sample_head):
+    head, rig = sample_head
+    names = set(rig.muscle_names)
+    for m in ("zygomatic_major", "risorius", "levator_labii_superioris", "quadratus_labii_superioris",
+              "depressor_anguli_oris", "masseter", "orbicularis_oculi", "frontalis_inner", "corrugator"):
+        assert {m + ".L", m + ".R"} <= names
+    assert {"orbicularis_oris", "depressor_labii_inferioris"} <= names
+    assert rig.jaw is not None and len(rig.eyelids) == 2
+    assert regions(head.vertices, head.landmarks, edges=head.edges()).separate_lips
+
+
+def test_same_definition_fits_a_scaled_rotated_copy(sample_head):
+    """The rig is written relative to the landmarks: transform the face, the rig follows."""
+    head, rig = sample_head
+    a = np.radians(30)
+    R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]]) * 2.5
+    t = np.array([0.3, -1.0, 0.5])
+    move = lambda p: np.asarray(p) @ R.T + t
+    lm2 = {k: move(v) for k, v in head.landmarks.items()}
+    excl = np.zeros(len(head.vertices), bool)
+    excl[head.groups["exclude"]] = True
+    rig2 = build_rig(move(head.vertices), lm2, exclude=excl, edges=head.edges())
+    for m1, m2 in zip(rig.muscles, rig2.muscles):
+        if hasattr(m1.muscle, "origin"):
+            np.testing.assert_allclose(move(m1.muscle.origin), m2.muscle.origin, atol=2e-3 * 2.5)
+    np.testing.assert_allclose(rig.jaw.weights, rig2.jaw.weights, atol=1e-4)
+
+
+def _lm(head):
+    return {k: np.array(v) for k, v in head.landmarks.items()}
+
+
+def test_missing_landmarks_are_named(sample_head):
+    head, _ = sample_head
+    lm = _lm(head)
+    del lm["P7"], lm["JAW"]
+    with pytest.raises(ValueError, match=r"missing landmarks: P7 \(lower eyelid L\), JAW \(jaw pivot\)"):
+        check_landmarks(lm)
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda lm: lm.update(P10=lm["P9"].copy()), "zero eye distance"),
+    (lambda lm: [lm.__setitem__(k, lm[k] + (0, 0, 0.2)) for k in ("P1", "P2", "P3", "P4")], "mouth is above the eyes|brows"),
+    (lambda lm: lm.update(P1=lm["P2"] - (0, 0, 0.01)), "upper lip"),
+    (lambda lm: [lm.__setitem__(k, lm[k] * (-1, 1, 1)) for k in LANDMARK_IDS], "swapped"),
+    (lambda lm: lm.update(N=np.array([np.nan, 0, 0])), "not finite"),
+])
+def test_impossible_landmarks(sample_head, change, match):
+    head, _ = sample_head
+    lm = _lm(head)
+    change(lm)
+    with pytest.raises(ValueError, match=match):
+        build_rig(head.vertices, lm)
