@@ -37,3 +37,18 @@ def fgnet(shared_data):
     frames = sorted((root / "frames").glob("franck_*.jpg"))
     landmarks = np.load(root / "landmarks68_frames0000-0999.npy")
     return frames, landmarks
+
+
+@pytest.fixture(scope="session")
+def sample_head():
+    """The project's own sample head (core arrays) and its rig, built once per test session."""
+    import numpy as np
+
+    from facedrive_addon.core.head import make_head
+    from facedrive_addon.core.rigdef import build_rig
+
+    head = make_head()
+    exclude = np.zeros(len(head.vertices), bool)
+    exclude[head.groups["exclude"]] = True
+    rig = build_rig(head.vertices, head.landmarks, exclude=exclude, edges=head.edges())
+    return head, rig
