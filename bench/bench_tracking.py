@@ -1,0 +1,166 @@
+"""Tracking: FaceDrive's tracker against plain OpenCV LK and Blender's own libmv, in one run.
+
+    .venv/bin/python bench/bench_tracking.py [--frames 1000] [--speed-frames 300]
+
+Accuracy on the 1000 annotated FGNet frames (720×576), every tracker initialised from the
+annotation at frame 0: median and 95th-percentile NME (mean point error / outer-eye-corner
+distance, per frame), share of point-frames lost, frames per second with decoding included.
+Lost libmv markers (disabled after a failure) count as lost and are scored at their last position.
+
+Speed: frames per second at 360×288, 720×576 and 1920×1080 (the real frames rescaled and written as
+a JPEG sequence first), FaceDrive against libmv (LocScale) on the same frames, and their ratio.
+Goals (issue 3): ≥ 2× libmv at 720×576 and > 25 fps at 1080p.
+"""
+from _common import shared_data_dir, table  # noqa: E402  (sets the thread count first)
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from facedrive_addon.core import points as P
+from facedrive_addon.core.tracking import track_clip
+from facedrive_addon.core.video import open_source
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.fixtures.fgnet import eye_distance, fgnet_to_points  # noqa: E402
+
+
+def plain_lk(files, init):
+    """The anchor: one 21 px window per point, 3 pyramid levels, frame to frame, nothing else."""
+    import cv2
+
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)
+    t0 = time.perf_counter()
+    prev = cv2.imread(files[0], cv2.IMREAD_GRAYSCALE)
+    p = init.astype(np.float32)
+    out = [p.copy()]
+    for f in files[1:]:
+        g = cv2.imread(f, cv2.IMREAD_GRAYSCALE)
+        p, st, _ = cv2.calcOpticalFlowPyrLK(prev, g, p, None, winSize=(21, 21), maxLevel=3, criteria=crit)
+        out.append(p.copy())
+        prev = g
+    return np.array(out, np.float64), np.zeros((len(files), 15), bool), time.perf_counter() - t0
+
+
+def libmv(first_file, n, init, model, pattern=21, search=71):
+    """Blender's tracker on the same sequence: one track per point, tracked forward headless."""
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    clip = bpy.data.movieclips.load(str(first_file))
+    w, h = clip.size
+    s = clip.tracking.settings
+    s.default_pattern_size, s.default_search_size = pattern, search
+    s.default_motion_model = model
+    s.default_pattern_match = "KEYFRAME"
+    s.use_default_brute = True
+    tracks = []
+    for i, p in enumerate(P.POINTS):
+        t = clip.tracking.tracks.new(name=p.id, frame=1)
+        t.markers.find_frame(1).co = (init[i, 0] / w, 1.0 - init[i, 1] / h)
+        tracks.append(t)
+    clip.frame_start = 1
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, n
+    scene.frame_set(1)
+    window = bpy.context.window_manager.windows[0]
+    area = max(window.screen.areas, key=lambda a: a.width * a.height)
+    area.type = "CLIP_EDITOR"
+    space = area.spaces.active
+    space.clip = clip
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    for t in tracks:
+        t.select = True
+    with bpy.context.temp_override(window=window, screen=window.screen, area=area, region=region,
+                                   space_data=space, edit_movieclip=clip):
+        t0 = time.perf_counter()
+        bpy.ops.clip.track_markers(backwards=False, sequence=True)
+        dt = time.perf_counter() - t0
+    pts = np.empty((n, 15, 2))
+    lost = np.zeros((n, 15), bool)
+    for i, t in enumerate(tracks):
+        last = init[i]
+        for f in range(1, n + 1):
+            m = t.markers.find_frame(f, exact=True)
+            if m is None or m.mute:
+                lost[f - 1, i] = True
+            else:
+                last = np.array([m.co[0] * w, (1.0 - m.co[1]) * h])
+            pts[f - 1, i] = last
+    bpy.data.movieclips.remove(clip)
+    return pts, lost, dt
+
+
+def ours(first_file, n, init):
+    res = track_clip(open_source(first_file), init, stop=n)
+    return res.points, res.lost, res.seconds
+
+
+def score(pts, lost, gt68, dt):
+    e = np.linalg.norm(pts - fgnet_to_points(gt68), axis=2).mean(axis=1) / eye_distance(gt68)
+    return [f"{np.median(e):.3f}", f"{np.percentile(e, 95):.3f}", f"{100 * lost.mean():.1f}%", f"{len(pts) / dt:.0f}"]
+
+
+def scaled_sequence(files, size, folder):
+    import cv2
+
+    out = []
+    for i, f in enumerate(files):
+        img = cv2.imread(f)
+        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA if size[0] < img.shape[1] else cv2.INTER_CUBIC)
+        dst = Path(folder) / f"s_{i:05d}.jpg"
+        cv2.imwrite(str(dst), img, [cv2.IMWRITE_JPEG_QUALITY, 95])
+        out.append(str(dst))
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=1000)
+    ap.add_argument("--speed-frames", type=int, default=300)
+    args = ap.parse_args(argv)
+    data = shared_data_dir()
+    if data is None:
+        print("bench_tracking: ../shared/data is not here; nothing to measure")
+        return 0
+    root = data / "fgnet_talking_face_dev"
+    files = [str(f) for f in sorted((root / "frames").glob("franck_*.jpg"))][:args.frames]
+    lm = np.load(root / "landmarks68_frames0000-0999.npy")[:len(files)]
+    init = fgnet_to_points(lm)[0]
+    n = len(files)
+
+    print(f"Accuracy on FGNet, {n} frames 720×576, initialised from the annotation at frame 0")
+    rows = []
+    pts, lost, dt = plain_lk(files, init)
+    rows.append(["plain OpenCV pyramidal LK (21 px, 3 levels)"] + score(pts, lost, lm, dt))
+    for model, label in (("Loc", "Blender libmv, Loc, 21/71 px"), ("LocScale", "Blender libmv, LocScale, 21/71 px")):
+        pts, lost, dt = libmv(files[0], n, init, model)
+        rows.append([label] + score(pts, lost, lm, dt))
+    pts, lost, dt = ours(files[0], n, init)
+    rows.append(["FaceDrive"] + score(pts, lost, lm, dt))
+    table(rows, ["tracker", "median NME", "p95 NME", "point-frames lost", "fps (incl. decode)"])
+
+    print(f"\nSpeed, {args.speed_frames} frames (FGNet rescaled, JPEG sequence), one process")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for size in ((360, 288), (720, 576), (1920, 1080)):
+            folder = Path(tmp) / f"{size[0]}x{size[1]}"
+            folder.mkdir()
+            seq = scaled_sequence(files[:args.speed_frames], size, folder)
+            k = np.array([size[0] / 720.0, size[1] / 576.0])
+            x0 = init * k
+            m = len(seq)
+            _, _, t_ours = ours(seq[0], m, x0)
+            _, _, t_libmv = libmv(seq[0], m, x0, "LocScale")
+            rows.append([f"{size[0]}×{size[1]}", f"{m / t_ours:.0f}", f"{m / t_libmv:.0f}",
+                         f"{t_libmv / t_ours:.2f}×"])
+    table(rows, ["frame size", "FaceDrive fps", "libmv LocScale fps", "FaceDrive / libmv speed"])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,308 @@
+"""Automatic initialisation: the fifteen points on one frame, from what the OpenCV package ships.
+
+No model file is downloaded: the face and the eyes are found with the Haar cascades under
+``cv2.data.haarcascades``; a proportional face template placed on the eyes gives every point; then
+local image evidence refines what it can — the pupils (darkest blob in each eye box), the lids
+(grey-level edges above and below the pupil), the brows (darkest band above each eye), the lips
+(the red-chroma blob of the mouth: its top, bottom and ends). Each point carries a confidence saying
+how it was found (1 refined by evidence, 0.5 template on detected eyes, 0.25 template on the face box).
+
+Template proportions are anthropometric averages in units of the distance D between the eye
+centres, y down from the eye line (Farkas, *Anthropometry of the Head and Face*, adult means:
+inter-pupillary 63 mm, outer canthi 90 mm, pupils to nose tip ≈ 38 mm and to the stomion ≈ 72 mm
+below, mouth width ≈ 50 mm, the brow's tail ≈ 10 mm above the outer canthus).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import points as P
+
+__all__ = ["Detection", "NoFaceError", "detect_points", "TEMPLATE"]
+
+
+class NoFaceError(ValueError):
+    """No face was found where one was looked for."""
+
+
+# Template: point id → (x, y) in units of D; x positive toward the *subject's left* (mirrored below
+# for ordinary footage, where that is the image's right); y down from the eye line.
+TEMPLATE = {
+    "P1": (0.0, 1.03), "P2": (0.0, 1.27), "P3": (0.40, 1.16), "P4": (-0.40, 1.16),
+    "P5": (0.50, -0.08), "P6": (-0.50, -0.08), "P7": (0.50, 0.08), "P8": (-0.50, 0.08),
+    "P9": (0.72, 0.0), "P10": (-0.72, 0.0),
+    "P11": (0.50, -0.34), "P12": (-0.50, -0.34), "P13": (0.88, -0.12), "P14": (-0.88, -0.12),
+    "N": (0.0, 0.60),
+}
+
+
+@dataclass
+class Detection:
+    """Points found on one frame.
+
+    Attributes
+    ----------
+    points : (15, 2) float64
+        Image pixels (x right, y down), :mod:`.points` order.
+    confidence : (15,) float64
+        1 where local evidence placed the point, 0.5 template on detected eyes, 0.25 template only.
+    face_box : (4,) int
+        x, y, w, h of the detected face.
+    notes : list of str
+        What could not be refined, in words.
+    """
+
+    points: np.ndarray
+    confidence: np.ndarray
+    face_box: np.ndarray
+    notes: list
+
+
+def _cascade(name):
+    import cv2
+
+    c = cv2.CascadeClassifier(cv2.data.haarcascades + name)
+    if c.empty():
+        raise RuntimeError(f"OpenCV's cascade {name} is missing from {cv2.data.haarcascades}")
+    return c
+
+
+def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = "the frame") -> Detection:
+    """Find the fifteen points on one frame.
+
+    Parameters
+    ----------
+    image : (H, W, 3) uint8 BGR or (H, W) uint8 grey
+        Colour helps the lips.
+    mirrored : bool
+        Mirrored (selfie) footage.
+    frame_label : str
+        How to name the frame in messages.
+
+    Raises
+    ------
+    NoFaceError
+        No frontal face in the image.
+    """
+    import cv2
+
+    img = np.asarray(image)
+    if img.ndim not in (2, 3) or img.dtype != np.uint8:
+        raise ValueError(f"image must be (H, W[, 3]) uint8, got {img.shape} {img.dtype}")
+    grey = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    if float(grey.std()) < 2.0:
+        raise NoFaceError(f"no face in {frame_label}: the image is blank")
+    eq = cv2.equalizeHist(grey)
+    h_img, w_img = grey.shape
+    min_face = max(24, min(h_img, w_img) // 10)
+    faces = _cascade("haarcascade_frontalface_alt2.xml").detectMultiScale(eq, 1.1, 4, minSize=(min_face,) * 2)
+    if len(faces) == 0:
+        faces = _cascade("haarcascade_frontalface_default.xml").detectMultiScale(eq, 1.1, 5,
+                                                                                 minSize=(min_face,) * 2)
+    if len(faces) == 0:
+        raise NoFaceError(f"no face found in {frame_label}: FaceDrive needs a frontal face looking at the "
+                          "camera; place the points by hand in the Clip Editor (tracks P1 … P14, N)")
+    x, y, w, h = max(faces, key=lambda f: f[2] * f[3])          # the largest face
+    notes = []
+    # Eyes in the upper part of the face box.
+    roi = eq[y + h // 6: y + h // 2 + h // 10, x: x + w]
+    eye_cascade = _cascade("haarcascade_eye.xml")
+    for neighbours in (3, 1):                 # strict first; a weaker vote only where that finds no pair
+        eyes = eye_cascade.detectMultiScale(roi, 1.05, neighbours, minSize=(w // 10,) * 2,
+                                            maxSize=(w // 3,) * 2)
+        centres = [(x + ex + ew / 2, y + h // 6 + ey + eh / 2, ew) for ex, ey, ew, eh in eyes]
+        left_img = [c for c in centres if c[0] < x + w / 2]
+        right_img = [c for c in centres if c[0] >= x + w / 2]
+        if left_img and right_img:
+            break
+    base_conf = 0.5
+    if left_img and right_img:
+        a = max(left_img, key=lambda c: c[2])
+        b = max(right_img, key=lambda c: c[2])
+        eye_a, eye_b = np.array(a[:2]), np.array(b[:2])
+        eye_a = _pupil(grey, eye_a, a[2])
+        eye_b = _pupil(grey, eye_b, b[2])
+    else:
+        notes.append("the eyes were not found separately: points placed from the face box")
+        base_conf = 0.25
+        eye_a = np.array([x + 0.30 * w, y + 0.40 * h])
+        eye_b = np.array([x + 0.70 * w, y + 0.40 * h])
+    # Eye frame: origin between the eyes, u toward the image right, v down; unit D.
+    mid = (eye_a + eye_b) / 2
+    ux = eye_b - eye_a
+    d = float(np.linalg.norm(ux))
+    if d < 4:
+        raise NoFaceError(f"no usable face in {frame_label}: the eyes are {d:.1f} px apart")
+    ux /= d
+    vy = np.array([-ux[1], ux[0]])                             # 90° clockwise in image axes = down
+    left_sign = -1.0 if mirrored else 1.0                       # subject's left on the image's right
+    pts = np.empty((P.N_POINTS, 2))
+    for p in P.POINTS:
+        tx, ty = TEMPLATE[p.id]
+        pts[p.index] = mid + (left_sign * tx) * d * ux + ty * d * vy
+    conf = np.full(P.N_POINTS, base_conf)
+
+    to_img = lambda tx, ty: mid + tx * d * ux + ty * d * vy     # noqa: E731 (image-side tx)
+    ix = P.index_of
+    if base_conf == 0.5:
+        # Lids: grey-level edges above and below each pupil.
+        for c, (up, lo) in ((eye_b, ("P5", "P7")), (eye_a, ("P6", "P8"))):
+            if mirrored:
+                up, lo = {"P5": "P6", "P6": "P5"}[up], {"P7": "P8", "P8": "P7"}[lo]
+            lid = _lids(grey, c, d, vy)
+            if lid is not None:
+                pts[ix(up)], pts[ix(lo)] = lid
+                conf[[ix(up), ix(lo)]] = 1.0
+        # Brows: the darkest band above each eye, at the eye's middle and its outer end.
+        for side in (1.0, -1.0):
+            for tx_abs, (v0, v1), ids in ((0.5, (-0.55, -0.12), ("P11", "P12")),
+                                          (0.88, (-0.38, -0.02), ("P13", "P14"))):
+                pid = ids[0] if (side > 0) != mirrored else ids[1]
+                found = _darkest_along(grey, to_img(side * tx_abs, v0), to_img(side * tx_abs, v1), d)
+                if found is not None:
+                    pts[ix(pid)] = found
+                    conf[ix(pid)] = 1.0
+    # Lips from red chroma (colour frames only).
+    if img.ndim == 3:
+        lips = _lips(img, to_img, d, ux, vy)
+        if lips is None:
+            notes.append("the lips could not be told from the skin: mouth points are the template's")
+        else:
+            top, bottom, end_a, end_b = lips                    # end_a: image-left end
+            pts[ix("P1")], pts[ix("P2")] = top, bottom
+            left_c, right_c = (end_b, end_a) if not mirrored else (end_a, end_b)
+            pts[ix("P3")], pts[ix("P4")] = left_c, right_c
+            conf[[ix("P1"), ix("P2"), ix("P3"), ix("P4")]] = 1.0
+    # The outer eye corners follow the refined lids' width where both lids were found.
+    inside = (pts[:, 0] >= 0) & (pts[:, 0] < w_img) & (pts[:, 1] >= 0) & (pts[:, 1] < h_img)
+    if not inside.all():
+        notes.append("some points fall outside the image: " +
+                     ", ".join(P.POINTS[i].id for i in np.where(~inside)[0]))
+        pts[:, 0] = np.clip(pts[:, 0], 0, w_img - 1)
+        pts[:, 1] = np.clip(pts[:, 1], 0, h_img - 1)
+        conf[~inside] = 0.0
+    return Detection(pts, conf, np.array([x, y, w, h]), notes)
+
+
+def _pupil(grey, centre, size):
+    """The darkest blob near a Haar eye-box centre (the pupil/iris), or the centre itself."""
+    import cv2
+
+    r = int(size * 0.35)
+    cx, cy = int(centre[0]), int(centre[1])
+    y0, y1, x0, x1 = max(cy - r, 0), cy + r, max(cx - r, 0), cx + r
+    patch = grey[y0:y1, x0:x1]
+    if patch.size < 16:
+        return centre
+    blur = cv2.GaussianBlur(patch, (0, 0), max(size / 20.0, 1.0)).astype(np.float64)
+    thr = np.percentile(blur, 10)
+    ys, xs = np.nonzero(blur <= thr)
+    if len(xs) == 0:
+        return centre
+    return np.array([x0 + xs.mean(), y0 + ys.mean()])
+
+
+def _profile(grey, a, b, n, width_px):
+    """Mean grey values along the segment a → b (n samples), averaged across ``width_px``."""
+    import cv2
+
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    line = a + t * (b - a)
+    dirv = (b - a) / max(np.linalg.norm(b - a), 1e-9)
+    perp = np.array([-dirv[1], dirv[0]])
+    offs = np.linspace(-width_px / 2, width_px / 2, max(int(width_px), 1))
+    xs = (line[:, 0][:, None] + offs[None] * perp[0]).astype(np.float32)
+    ys = (line[:, 1][:, None] + offs[None] * perp[1]).astype(np.float32)
+    vals = cv2.remap(grey, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return vals.astype(np.float64).mean(axis=1), line
+
+
+def _darkest_along(grey, a, b, d):
+    """Where the segment a → b crosses the darkest band (a brow), or None if there is no clear band."""
+    vals, line = _profile(grey, a, b, 40, 0.15 * d)
+    vals = np.convolve(vals, np.ones(3) / 3, mode="same")
+    k = int(np.argmin(vals[2:-2])) + 2
+    if vals.max() - vals[k] < 12.0:                  # no band darker than its surroundings
+        return None
+    return line[k]
+
+
+def _lids(grey, pupil, d, down):
+    """Upper and lower lid points over a pupil: the strongest dark-to-light edges above and below."""
+    up_a, up_b = pupil, pupil - 0.22 * d * down
+    lo_a, lo_b = pupil, pupil + 0.20 * d * down
+    vu, lu = _profile(grey, up_a, up_b, 24, 0.08 * d)
+    vl, ll = _profile(grey, lo_a, lo_b, 24, 0.08 * d)
+    gu, gl = np.diff(vu), np.diff(vl)
+    ku, kl = int(np.argmax(gu)), int(np.argmax(gl))
+    if gu[ku] < 3.0 or gl[kl] < 3.0:
+        return None
+    return lu[ku + 1], ll[kl + 1]
+
+
+def _lips(bgr, to_img, d, ux, vy):
+    """The mouth from its slit and the lips' red chroma: top, bottom, image-left end, image-right end.
+
+    The slit is the darkest valley running across the mouth; its ends (where the valley fades) are
+    the corners. Along the slit's middle, the lips are where red chroma stays above halfway between
+    the lip next to the slit and the skin beyond it.
+    """
+    import cv2
+
+    grey = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
+    cr = cv2.cvtColor(bgr, cv2.COLOR_BGR2YCrCb)[..., 1]
+    grey = cv2.GaussianBlur(grey, (0, 0), max(d / 60.0, 0.8))
+    cr = cv2.GaussianBlur(cr, (0, 0), max(d / 60.0, 0.8))
+    # Rectified mouth window in the eye frame: columns along u, rows along v.
+    us = np.linspace(-0.75, 0.75, 76)
+    vs = np.linspace(0.85, 1.5, 66)
+    U, V = np.meshgrid(us, vs)
+    org = to_img(0.0, 0.0)
+    X = (org[0] + U * d * ux[0] + V * d * vy[0]).astype(np.float32)
+    Y = (org[1] + U * d * ux[1] + V * d * vy[1]).astype(np.float32)
+    g = cv2.remap(grey, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+    c = cv2.remap(cr, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+    # Valley depth: how much darker a row is than the rows 0.06 D above and below it (a slit is a
+    # narrow valley; a beard's or a shadow's broad darkness is not).
+    dk = 6
+    valley = np.full_like(g, -np.inf)
+    valley[dk:-dk] = np.minimum(g[:-2 * dk], g[2 * dk:]) - g[dk:-dk]
+    rows = np.argmax(valley, axis=0)
+    depth = valley[rows, np.arange(len(us))]
+    centre = np.abs(us) < 0.15
+    if depth[centre].mean() < 10.0:                       # no slit to be seen
+        return None
+    # The slit: walk outward from the middle while the valley stays deep and continuous.
+    thr = 0.35 * depth[centre].mean()
+    mid = len(us) // 2
+    ends = []
+    for step in (-1, 1):
+        k = mid
+        while 0 < k < len(us) - 1 and depth[k + step] > thr and abs(rows[k + step] - rows[k]) <= 3:
+            k += step
+        ends.append(k)
+    if us[ends[1]] - us[ends[0]] < 0.35:
+        return None
+    slit_v = vs[rows[mid - 2: mid + 3]].mean()
+    kr = int(np.argmin(np.abs(vs - slit_v)))
+    col = c[:, mid - 2: mid + 3].mean(axis=1)
+    # Upper lip: from the slit upward until the chroma falls halfway to the skin's.
+    skin_up, skin_dn = col[:max(kr - 20, 1)].min(), col[min(kr + 25, len(vs) - 1):].min()
+    lip_up, lip_dn = col[max(kr - 6, 0): kr].max(initial=col[kr]), col[kr + 1: kr + 8].max(initial=col[kr])
+    k_up = kr
+    while k_up > 0 and col[k_up - 1] > 0.5 * (lip_up + skin_up):
+        k_up -= 1
+    k_dn = kr
+    while k_dn < len(vs) - 1 and col[k_dn + 1] > 0.5 * (lip_dn + skin_dn):
+        k_dn += 1
+    if lip_up - skin_up < 3.0 or lip_dn - skin_dn < 3.0:
+        k_up, k_dn = None, None
+
+    def img(ku, kv):
+        return to_img(us[ku], vs[kv])
+
+    top = img(mid, k_up) if k_up is not None else to_img(0.0, slit_v - 0.12)
+    bottom = img(mid, k_dn) if k_dn is not None else to_img(0.0, slit_v + 0.14)
+    return top, bottom, img(ends[0], rows[ends[0]]), img(ends[1], rows[ends[1]])

@@ -1,0 +1,463 @@
+"""Tracking the fifteen feature points through a clip (OpenCV, no bpy).
+
+Plain pyramidal Lucas–Kanade on one window per point drifts on real faces: the mouth opens under
+the window, the eye's iris slides under the lid point, a head turn changes everything. This tracker
+keeps points honest with four mechanisms, each cheap:
+
+1. **A flock of patches per point.** Each point is followed by a 3 × 3 grid of small patches,
+   shifted away from the part of the face that changes most (above the upper lip, below the lower
+   lip and the lower lid, outward from the mouth and eye corners), so that most patches see skin
+   whose appearance holds. Each patch votes for the point through its fixed offset, carried by the
+   head's current similarity transform; the point is the median of the votes of the patches that pass.
+2. **Forward–backward checks.** A patch whose frame-to-frame flow does not come back to where it
+   started is out of this frame's vote.
+3. **Re-anchoring to the neutral appearance.** Every patch is also matched against the first (the
+   initialisation) frame, starting from its frame-to-frame estimate; where that match is good and
+   close it replaces the estimate, which removes the slow drift that chained flow accumulates.
+4. **The face's own geometry.** A similarity transform of the whole head is followed (RANSAC on each
+   frame's motion of helper features on the rigid parts of the face, composed over the clip); it
+   carries the patch offsets, re-seeds failed patches and predicts lost points. The lids keep their
+   neutral place across the face (they move up and down it), and the lower-lip point is held on the
+   mouth's midline.
+
+Every point in every frame has a confidence (the share of its patches that voted); a point whose
+confidence is too low, that leaves the image, or whose frame failed to decode or carries no image
+(a grey or black frame) is flagged *lost*: its position is then the head-motion prediction, and the
+curves bridge it. Hand-placed positions (``hints``) are truth on their frames and re-seed the flock.
+
+Coordinates are image pixels of the full-size frame (x right, y down), in :mod:`.points` order.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Iterator
+
+import numpy as np
+
+from . import points as P
+
+__all__ = ["TrackerSettings", "FaceTracker", "FrameTrack", "TrackResult", "track_clip", "track_frames",
+           "work_reduction", "TrackingCancelled"]
+
+
+class TrackingCancelled(Exception):
+    """Raised by :func:`track_clip` when its ``should_stop`` callback returns True."""
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Tuning of the tracker. Lengths are in units of the eye distance E (outer corners) unless named px.
+
+    Attributes
+    ----------
+    work_eye_px : float
+        Frames are decoded/reduced (by 1, 2, 4 or 8) so that E stays at least 0.75 × this.
+    window_px : int
+        LK window at E = 160 px; scaled with E (odd, 9 … 31).
+    levels : int
+        Pyramid levels for frame-to-frame flow.
+    patch_spacing : float
+        Spacing of each point's 3 × 3 patch grid.
+    patch_shift : float
+        Shift of the grid away from the changing part of the face, in grid spacings.
+    fb_max_px, anchor_fb_px, anchor_max_px : float
+        Forward–backward limit of frame-to-frame flow; of the neutral-frame match; and the largest
+        correction the neutral-frame match may make (in working pixels at E = 160, scaled with E).
+    lost_below : float
+        A point whose confidence (share of its patches that voted) is below this is flagged lost.
+    n_helpers : int
+        Helper features on the rigid parts of the face, for the head's similarity transform.
+    flat_frame_std : float
+        A frame whose grey-level standard deviation is below this carries no image (grey/black).
+    lower_lip_shift : float
+        The lower lip's grid shift (it sits farther down, on the lip–chin edge, so that an opening
+        mouth does not pass under its patches).
+    """
+
+    work_eye_px: float = 160.0
+    window_px: int = 15
+    levels: int = 3
+    patch_spacing: float = 0.06
+    patch_shift: float = 1.5
+    fb_max_px: float = 1.0
+    anchor_fb_px: float = 0.5
+    anchor_max_px: float = 3.0
+    lost_below: float = 0.25
+    n_helpers: int = 80
+    flat_frame_std: float = 2.0
+    lower_lip_shift: float = 3.0
+
+
+def work_reduction(eye_px: float, settings: TrackerSettings = TrackerSettings()) -> int:
+    """The decode reduction (1, 2, 4 or 8) for a face whose eye distance is ``eye_px`` full-size pixels."""
+    r = 1
+    while r < 8 and eye_px / (2 * r) >= 0.75 * settings.work_eye_px:
+        r *= 2
+    return r
+
+
+def _unit(v):
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else np.zeros_like(v)
+
+
+def _check_points(pts, what="points") -> np.ndarray:
+    a = np.asarray(pts, dtype=np.float64)
+    if a.shape != (P.N_POINTS, 2):
+        raise ValueError(f"{what} must have shape ({P.N_POINTS}, 2) (x, y pixels in points.POINTS order), "
+                         f"got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        bad = [P.POINTS[i].id for i in np.where(~np.isfinite(a).all(axis=1))[0]]
+        raise ValueError(f"{what}: no position for {', '.join(bad)} (NaN or infinite)")
+    return a
+
+
+@dataclass
+class FrameTrack:
+    """The tracker's answer for one frame.
+
+    Attributes
+    ----------
+    points : (15, 2) float64
+        Positions in the tracker's working pixels.
+    confidence : (15,) float64
+        In [0, 1]: the share of the point's patches that voted (1 for hints).
+    lost : (15,) bool
+        Points not to be trusted in this frame.
+    bad_frame : bool
+        The frame failed to decode or carried no image; every point is lost.
+    """
+
+    points: np.ndarray
+    confidence: np.ndarray
+    lost: np.ndarray
+    bad_frame: bool = False
+
+
+class FaceTracker:
+    """Follows the fifteen points from an initialisation frame on. One call of :meth:`step` per frame.
+
+    Parameters
+    ----------
+    first : (H, W) uint8
+        The initialisation frame (grey, working size).
+    init_points : (15, 2)
+        The points on it, working pixels.
+    settings : TrackerSettings
+    """
+
+    def __init__(self, first: np.ndarray, init_points, settings: TrackerSettings = TrackerSettings()):
+        import cv2
+
+        self._cv2 = cv2
+        self.s = settings
+        g0 = _grey(first)
+        if float(g0.std()) < settings.flat_frame_std:
+            raise ValueError("the initialisation frame is blank (grey or black): no face to track")
+        x0 = _check_points(init_points, "init_points")
+        e = float(np.linalg.norm(x0[P.index_of("P9")] - x0[P.index_of("P10")]))
+        if e < 8.0:
+            raise ValueError(f"the eye corners P9 and P10 are {e:.1f} px apart: too close to track a face "
+                             "(place them on the outer eye corners)")
+        self.eye_px = e
+        k = e / 160.0
+        w = int(round(settings.window_px * k)) | 1
+        self.win = (min(max(w, 9), 31),) * 2
+        self.fb_max = settings.fb_max_px * max(k, 0.5)
+        self.anchor_fb = settings.anchor_fb_px * max(k, 0.5)
+        self.anchor_max = settings.anchor_max_px * max(k, 0.5)
+        self.crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
+        self.shape = g0.shape
+        self.x0 = x0
+
+        # Patch grid per point, shifted away from what changes.
+        d = np.zeros((P.N_POINTS, 2))
+        ix = P.index_of
+        mouth_c = x0[[ix("P1"), ix("P2"), ix("P3"), ix("P4")]].mean(axis=0)
+        eye_c = {"L": x0[[ix("P5"), ix("P7")]].mean(axis=0), "R": x0[[ix("P6"), ix("P8")]].mean(axis=0)}
+        d[ix("P1")] = (0, -1)
+        d[ix("P2")] = (0, 1)
+        for c in ("P3", "P4"):
+            d[ix(c)] = _unit(x0[ix(c)] - mouth_c)
+        for c in ("P5", "P6"):
+            d[ix(c)] = (0, -1)
+        for c in ("P7", "P8"):
+            d[ix(c)] = (0, 1)
+        d[ix("P9")] = _unit(x0[ix("P9")] - eye_c["L"])
+        d[ix("P10")] = _unit(x0[ix("P10")] - eye_c["R"])
+        g = np.array([-1.0, 0.0, 1.0])
+        grid = np.array([(a, b) for b in g for a in g])
+        self.K = len(grid)
+        shift = np.full(P.N_POINTS, settings.patch_shift)
+        shift[ix("P2")] = settings.lower_lip_shift
+        self.offsets = (grid[None] + shift[:, None, None] * d[:, None, :]) * settings.patch_spacing * e
+
+        # Helper features on the rigid face: inside the face's box, away from the mouth and the eyes.
+        lo = np.maximum(x0.min(axis=0) - 0.2 * e, 0)
+        hi = np.minimum(x0.max(axis=0) + (0.2 * e, 0.1 * e), (g0.shape[1] - 1, g0.shape[0] - 1))
+        mask = np.zeros_like(g0)
+        mask[int(lo[1]):int(hi[1]), int(lo[0]):int(hi[0])] = 255
+        for c in ("P1", "P2", "P3", "P4", "P5", "P6", "P7", "P8"):
+            cv2.circle(mask, tuple(int(v) for v in x0[ix(c)]), int(0.25 * e), 0, -1)
+        h = cv2.goodFeaturesToTrack(g0, settings.n_helpers, 0.01, 0.08 * e, mask=mask)
+        h = np.zeros((0, 2)) if h is None else h.reshape(-1, 2).astype(np.float64)
+        self.nh = len(h)
+        self.patch0 = np.vstack([h, (x0[:, None, :] + self.offsets).reshape(-1, 2)]).astype(np.float32)
+        # Rigid points' patches join the helpers in the head estimate (needed on a textureless face).
+        rigid = [ix("N"), ix("P9"), ix("P10")]
+        self._head_rows = np.concatenate([np.arange(self.nh)] + [
+            self.nh + i * self.K + np.arange(self.K) for i in rigid])
+        j = ix("P4")
+        ax = x0[ix("P3")] - x0[j]
+        self._mid = (ix("P2"), j, ix("P3"), float((x0[ix("P2")] - x0[j]) @ ax / (ax @ ax)))
+
+        self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
+        self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
+        self._prev = g0
+        self._cur = self.patch0.copy()
+        self._M = np.hstack([np.eye(2), np.zeros((2, 1))])
+        self._u = x0.copy()               # each point in neutral-aligned coordinates, last trusted
+        self.points = x0.copy()
+
+    # --------------------------------------------------------------------------------------------
+    def _lk(self, a, b, p, init, levels):
+        cv2 = self._cv2
+        q, st, _ = cv2.calcOpticalFlowPyrLK(a, b, p, init.copy(), winSize=self.win, maxLevel=levels,
+                                            criteria=self.crit, flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
+        return q, st[:, 0] == 1
+
+    def _apply(self, pts):
+        return pts @ self._M[:, :2].T + self._M[:, 2]
+
+    def hint(self, hints: np.ndarray) -> None:
+        """Take hand-placed positions as truth now: ``(15, 2)`` working pixels, NaN where none."""
+        h = np.asarray(hints, dtype=np.float64)
+        have = np.isfinite(h).all(axis=1)
+        if not have.any():
+            return
+        self.points[have] = h[have]
+        A = self._M[:, :2]
+        Ainv = np.linalg.inv(A)
+        self._u[have] = (h[have] - self._M[:, 2]) @ Ainv.T
+        sub = self._cur[self.nh:].reshape(P.N_POINTS, self.K, 2)
+        sub[have] = (h[have][:, None, :] + self.offsets[have] @ A.T).astype(np.float32)
+
+    def step(self, frame: np.ndarray | None) -> FrameTrack:
+        """Track into the next frame (grey, working size; None for a frame that failed to decode)."""
+        n = P.N_POINTS
+        if frame is None or frame.shape[:2] != self.shape or float(frame[::4, ::4].std()) < self.s.flat_frame_std:
+            return FrameTrack(self.points.copy(), np.zeros(n), np.ones(n, bool), bad_frame=True)
+        g = _grey(frame)
+        cur = self._cur
+        q, st = self._lk(self._prev, g, cur, cur, self.s.levels)
+        qb, stb = self._lk(g, self._prev, q, cur, self.s.levels)
+        ok = st & stb & (np.linalg.norm(qb - cur, axis=1) < self.fb_max)
+        a, sta = self._lk(self.g0, g, self.patch0, q, 1)
+        ab, stab = self._lk(g, self.g0, a, self.patch0, 1)
+        aok = (sta & stab & (np.linalg.norm(ab - self.patch0, axis=1) < self.anchor_fb)
+               & (np.linalg.norm(a - q, axis=1) < self.anchor_max))
+        q[aok] = a[aok]
+        ok |= aok
+
+        M_old = self._M
+        rows = self._head_rows[ok[self._head_rows]]
+        if len(rows) >= 3:
+            # The head's motion since the last frame, composed onto the last estimate. (Fitting
+            # neutral → now directly is unstable: after a while expressions and out-of-plane turns
+            # leave few helpers consistent with one similarity, and RANSAC's pick jumps between frames.)
+            D, _ = self._cv2.estimateAffinePartial2D(cur[rows], q[rows], method=self._cv2.RANSAC,
+                                                     ransacReprojThreshold=self.fb_max)
+            if D is not None and np.all(np.isfinite(D)):
+                self._M = np.hstack([D[:, :2] @ M_old[:, :2], (D[:, :2] @ M_old[:, 2] + D[:, 2])[:, None]])
+        A = self._M[:, :2]
+        offt = self.offsets @ A.T                                    # (15, K, 2)
+        sub = q[self.nh:].reshape(n, self.K, 2).astype(np.float64)
+        sok = ok[self.nh:].reshape(n, self.K)
+        votes = sub - offt
+        est = self.points.copy()
+        conf = np.zeros(n)
+        tol = 2.0 * self.eye_px / 160.0
+        for i in range(n):
+            m = sok[i]
+            if m.sum() >= 2:
+                est[i] = np.median(votes[i][m], axis=0)
+                inlier = m & (np.linalg.norm(votes[i] - est[i], axis=1) <= tol)
+                conf[i] = inlier.mean()
+        lost = conf < self.s.lost_below
+        pred = self._apply(self._u)
+        est[lost] = pred[lost]
+        # The lower lip stays on the mouth's midline (the lip's texture lets it slide sideways).
+        i2, j, i3, t = self._mid
+        if not (lost[j] or lost[i3]):
+            ax = est[i3] - est[j]
+            est[i2] += (t - (est[i2] - est[j]) @ ax / (ax @ ax)) * ax
+        # The lids move up and down the face:
+        # in head-aligned coordinates they keep their neutral x.
+        Ainv = np.linalg.inv(A)
+        u = (est[self._vert] - self._M[:, 2]) @ Ainv.T
+        u[:, 0] = self.x0[self._vert, 0]
+        est[self._vert] = self._apply(u)
+        h, w = self.shape
+        inside = (est[:, 0] >= 0) & (est[:, 0] <= w - 1) & (est[:, 1] >= 0) & (est[:, 1] <= h - 1)
+        lost |= ~inside
+        conf[~inside] = 0.0
+        good = ~lost
+        self._u[good] = (est[good] - self._M[:, 2]) @ Ainv.T
+        # Re-seed the patches that did not vote (or voted far off) and the helpers that failed.
+        far = ~sok | (np.linalg.norm(votes - est[:, None, :], axis=2) > tol)
+        sub[far] = (est[:, None, :] + offt)[far]
+        # A lost point's patches are not re-seeded on the prediction (a poor head estimate would
+        # then be locked in): they stay where they were, carried by this frame's head motion.
+        if lost.any():
+            prev_sub = cur[self.nh:].reshape(n, self.K, 2)[lost].astype(np.float64)
+            A_old_inv = np.linalg.inv(M_old[:, :2])
+            sub[lost] = (prev_sub - M_old[:, 2]) @ A_old_inv.T @ A.T + self._M[:, 2]
+        q[self.nh:] = sub.reshape(-1, 2)
+        hbad = ~ok[:self.nh]
+        q[:self.nh][hbad] = self._apply(self.patch0[:self.nh][hbad].astype(np.float64))
+        self._cur = q.astype(np.float32)
+        self._prev = g
+        self.points = est
+        return FrameTrack(est.copy(), conf, lost)
+
+
+def _grey(img: np.ndarray) -> np.ndarray:
+    import cv2
+
+    if img.ndim == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    return np.ascontiguousarray(img, dtype=np.uint8)
+
+
+@dataclass
+class TrackResult:
+    """The track of a clip.
+
+    Attributes
+    ----------
+    frames : (F,) int
+        0-based clip frame indices.
+    points : (F, 15, 2) float64
+        Full-size image pixels; where ``lost`` the head-motion prediction (see :meth:`points_or_nan`).
+    confidence : (F, 15) float64
+    lost : (F, 15) bool
+    bad_frames : list of int
+        Frames that failed to decode or carried no image.
+    reduction : int
+        The decode reduction used (1 = full size).
+    seconds : float
+        Wall time, decode included.
+    """
+
+    frames: np.ndarray
+    points: np.ndarray
+    confidence: np.ndarray
+    lost: np.ndarray
+    bad_frames: list = field(default_factory=list)
+    reduction: int = 1
+    seconds: float = 0.0
+
+    def points_or_nan(self) -> np.ndarray:
+        """``points`` with NaN where lost: what :func:`.curves.compute_curves` bridges."""
+        out = self.points.copy()
+        out[self.lost] = np.nan
+        return out
+
+    @property
+    def lost_share(self) -> float:
+        return float(self.lost.mean()) if self.lost.size else 0.0
+
+    def summary(self) -> str:
+        f = len(self.frames)
+        s = f"{f} frames, {100 * self.lost_share:.1f}% of point-frames lost"
+        if self.bad_frames:
+            s += f", {len(self.bad_frames)} unreadable/blank frame(s) (first: {self.bad_frames[0]})"
+        if self.seconds > 0:
+            s += f", {f / self.seconds:.0f} fps"
+        return s
+
+
+def track_frames(frames: Iterable[tuple[int, np.ndarray | None]], init_points, scale: float = 1.0,
+                 hints: dict | None = None, settings: TrackerSettings = TrackerSettings()
+                 ) -> Iterator[tuple[int, FrameTrack]]:
+    """Track through a stream of ``(index, grey)`` frames; the first frame is the initialisation frame.
+
+    Parameters
+    ----------
+    frames : iterable of (int, (H, W) uint8 or None)
+        E.g. :meth:`.video.VideoSource.frames`.
+    init_points : (15, 2)
+        Points on the first frame, full-size pixels.
+    scale : float
+        Working pixels per full-size pixel (1 / the decode reduction).
+    hints : dict int → (15, 2), optional
+        Hand-placed positions (full-size pixels, NaN where none) that are truth on their frames.
+
+    Yields
+    ------
+    (index, FrameTrack)
+        Points in full-size pixels.
+    """
+    hints = hints or {}
+    it = iter(frames)
+    try:
+        i0, first = next(it)
+    except StopIteration:
+        raise ValueError("the clip holds no frames in the range asked for") from None
+    if first is None:
+        raise ValueError(f"the initialisation frame {i0} cannot be decoded")
+    x0 = _check_points(init_points, "init_points")
+    tracker = FaceTracker(first, x0 * scale, settings)
+    if i0 in hints:
+        tracker.hint(np.asarray(hints[i0], dtype=np.float64) * scale)
+    yield i0, FrameTrack(tracker.points / scale, np.ones(P.N_POINTS), np.zeros(P.N_POINTS, bool))
+    for i, img in it:
+        ft = tracker.step(img)
+        if i in hints:
+            h = np.asarray(hints[i], dtype=np.float64)
+            tracker.hint(h * scale)
+            have = np.isfinite(h).all(axis=1)
+            ft.points[have] = h[have] * scale
+            ft.confidence[have] = 1.0
+            ft.lost[have] = False
+        ft.points = ft.points / scale
+        yield i, ft
+
+
+def track_clip(source, init_points, start: int = 0, stop: int | None = None, hints: dict | None = None,
+               settings: TrackerSettings = TrackerSettings(),
+               progress: Callable[[int, int], None] | None = None,
+               should_stop: Callable[[], bool] | None = None) -> TrackResult:
+    """Track a whole range of a :class:`.video.VideoSource` (streamed) into a :class:`TrackResult`.
+
+    ``progress(done, total)`` is called after each frame; when ``should_stop()`` returns True the
+    tracking stops between frames with :class:`TrackingCancelled`.
+    """
+    x0 = _check_points(init_points, "init_points")
+    n = source.info.n_frames
+    stop = n if stop is None else min(stop, n)
+    if stop - start < 2:
+        raise ValueError(f"the range {start}…{stop - 1} holds fewer than 2 frames; tracking needs the "
+                         "initialisation frame and at least one more")
+    e = float(np.linalg.norm(x0[P.index_of("P9")] - x0[P.index_of("P10")]))
+    r = work_reduction(e, settings)
+    total = stop - start
+    frames = np.empty(total, int)
+    pts = np.full((total, P.N_POINTS, 2), np.nan)
+    conf = np.zeros((total, P.N_POINTS))
+    lost = np.ones((total, P.N_POINTS), bool)
+    bad = []
+    t0 = time.perf_counter()
+    k = 0
+    for k, (i, ft) in enumerate(track_frames(source.frames(start, stop, reduce=r), x0, 1.0 / r, hints,
+                                             settings)):
+        frames[k], pts[k], conf[k], lost[k] = i, ft.points, ft.confidence, ft.lost
+        if ft.bad_frame:
+            bad.append(int(i))
+        if progress is not None:
+            progress(k + 1, total)
+        if should_stop is not None and should_stop():
+            raise TrackingCancelled(f"tracking stopped by the user at frame {i}")
+    k += 1
+    return TrackResult(frames[:k], pts[:k], conf[:k], lost[:k], bad, r, time.perf_counter() - t0)

@@ -1,0 +1,197 @@
+"""Frames from a video file or an image sequence, streamed one at a time (OpenCV, no bpy).
+
+Whatever a Blender MovieClip can be is accepted: a movie file (.mp4, .avi, .webm, .mpg, .mov, …),
+a printf-style sequence pattern (``shot_%04d.png``), or the path of one image of a numbered
+sequence (``shot_0001.png``; its siblings with the same prefix, digit count and suffix follow).
+
+Frames are decoded lazily and handed out as 8-bit grey images; nothing is kept, so memory does not
+grow with the clip's length. A frame that fails to decode in the middle of a clip is reported as
+``None`` (the caller flags it and goes on), never as an exception.
+"""
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+__all__ = ["ClipInfo", "VideoSource", "open_source", "IMAGE_SUFFIXES"]
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".exr", ".bmp", ".webp", ".jp2")
+_DIGITS = re.compile(r"^(.*?)(\d+)(\.[^.]+)$")
+
+
+@dataclass(frozen=True)
+class ClipInfo:
+    """What is known about a clip before reading it.
+
+    Attributes
+    ----------
+    path : str
+        The file or pattern as given.
+    width, height : int
+        Frame size in pixels.
+    n_frames : int
+        Number of frames (for movies, what the container says; decoding may find fewer).
+    fps : float
+        Frames per second (0 for image sequences, which carry none).
+    kind : str
+        ``"movie"`` or ``"sequence"``.
+    """
+
+    path: str
+    width: int
+    height: int
+    n_frames: int
+    fps: float
+    kind: str
+
+
+class VideoSource:
+    """A clip opened for streaming. Use :func:`open_source` to make one.
+
+    Frame indices are 0-based positions in the clip (the Blender side adds the clip's start frame).
+    """
+
+    def __init__(self, info: ClipInfo, files: list[str] | None):
+        self.info = info
+        self._files = files
+
+    def frames(self, start: int = 0, stop: int | None = None, reduce: int = 1
+               ) -> Iterator[tuple[int, np.ndarray | None]]:
+        """Yield ``(index, grey)`` for ``start <= index < stop``.
+
+        Parameters
+        ----------
+        start, stop : int
+            Range of 0-based frame indices (``stop`` defaults to the clip's end).
+        reduce : {1, 2, 4, 8}
+            Decode at 1/reduce of the full size (JPEG sequences decode that way directly, which is
+            much faster; other sources are resized).
+
+        Yields
+        ------
+        index : int
+        grey : (H, W) uint8 or None
+            None where the frame could not be decoded.
+        """
+        import cv2
+
+        if reduce not in (1, 2, 4, 8):
+            raise ValueError(f"reduce must be 1, 2, 4 or 8, got {reduce}")
+        n = self.info.n_frames
+        stop = n if stop is None else min(int(stop), n)
+        start = max(int(start), 0)
+        if self._files is not None:
+            flag = {1: cv2.IMREAD_GRAYSCALE, 2: cv2.IMREAD_REDUCED_GRAYSCALE_2,
+                    4: cv2.IMREAD_REDUCED_GRAYSCALE_4, 8: cv2.IMREAD_REDUCED_GRAYSCALE_8}[reduce]
+            for i in range(start, stop):
+                img = cv2.imread(self._files[i], flag)
+                if img is not None and img.dtype != np.uint8:     # 16-bit PNG, EXR
+                    img = _to_uint8(img)
+                yield i, img
+            return
+        cap = cv2.VideoCapture(self.info.path)
+        try:
+            if start:
+                cap.set(cv2.CAP_PROP_POS_FRAMES, start)
+            size = (self.info.width // reduce, self.info.height // reduce)
+            for i in range(start, stop):
+                ok, img = cap.read()
+                if not ok:
+                    # A frame that fails mid-clip: try to step over it once; past the real end, stop.
+                    if not cap.grab():
+                        return
+                    yield i, None
+                    continue
+                grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY) if img.ndim == 3 else img
+                if reduce != 1:
+                    grey = cv2.resize(grey, size, interpolation=cv2.INTER_AREA)
+                yield i, grey
+        finally:
+            cap.release()
+
+
+def _to_uint8(img: np.ndarray) -> np.ndarray:
+    import cv2
+
+    if img.ndim == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    if img.dtype == np.uint16:
+        return (img >> 8).astype(np.uint8)
+    return np.clip(np.nan_to_num(img.astype(np.float32)) * 255.0, 0, 255).astype(np.uint8)
+
+
+def _sequence_files(path: str) -> list[str] | None:
+    """The numbered files of an image sequence given by a pattern or one member; None if not one."""
+    p = Path(path)
+    if "%" in p.name:                                   # printf pattern, e.g. frame_%04d.png
+        m = re.search(r"%0?(\d*)d", p.name)
+        if not m:
+            return None
+        prefix, suffix = p.name[:m.start()], p.name[m.end():]
+        rx = re.compile(re.escape(prefix) + r"(\d+)" + re.escape(suffix) + "$")
+    elif p.suffix.lower() in IMAGE_SUFFIXES:
+        m = _DIGITS.match(p.name)
+        if not m:
+            return [str(p)] if p.is_file() else []      # a single still image
+        prefix, digits, suffix = m.groups()
+        rx = re.compile(re.escape(prefix) + r"(\d{%d})" % len(digits) + re.escape(suffix) + "$")
+    else:
+        return None
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        return []
+    found = sorted((int(mm.group(1)), str(folder / name)) for name in os.listdir(folder)
+                   if (mm := rx.match(name)))
+    return [f for _, f in found]
+
+
+def open_source(path: str | os.PathLike) -> VideoSource:
+    """Open a movie file or an image sequence for streaming.
+
+    Raises
+    ------
+    FileNotFoundError
+        The file (or every file of the sequence) is missing.
+    ValueError
+        The file exists but OpenCV cannot read it, or it holds fewer than two frames (tracking needs
+        a neutral frame and at least one more).
+    """
+    import cv2
+
+    path = os.fspath(path)
+    files = _sequence_files(path)
+    if files is not None:
+        if not files:
+            raise FileNotFoundError(f"no image sequence found at {path!r}")
+        first = cv2.imread(files[0], cv2.IMREAD_UNCHANGED)
+        if first is None:
+            raise ValueError(f"cannot read the image {files[0]!r}: not an image OpenCV can decode")
+        info = ClipInfo(path, int(first.shape[1]), int(first.shape[0]), len(files), 0.0, "sequence")
+        src = VideoSource(info, files)
+    else:
+        if not os.path.isfile(path):
+            raise FileNotFoundError(f"no movie file at {path!r}")
+        cap = cv2.VideoCapture(path)
+        try:
+            ok, img = cap.read() if cap.isOpened() else (False, None)
+            if not ok:
+                raise ValueError(f"cannot read the movie {path!r}: OpenCV/FFmpeg cannot decode it")
+            n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+            fps = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
+            if n <= 0:                                     # some containers do not say: count
+                n = 1
+                while cap.grab():
+                    n += 1
+        finally:
+            cap.release()
+        info = ClipInfo(path, int(img.shape[1]), int(img.shape[0]), n, fps, "movie")
+        src = VideoSource(info, None)
+    if info.n_frames < 2:
+        raise ValueError(f"{path!r} holds {info.n_frames} frame(s); tracking needs at least 2 "
+                         "(the neutral frame and one more)")
+    return src

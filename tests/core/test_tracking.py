@@ -1,0 +1,212 @@
+"""Tracking on real footage (FGNet talking face, GRID corpus) and on broken input.
+
+Figures (issue 3) are measured on the 1000 annotated FGNet frames, initialised from the annotation
+at frame 0. The FGNet frame-0 annotation itself is off from frame 1's by 0.028 NME (the points move
+0.003 between other consecutive frames; see test_frame0_annotation_is_inconsistent), which a tracker
+that follows the frame-0 image faithfully carries as a constant offset: the median bound below allows
+for that (measured 0.031), and the curves are compared with neutral frame 1.
+"""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from facedrive_addon.core import points as P
+from facedrive_addon.core.curves import CurveParams, compute_curves
+from facedrive_addon.core.detect import NoFaceError, detect_points
+from facedrive_addon.core.tracking import TrackingCancelled, track_clip
+from facedrive_addon.core.video import open_source
+from tests.fixtures.fgnet import eye_distance, fgnet_to_points
+
+MEDIAN_NME_MAX = 0.033     # issue goal 0.030; see the module docstring
+P95_NME_MAX = 0.055
+LOST_MAX = 0.02
+AUTO_INIT_NME_MAX = 0.08
+CURVE_R_MIN = 0.85
+
+
+def nme(track, truth68):
+    gt = fgnet_to_points(truth68)
+    return np.linalg.norm(track - gt, axis=2).mean(axis=1) / eye_distance(truth68)
+
+
+@pytest.fixture(scope="module")
+def fgnet_track(fgnet):
+    frames, lm = fgnet
+    src = open_source(frames[0])
+    res = track_clip(src, fgnet_to_points(lm)[0])
+    return src, res
+
+
+def test_fgnet_clip_opens_as_a_sequence(fgnet_track):
+    src, _ = fgnet_track
+    assert (src.info.kind, src.info.n_frames, src.info.width, src.info.height) == ("sequence", 1000, 720, 576)
+
+
+def test_fgnet_accuracy_from_the_annotation(fgnet_track, fgnet):
+    _, res = fgnet_track
+    _, lm = fgnet
+    assert res.points.shape == (1000, 15, 2) and np.all(np.isfinite(res.points))
+    e = nme(res.points, lm)
+    assert np.median(e) <= MEDIAN_NME_MAX, np.median(e)
+    assert np.percentile(e, 95) <= P95_NME_MAX, np.percentile(e, 95)
+    assert res.lost_share <= LOST_MAX, res.lost_share
+    assert not res.bad_frames
+
+
+def test_frame0_annotation_is_inconsistent(fgnet):
+    """Why the median bound is above 0.030: the frame-0 markup jumps against frame 1's."""
+    _, lm = fgnet
+    gt = fgnet_to_points(lm)
+    ed = eye_distance(lm)
+    rel = lambda f: gt[f] - gt[f, P.NOSE]              # noqa: E731
+    jump01 = np.linalg.norm(rel(1) - rel(0), axis=1).mean() / ed[0]
+    typical = np.median([np.linalg.norm(rel(f + 1) - rel(f), axis=1).mean() / ed[f] for f in range(1, 999)])
+    assert jump01 > 0.02 and typical < 0.006
+
+
+def test_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet):
+    _, res = fgnet_track
+    _, lm = fgnet
+    params = CurveParams(neutral=1)
+    ours = compute_curves(res.points_or_nan(), valid=~res.lost, params=params)
+    theirs = compute_curves(fgnet_to_points(lm), params=params)
+    for k in (0, 3):                                    # l1 mouth, l4 face
+        r = np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1]
+        assert r >= CURVE_R_MIN, (k, r)
+
+
+def test_automatic_initialisation_on_frame_0(fgnet):
+    import cv2
+
+    frames, lm = fgnet
+    det = detect_points(cv2.imread(str(frames[0])))
+    e = np.linalg.norm(det.points - fgnet_to_points(lm)[0], axis=1).mean() / eye_distance(lm)[0]
+    assert e <= AUTO_INIT_NME_MAX, e
+    assert det.confidence.shape == (15,) and np.all((det.confidence >= 0) & (det.confidence <= 1))
+
+
+@pytest.mark.parametrize("clip", ["bbaf2n.mpg", "lwbsza.mpg"])
+def test_grid_clips_track_to_the_end(shared_data, clip):
+    import cv2
+
+    src = open_source(shared_data / "grid_corpus" / clip)
+    cap = cv2.VideoCapture(str(shared_data / "grid_corpus" / clip))
+    ok, first = cap.read()
+    cap.release()
+    assert ok
+    det = detect_points(first)
+    res = track_clip(src, det.points)
+    assert len(res.frames) == 75
+    assert np.all(np.isfinite(res.points)) and np.all(np.isfinite(res.confidence))
+    assert res.lost_share < 0.05
+    c = compute_curves(res.points_or_nan(), valid=~res.lost)
+    assert np.all(np.isfinite(c.fitted)) and c.fitted.min() >= 0 and c.fitted.max() <= 1
+
+
+# ---- bad input ----------------------------------------------------------------------------------
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no movie file"):
+        open_source(tmp_path / "nothing.mp4")
+    with pytest.raises(FileNotFoundError, match="no image sequence"):
+        open_source(tmp_path / "shot_0001.png")
+
+
+def test_unreadable_file(tmp_path):
+    bad = tmp_path / "broken.mp4"
+    bad.write_bytes(b"this is not a movie" * 100)
+    with pytest.raises(ValueError, match="cannot read the movie"):
+        open_source(bad)
+
+
+def test_one_frame_is_too_few(tmp_path, fgnet):
+    frames, _ = fgnet
+    one = tmp_path / "still_0001.jpg"
+    shutil.copy(frames[0], one)
+    with pytest.raises(ValueError, match="holds 1 frame"):
+        open_source(one)
+
+
+@pytest.fixture
+def short_sequence(tmp_path, fgnet):
+    """FGNet frames 0–29 copied as a sequence: frame 10 corrupt, frame 20 grey."""
+    import cv2
+
+    frames, lm = fgnet
+    for i in range(30):
+        dst = tmp_path / f"f_{i:04d}.jpg"
+        if i == 10:
+            dst.write_bytes(b"\xff\xd8 broken jpeg")
+        elif i == 20:
+            cv2.imwrite(str(dst), np.full((576, 720, 3), 128, np.uint8))
+        else:
+            shutil.copy(frames[i], dst)
+    return tmp_path / "f_0000.jpg", fgnet_to_points(lm)
+
+
+def test_undecodable_and_grey_frames_are_flagged_not_fatal(short_sequence):
+    first, gt = short_sequence
+    res = track_clip(open_source(first), gt[0])
+    assert len(res.frames) == 30
+    assert res.bad_frames == [10, 20]
+    assert res.lost[10].all() and res.lost[20].all() and not res.lost[[9, 11, 19, 21]].any()
+    assert np.all(np.isfinite(res.points))
+    e = np.linalg.norm(res.points[29] - gt[29], axis=1).mean() / np.linalg.norm(gt[29, 8] - gt[29, 9])
+    assert e < 0.06                                    # it went on tracking after both
+
+
+def test_no_face():
+    rng = np.random.default_rng(1)
+    with pytest.raises(NoFaceError, match="no face"):
+        detect_points(rng.integers(0, 255, (480, 640, 3), dtype=np.uint8))
+    with pytest.raises(NoFaceError, match="blank"):
+        detect_points(np.zeros((480, 640, 3), np.uint8))
+
+
+def test_points_leaving_the_image_are_lost_not_nan(tmp_path, fgnet):
+    import cv2
+
+    frames, lm = fgnet
+    img = cv2.imread(str(frames[0]))
+    for i in range(16):                                 # slide the face out to the left
+        m = np.float32([[1, 0, -45 * i], [0, 1, 0]])
+        cv2.imwrite(str(tmp_path / f"s_{i:04d}.png"), cv2.warpAffine(img, m, (720, 576)))
+    res = track_clip(open_source(tmp_path / "s_0000.png"), fgnet_to_points(lm)[0])
+    assert np.all(np.isfinite(res.points))
+    gone = res.points[:, :, 0] < 0.5                    # the head-motion prediction leaves too
+    assert res.lost[-1].all()
+    assert np.all(res.confidence[-1] == 0)
+    assert not gone[:3].any()
+
+
+def test_cancel_between_frames(fgnet):
+    frames, lm = fgnet
+    seen = []
+    with pytest.raises(TrackingCancelled, match="stopped by the user"):
+        track_clip(open_source(frames[0]), fgnet_to_points(lm)[0], stop=200,
+                   progress=lambda done, total: seen.append((done, total)), should_stop=lambda: len(seen) >= 5)
+    assert seen[-1] == (5, 200)
+
+
+def test_hints_are_truth_on_their_frames(fgnet):
+    frames, lm = fgnet
+    gt = fgnet_to_points(lm)
+    hint = np.full((15, 2), np.nan)
+    hint[P.index_of("P2")] = gt[40, P.index_of("P2")] + (5.0, -3.0)
+    res = track_clip(open_source(frames[0]), gt[0], stop=60, hints={40: hint})
+    np.testing.assert_allclose(res.points[40, P.index_of("P2")], hint[P.index_of("P2")])
+    assert res.confidence[40, P.index_of("P2")] == 1.0 and not res.lost[40, P.index_of("P2")]
+
+
+def test_init_points_are_checked(fgnet):
+    frames, lm = fgnet
+    src = open_source(frames[0])
+    with pytest.raises(ValueError, match=r"shape \(15, 2\)"):
+        track_clip(src, np.zeros((14, 2)))
+    bad = fgnet_to_points(lm)[0].copy()
+    bad[3] = np.nan
+    with pytest.raises(ValueError, match="no position for P4"):
+        track_clip(src, bad)
