@@ -114,6 +114,22 @@ class VideoSource:
         finally:
             cap.release()
 
+    def frame_bgr(self, index: int) -> np.ndarray | None:
+        """One frame in colour (H, W, 3) uint8 BGR, or None if it cannot be decoded (for initialisation)."""
+        import cv2
+
+        if self._files is not None:
+            img = cv2.imread(self._files[index], cv2.IMREAD_COLOR)
+            return None if img is None else (img if img.dtype == np.uint8 else _to_uint8(img))
+        cap = cv2.VideoCapture(self.info.path)
+        try:
+            if index:
+                cap.set(cv2.CAP_PROP_POS_FRAMES, index)
+            ok, img = cap.read()
+            return img if ok else None
+        finally:
+            cap.release()
+
 
 def _to_uint8(img: np.ndarray) -> np.ndarray:
     import cv2

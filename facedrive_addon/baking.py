@@ -1,0 +1,72 @@
+"""Bake a driven face into plain shape keys keyed per frame (see :mod:`.core.bake`)."""
+from __future__ import annotations
+
+import numpy as np
+
+from . import fcurves, handler, rig_io
+from .core.bake import bake_error_bound, bake_keys, bake_values
+
+BAKE_PREFIX = "FD "
+BAKE_ACTION = "FaceDrive bake"
+
+
+def remove_bake(obj) -> None:
+    import bpy
+
+    keys = obj.data.shape_keys
+    if keys is None:
+        return
+    for kb in [kb for kb in keys.key_blocks if kb.name.startswith(BAKE_PREFIX)]:
+        obj.shape_key_remove(kb)
+    keys = obj.data.shape_keys
+    if keys is not None and keys.animation_data is not None:
+        act = keys.animation_data.action
+        if act is not None and act.name.startswith(BAKE_ACTION):
+            keys.animation_data.action = None
+            if act.users == 0:
+                bpy.data.actions.remove(act)
+
+
+def bake(obj, scene, frame_start: int, frame_end: int) -> str:
+    """Bake frames ``frame_start … frame_end``; driving is switched off and the FaceDrive key muted."""
+    drv = rig_io.driver_for(obj)
+    gains = rig_io.gains_of(obj, drv)
+    frames = np.arange(frame_start, frame_end + 1)
+    was = obj.facedrive.driving
+    obj.facedrive.driving = False                 # evaluate the curves only, not the mesh, while sampling
+    curves = np.empty((len(frames), 5))
+    crank = np.empty(len(frames)) if obj.facedrive.jaw_mode != "AMPLITUDE" else None
+    current = scene.frame_current
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(int(f))
+            curves[i] = handler.curve_values(obj)
+            if crank is not None:
+                crank[i] = handler.crank_for(obj, scene, drv)
+    finally:
+        scene.frame_set(current)
+        obj.facedrive.driving = was
+    keys = bake_keys(drv, gains)
+    values = bake_values(drv, keys, curves, crank)
+    remove_bake(obj)
+    rig_io.ensure_drive_key(obj)
+    rest = rig_io.rest_of(obj)
+    key = obj.data.shape_keys
+    for k in keys:
+        kb = obj.shape_key_add(name=k.name, from_mix=False)
+        rig_io.write_key(kb, (rest + k.offsets).astype(np.float32))
+        kb.value = 0.0
+    act, fcs = fcurves.new_action(f"{BAKE_ACTION}: {obj.name}", key)
+    for j, k in enumerate(keys):
+        fcurves.keyed_curve(fcs, f'key_blocks["{k.name}"].value', frames, values[:, j], "LINEAR")
+    ad = key.animation_data_create()
+    ad.action = act
+    if hasattr(ad, "action_slot") and hasattr(act, "slots") and len(act.slots):
+        ad.action_slot = act.slots[0]
+    obj.facedrive.driving = False
+    kb = key.key_blocks.get(rig_io.DRIVE_KEY)
+    if kb is not None:
+        kb.mute = True
+    scene.frame_set(current)
+    return (f"baked {len(frames)} frames of '{obj.name}' into {len(keys)} shape keys "
+            f"(largest difference from the driven face {bake_error_bound(drv):.2e} object units)")

@@ -1,0 +1,143 @@
+"""The fifteen points as tracking tracks of a movie clip, and back (SPEC §7 names).
+
+A track per point, named ``"P1 upper lip"`` … ``"N nose tip"`` (a track whose name starts with the
+id also counts: ``"P1"``, ``"P1 my note"``; Blender's duplicates ``"P1.001"`` do not). Markers are
+in clip frames (1 = the clip's first frame), normalised coordinates with the origin at the bottom
+left; the core's arrays are pixels with the origin at the top left.
+
+Markers FaceDrive's tracker wrote are *tracked* (``is_keyed`` False) and muted where the point was
+lost. Markers a user placed or moved are *keyed*: a re-run keeps them and takes them as truth.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .core import points as P
+
+
+def clip_file(clip) -> str:
+    """The clip's file (for an image sequence, one of its images) as an absolute path."""
+    import bpy
+
+    return bpy.path.abspath(clip.filepath, library=clip.library)
+
+
+def clip_size(clip) -> tuple[int, int]:
+    w, h = clip.size[:]
+    if w <= 0 or h <= 0:
+        raise ValueError(f"the clip '{clip.name}' cannot be read ({clip_file(clip)}): it has no frames "
+                         "Blender can decode")
+    return int(w), int(h)
+
+
+def index_of_clip_frame(clip, frame: int) -> int:
+    """Clip frame (1-based, as markers use) → 0-based frame index in the file."""
+    return int(frame) - 1 + int(clip.frame_offset)
+
+
+def clip_frame_of_index(clip, index: int) -> int:
+    return int(index) + 1 - int(clip.frame_offset)
+
+
+def scene_frame_of_clip_frame(clip, frame):
+    return np.asarray(frame) + clip.frame_start - 1
+
+
+def point_tracks(clip) -> dict:
+    """``{point id: track}`` of the clip's point tracks (the first one per id)."""
+    out = {}
+    for t in clip.tracking.tracks:
+        pid = P.parse_track_name(t.name) if "." not in t.name.split(" ", 1)[0] else None
+        if pid is not None and pid not in out:
+            out[pid] = t
+    return out
+
+
+def _to_px(co, w, h):
+    return np.array([co[0] * w, (1.0 - co[1]) * h])
+
+
+def read_points(clip, clip_frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Point positions on the given clip frames.
+
+    Returns
+    -------
+    points : (F, 15, 2) float64
+        Pixels (y down), NaN where the track has no marker or the marker is muted.
+    present : (F, 15) bool
+    keyed : (F, 15) bool
+        Markers a user placed (keyed, not muted).
+    """
+    w, h = clip_size(clip)
+    frames = list(clip_frames)
+    pts = np.full((len(frames), P.N_POINTS, 2), np.nan)
+    keyed = np.zeros((len(frames), P.N_POINTS), bool)
+    tracks = point_tracks(clip)
+    for pid, t in tracks.items():
+        i = P.index_of(pid)
+        for k, f in enumerate(frames):
+            m = t.markers.find_frame(int(f), exact=True)
+            if m is None or m.mute:
+                continue
+            pts[k, i] = _to_px(m.co, w, h)
+            keyed[k, i] = m.is_keyed
+    return pts, np.isfinite(pts).all(axis=2), keyed
+
+
+def hints(clip, first_frame: int, last_frame: int) -> dict:
+    """Keyed (hand-placed) markers as tracker hints: ``{file index: (15, 2) pixels, NaN where none}``."""
+    w, h = clip_size(clip)
+    out = {}
+    for pid, t in point_tracks(clip).items():
+        i = P.index_of(pid)
+        for m in t.markers:
+            if m.is_keyed and not m.mute and first_frame <= m.frame <= last_frame:
+                idx = index_of_clip_frame(clip, m.frame)
+                out.setdefault(idx, np.full((P.N_POINTS, 2), np.nan))[i] = _to_px(m.co, w, h)
+    return out
+
+
+def write_tracks(clip, index, points, lost, keep_keyed: bool = True) -> int:
+    """Write tracked points as markers (making the tracks that are missing).
+
+    Parameters
+    ----------
+    index : (F,) int
+        0-based file frame indices.
+    points : (F, 15, 2) float
+        Pixels.
+    lost : (F, 15) bool
+        Muted markers there.
+    keep_keyed : bool
+        Leave the user's keyed markers as they are.
+
+    Returns
+    -------
+    int: number of markers written.
+    """
+    w, h = clip_size(clip)
+    tracks = point_tracks(clip)
+    first = clip_frame_of_index(clip, int(index[0]))
+    written = 0
+    for p in P.POINTS:
+        t = tracks.get(p.id)
+        if t is None:
+            t = clip.tracking.tracks.new(name=P.track_name(p), frame=first)
+            t.markers[0].is_keyed = False                   # placeholder: written below
+        for k, idx in enumerate(index):
+            f = clip_frame_of_index(clip, int(idx))
+            m = t.markers.find_frame(f, exact=True)
+            if m is not None and keep_keyed and m.is_keyed and not m.mute:
+                continue
+            x, y = points[k, p.index]
+            co = (float(x) / w, 1.0 - float(y) / h)
+            if m is None:
+                m = t.markers.insert_frame(f, co=co)
+            else:
+                m.co = co
+            # The initialisation frame's markers are keyed (a re-run starts from them, and the
+            # user corrects them there); every other marker is a tracked one.
+            m.is_keyed = f == first
+            m.mute = bool(lost[k, p.index])
+            written += 1
+    return written

@@ -1,0 +1,123 @@
+"""Baking the drive into plain shape keys: the scene then plays and renders without FaceDrive.
+
+The muscle part of a frame is linear in the contractions, so each muscle becomes one shape key
+(its unit field × gain × largest contraction) whose value is the muscle's curve value. The jaw and
+the lids rotate, which is not linear in the angle: each is sampled at evenly spaced angles (jaw
+β ∈ [0, 2α], lids closing ∈ [0, 1]) and a frame's angle blends its two neighbouring samples
+(piecewise-linear "hat" weights). The baked shape equals the driven one exactly at the samples and
+differs by the chord of the rotation between them (:func:`bake_error_bound`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .drive import FaceDriver
+from .linkage import jaw_angle
+
+__all__ = ["BakedKey", "bake_keys", "bake_values", "bake_error_bound", "JAW_SAMPLES", "LID_SAMPLES"]
+
+JAW_SAMPLES = 12
+LID_SAMPLES = 8
+
+
+@dataclass
+class BakedKey:
+    """One shape key of the bake.
+
+    Attributes
+    ----------
+    name : str
+    offsets : (N, 3) float32
+        Relative to the rest shape, object space.
+    kind : str
+        ``"muscle"``, ``"jaw"`` or ``"lid"``.
+    index : int
+        The muscle's index; the sample number (1 …) for jaw and lid keys.
+    side : int
+        For lid keys: the index of the eyelid in the rig.
+    """
+
+    name: str
+    offsets: np.ndarray
+    kind: str
+    index: int
+    side: int = -1
+
+
+def bake_keys(driver: FaceDriver, gains=None) -> list[BakedKey]:
+    """The shape keys that reproduce ``driver`` (with these gains) as plain shape-key blends."""
+    rig = driver.rig
+    g = rig.default_gains() if gains is None else np.asarray(gains, dtype=np.float64)
+    keys = []
+    for m, rm in enumerate(rig.muscles):
+        off = driver.muscles.unit_field(m) * np.float32(g[m] * rm.max_contraction)
+        keys.append(BakedKey(f"FD muscle {rm.name}", off, "muscle", m))
+    if driver.jaw is not None and driver.jaw.index.size:
+        top = 2.0 * rig.jaw.alpha
+        for k in range(1, JAW_SAMPLES + 1):
+            keys.append(BakedKey(f"FD jaw {k:02d}", driver.jaw.offsets(top * k / JAW_SAMPLES), "jaw", k))
+    for s, (lid, upper, lower) in enumerate(driver.lids):
+        for k in range(1, LID_SAMPLES + 1):
+            c = k / LID_SAMPLES
+            off = upper.offsets(c * lid.upper_angle)
+            lower.offsets(-c * lid.lower_angle, out=off)
+            keys.append(BakedKey(f"FD lid {lid.side} {k:02d}", off, "lid", k, s))
+    return keys
+
+
+def _hat(x, n):
+    """Weights (len(x), n) of samples 1 … n on [0, 1] for values x (sample 0 is the rest shape)."""
+    t = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0) * n
+    k = np.arange(1, n + 1)
+    return np.clip(1.0 - np.abs(t[:, None] - k[None, :]), 0.0, 1.0)
+
+
+def bake_values(driver: FaceDriver, keys: list[BakedKey], curves, crank=None) -> np.ndarray:
+    """Shape-key values per frame.
+
+    Parameters
+    ----------
+    curves : (F, 5) float
+        Curve values per frame (as the handler read them).
+    crank : (F,) float, optional
+        Crank angle per frame (the jaw's crank modes); default: follow the mouth curve.
+
+    Returns
+    -------
+    (F, len(keys)) float64
+    """
+    c = np.clip(np.asarray(curves, dtype=np.float64), 0.0, 1.0)
+    rig = driver.rig
+    out = np.zeros((len(c), len(keys)))
+    jaw_w = lid_w = None
+    if rig.jaw is not None:
+        th = np.array([driver.crank_angle(m) for m in c[:, 0]]) if crank is None else np.asarray(crank, float)
+        beta = np.array([jaw_angle(t, rig.jaw.alpha) for t in th])
+        jaw_w = _hat(beta / (2.0 * rig.jaw.alpha), JAW_SAMPLES)
+    lid_w = {s: _hat(c[:, lid.curve], LID_SAMPLES) for s, (lid, _, _) in enumerate(driver.lids)}
+    for j, key in enumerate(keys):
+        if key.kind == "muscle":
+            out[:, j] = c[:, rig.muscles[key.index].curve]
+        elif key.kind == "jaw":
+            out[:, j] = jaw_w[:, key.index - 1]
+        else:
+            out[:, j] = lid_w[key.side][:, key.index - 1]
+    return out
+
+
+def bake_error_bound(driver: FaceDriver) -> float:
+    """The largest distance (object units) between the baked and the driven shape, any frame."""
+    bound = 0.0
+    if driver.jaw is not None and driver.jaw.index.size:
+        r = float(np.linalg.norm(driver.jaw._perp, axis=1).max())
+        step = 2.0 * driver.rig.jaw.alpha / JAW_SAMPLES * float(driver.jaw.weights.max())
+        bound += r * step ** 2 / 8.0
+    for lid, upper, lower in driver.lids:
+        for rot, ang in ((upper, lid.upper_angle), (lower, lid.lower_angle)):
+            if rot.index.size:
+                r = float(np.linalg.norm(rot._perp, axis=1).max())
+                step = abs(ang) / LID_SAMPLES * float(np.abs(rot.weights).max())
+                bound += r * step ** 2 / 8.0
+    return bound

@@ -1,0 +1,131 @@
+"""The per-frame handler: every driving face object is deformed from its evaluated curve values.
+
+A frame's deformation is a pure function of the frame: the five curve properties as animation
+evaluated them on this frame (the fit, plus any hand overrides), the per-muscle gains, and for the
+crank modes the crank angle of the frame. It is written into the object's dedicated shape key
+(:data:`.rig_io.DRIVE_KEY`); Basis and vertices are never touched.
+
+An exception while driving an object is reported once (console and the object's status), and that
+object stops driving; it never repeats on every frame.
+"""
+from __future__ import annotations
+
+import sys
+
+import bpy
+import numpy as np
+from bpy.app.handlers import persistent
+
+from . import rig_io
+from .core.curves import CURVE_PROPS
+from .core.linkage import crank_continuous
+
+CRANK_PROP = "fd_crank"
+"""Crank angle θ2 per frame (radians), keyed by the fit for the curve-driven jaw mode."""
+
+_buffers: dict = {}
+_busy = False
+
+
+def curve_values(obj) -> np.ndarray:
+    """The five curve values of ``obj`` on the current frame (0 where a property is missing)."""
+    return np.array([float(obj.get(p, 0.0)) for p in CURVE_PROPS], dtype=np.float64)
+
+
+def crank_for(obj, scene, drv):
+    """θ2 for the object's jaw mode on the scene's current frame (None: follow the mouth curve)."""
+    mode = obj.facedrive.jaw_mode
+    if mode == "AMPLITUDE" or drv.rig.jaw is None:
+        return None
+    if mode == "CONTINUOUS":
+        fps = scene.render.fps / scene.render.fps_base
+        start = obj.get("fd_frame_start", scene.frame_start)
+        return float(crank_continuous((scene.frame_current - start) / fps, obj.facedrive.omega))
+    return float(obj.get(CRANK_PROP, 0.0))
+
+
+def drive_object(obj, scene) -> None:
+    """Deform one rigged object for the scene's current frame (raises on any problem)."""
+    drv = rig_io.driver_for(obj)
+    keys = obj.data.shape_keys
+    kb = keys.key_blocks.get(rig_io.DRIVE_KEY) if keys is not None else None
+    if kb is None:
+        raise rig_io.RigError(f"the shape key '{rig_io.DRIVE_KEY}' of '{obj.name}' is gone; run Drive again")
+    rest = rig_io.rest_of(obj)
+    buf = _buffers.get(obj.as_pointer())
+    if buf is None or buf[0].shape != rest.shape:
+        buf = (np.empty_like(rest), np.empty_like(rest))
+        _buffers[obj.as_pointer()] = buf
+    off, co = buf
+    drv.offsets(curve_values(obj), rig_io.gains_of(obj, drv), crank_for(obj, scene, drv), out=off)
+    np.add(rest, off, out=co)
+    rig_io.write_key(kb, co)
+    obj.data.update()
+
+
+def drive_scene(scene) -> None:
+    """Drive every face object of the scene that has driving on."""
+    global _busy
+    if _busy or scene is None:
+        return
+    _busy = True
+    try:
+        meshes = {}
+        for obj in scene.objects:
+            s = getattr(obj, "facedrive", None)
+            if s is None or not s.driving or obj.type != "MESH":
+                continue
+            try:
+                other = meshes.get(obj.data.as_pointer())
+                if other is not None:
+                    raise rig_io.RigError(f"'{obj.name}' shares its mesh with '{other}'; only one can drive it "
+                                          "(Object ▸ Relations ▸ Make Single User)")
+                meshes[obj.data.as_pointer()] = obj.name
+                drive_object(obj, scene)
+            except Exception as exc:                   # reported once, then this object stops
+                msg = str(exc) or exc.__class__.__name__
+                print(f"FaceDrive: stopped driving '{obj.name}': {msg}", file=sys.stderr)
+                s.error = msg
+                s.status = "stopped: " + msg
+                s.driving = False
+    finally:
+        _busy = False
+
+
+@persistent
+def on_frame_change(scene, depsgraph=None):
+    drive_scene(scene)
+
+
+@persistent
+def on_load(_filepath=None):
+    """After a file load or undo the objects are new: drop the caches and show the current frame."""
+    rig_io.forget()
+    _buffers.clear()
+    for scene in bpy.data.scenes:
+        drive_scene(scene)
+
+
+_HANDLERS = (
+    (bpy.app.handlers.frame_change_post, on_frame_change),
+    (bpy.app.handlers.load_post, on_load),
+    (bpy.app.handlers.undo_post, on_load),
+    (bpy.app.handlers.redo_post, on_load),
+)
+
+
+def register():
+    for lst, fn in _HANDLERS:
+        for h in [h for h in lst if getattr(h, "__name__", "") == fn.__name__ and
+                  getattr(h, "__module__", "") == fn.__module__]:
+            lst.remove(h)                                  # never twice, even after a reload
+        lst.append(fn)
+
+
+def unregister():
+    for lst, fn in _HANDLERS:
+        for h in [h for h in lst if getattr(h, "__name__", "") == fn.__name__ and
+                  getattr(h, "__module__", "") == fn.__module__]:
+            lst.remove(h)
+    rig_io.forget()
+    _buffers.clear()

@@ -1,0 +1,108 @@
+"""FaceDrive's settings as Blender properties: ``Scene.facedrive`` and ``Object.facedrive``.
+
+Each group turns itself into the core's plain settings (:meth:`fit_settings`, :meth:`curve_params`),
+so operators never copy fields by hand.
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty, FloatVectorProperty,
+                       IntProperty, PointerProperty, StringProperty)
+
+from .core import linkage
+from .core.curves import CurveParams
+from .core.fitting import FitSettings
+
+FIT_MODES = (
+    ("AUTO", "Auto", "The paper's single polynomial for short clips (≤ 200 frames), windowed polynomials beyond"),
+    ("POLYNOMIAL", "Polynomial", "One least-squares polynomial over the whole clip (the paper's method)"),
+    ("WINDOWED", "Windowed", "Overlapping local polynomials blended smoothly (long clips)"),
+    ("SPLINE", "Smoothing spline", "A smoothing spline (long clips; slower)"),
+)
+JAW_MODES = (
+    ("AMPLITUDE", "Follow the mouth", "Crank angle = the widest opening's angle × mouth curve: the video sets "
+                                      "how far, the linkage shapes the speed (default)"),
+    ("CONTINUOUS", "Continuous crank", "The paper's continuous mode: the crank turns at ω regardless of the video"),
+    ("CURVE", "Curve-driven crank", "The paper's discontinuous mode: the crank turns at ±ω, reversing where the "
+                                    "mouth curve turns"),
+)
+
+
+def _redrive(self, context):
+    """Property update: show the change on the current frame at once."""
+    from . import handler
+
+    handler.drive_scene(context.scene)
+
+
+class FaceDriveSceneSettings(bpy.types.PropertyGroup):
+    """Tracking and fitting settings of a scene (``scene.facedrive``)."""
+
+    fit_mode: EnumProperty(name="Fit", items=FIT_MODES, default="AUTO",
+                           description="How the raw curve samples are fitted")
+    degree: IntProperty(name="Degree", default=15, min=1, max=30,
+                        description="Polynomial degree (the paper's 15); lowered automatically for short clips")
+    window: IntProperty(name="Window", default=60, min=8, max=1000,
+                        description="Frames per window of the windowed fit")
+    alpha: FloatProperty(name="α", default=1.0, min=0.0, soft_max=4.0,
+                         description="Weight of the right mouth corner P4 in the face curve (l4)")
+    beta: FloatProperty(name="β", default=1.0, min=0.0, soft_max=4.0,
+                        description="Weight of the left eye corner P9 in the face curve (l4)")
+    gamma: FloatProperty(name="γ", default=1.0, min=0.0, soft_max=4.0,
+                         description="Weight of the right eye corner P10 in the face curve (l4)")
+    brow_weights: FloatVectorProperty(name="Brow weights", size=4, default=(0.25, 0.25, 0.25, 0.25), min=0.0,
+                                      description="Weights of P11, P12, P13, P14 in the brow curve (l5)")
+    neutral_offset: IntProperty(name="Neutral frame", default=0, min=0,
+                                description="The neutral (expressionless) frame, counted from the clip's first "
+                                            "frame (0 = the first)")
+    mirrored: BoolProperty(name="Mirrored video", default=False,
+                           description="Selfie footage: the subject's left is on the image's left")
+    stabilise: BoolProperty(name="Stabilise", default=False,
+                            description="Remove in-plane head rotation and scale (from the eye corners) so "
+                                        "that head moves do not read as expression")
+
+    def fit_settings(self) -> FitSettings:
+        return FitSettings(mode=self.fit_mode, degree=self.degree, window=self.window)
+
+    def curve_params(self) -> CurveParams:
+        return CurveParams(alpha=self.alpha, beta=self.beta, gamma=self.gamma,
+                           brow_weights=tuple(self.brow_weights), neutral=self.neutral_offset,
+                           stabilise=self.stabilise)
+
+
+class FaceDriveMuscleGain(bpy.types.PropertyGroup):
+    """One muscle's gain; the name is the muscle's (``zygomatic_major.L`` …)."""
+
+    gain: FloatProperty(name="Gain", default=1.0, min=0.0, soft_max=3.0, update=_redrive,
+                        description="Scales this muscle's contraction")
+
+
+class FaceDriveObjectSettings(bpy.types.PropertyGroup):
+    """The rig and driving state of a face object (``object.facedrive``)."""
+
+    driving: BoolProperty(name="Drive", default=False, update=_redrive,
+                          description="Deform this mesh from its FaceDrive curves on every frame change")
+    has_rig: BoolProperty(name="Has rig", default=False, options={"HIDDEN"})
+    jaw_mode: EnumProperty(name="Jaw", items=JAW_MODES, default="AMPLITUDE", update=_redrive,
+                           description="How the mouth curve turns the jaw linkage's crank")
+    jaw_alpha: FloatProperty(name="Jaw α", default=0.1745329, min=0.01, max=0.6, subtype="ANGLE", update=_redrive,
+                             description="Half the widest jaw opening (the linkage's α)")
+    omega: FloatProperty(name="ω", default=linkage.DEFAULT_OMEGA, min=0.01, soft_max=20.0, update=_redrive,
+                         description="Crank speed for the crank modes, radians per second")
+    gains: CollectionProperty(type=FaceDriveMuscleGain)
+    clip_name: StringProperty(name="Clip", default="", description="The movie clip the curves came from")
+    status: StringProperty(name="Status", default="", description="What FaceDrive last did to this object")
+    error: StringProperty(name="Error", default="", description="Why driving stopped, if it did")
+
+
+classes = (FaceDriveSceneSettings, FaceDriveMuscleGain, FaceDriveObjectSettings)
+
+
+def register():
+    bpy.types.Scene.facedrive = PointerProperty(type=FaceDriveSceneSettings)
+    bpy.types.Object.facedrive = PointerProperty(type=FaceDriveObjectSettings)
+
+
+def unregister():
+    del bpy.types.Object.facedrive
+    del bpy.types.Scene.facedrive

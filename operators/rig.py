@@ -1,0 +1,95 @@
+"""The face and its rig: add the sample head, add landmark empties, build the rig from them."""
+from __future__ import annotations
+
+import bpy
+
+from ..facedrive_addon import rig_io, workflow
+from ..facedrive_addon.core.landmarks import LANDMARK_IDS, suggest_landmarks
+from ..facedrive_addon.workflow import StepError
+from .fit import face_poll
+
+
+class FACEDRIVE_OT_add_sample_head(bpy.types.Operator):
+    """Add FaceDrive's sample head (made by code: split lips, eyelids over eyeballs, brows, jaw) with
+    its landmarks, ready for Track & Drive"""
+
+    bl_idname = "facedrive.add_sample_head"
+    bl_label = "Sample Head"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        from ..facedrive_addon.sample import add_sample_head
+
+        for o in context.selected_objects:
+            o.select_set(False)
+        obj = add_sample_head(context.collection)
+        obj.location = context.scene.cursor.location
+        obj.select_set(True)
+        context.view_layer.objects.active = obj
+        self.report({"INFO"}, f"added '{obj.name}' ({len(obj.data.vertices)} vertices)")
+        return {"FINISHED"}
+
+
+class FACEDRIVE_OT_add_landmarks(bpy.types.Operator):
+    """Add the rig's landmarks as empties on the active face (from its rig, or guessed from the
+    geometry): move them onto the face, then Set Up Rig"""
+
+    bl_idname = "facedrive.add_landmarks"
+    bl_label = "Add Landmarks"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return face_poll(cls, context)
+
+    def execute(self, context):
+        obj = context.active_object
+        if workflow.landmarks_from_empties(obj):
+            self.report({"INFO"}, f"'{obj.name}' already has landmark empties: move them, then Set Up Rig")
+            return {"CANCELLED"}
+        guessed = not rig_io.has_rig(obj)
+        try:
+            lm = suggest_landmarks(rig_io.rest_positions(obj)) if guessed else rig_io.landmarks_of(obj)
+        except ValueError as exc:
+            self.report({"ERROR"}, f"no landmarks can be guessed on '{obj.name}': {exc}")
+            return {"CANCELLED"}
+        size = float(max(obj.dimensions)) * 0.015 / max(max(obj.scale), 1e-9)
+        for lid in LANDMARK_IDS:
+            e = bpy.data.objects.new(rig_io.landmark_label(lid), None)
+            e.empty_display_type = "SPHERE"
+            e.empty_display_size = size
+            e[rig_io.LANDMARK_EMPTY_PROP] = lid
+            e.parent = obj
+            e.location = lm[lid]
+            for coll in obj.users_collection:
+                coll.objects.link(e)
+        what = "guessed from the geometry: check and move them" if guessed else "from the rig"
+        self.report({"INFO"}, f"added {len(LANDMARK_IDS)} landmarks on '{obj.name}' ({what})")
+        return {"FINISHED"}
+
+
+class FACEDRIVE_OT_setup_rig(bpy.types.Operator):
+    """Build the muscle rig (Waters muscles, jaw linkage, eyelids) of the active face from its landmarks"""
+
+    bl_idname = "facedrive.setup_rig"
+    bl_label = "Set Up Rig"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return face_poll(cls, context)
+
+    def execute(self, context):
+        obj = context.active_object
+        try:
+            msg = workflow.setup_rig(obj)
+        except (StepError, rig_io.RigError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        obj.facedrive.status = msg
+        if obj.facedrive.driving:
+            from ..facedrive_addon import handler
+
+            handler.drive_scene(context.scene)
+        self.report({"INFO"}, msg)
+        return {"FINISHED"}

@@ -1,0 +1,36 @@
+"""Track the fifteen points through the scene's active clip."""
+from __future__ import annotations
+
+import bpy
+
+from ..facedrive_addon.workflow import TrackJob
+from ._modal import ModalJobMixin
+
+
+def active_clip(context):
+    space = getattr(context, "space_data", None)
+    clip = getattr(space, "clip", None) if space is not None and space.type == "CLIP_EDITOR" else None
+    return clip or context.scene.active_clip
+
+
+class FACEDRIVE_OT_track_clip(ModalJobMixin, bpy.types.Operator):
+    """Track the fifteen facial feature points through the active movie clip (tracks P1 … P14, N).
+    Markers you placed or moved by hand are kept and taken as truth"""
+
+    bl_idname = "facedrive.track_clip"
+    bl_label = "Track Face"
+    bl_options = {"REGISTER", "UNDO"}
+    _label = "FaceDrive tracking"
+
+    @classmethod
+    def poll(cls, context):
+        if active_clip(context) is None:
+            cls.poll_message_set("No movie clip: open one in the Clip Editor or set the scene's active clip")
+            return False
+        return True
+
+    def make_job(self, context):
+        return TrackJob(active_clip(context), mirrored=context.scene.facedrive.mirrored)
+
+    def finish(self, context, job):
+        return job.apply()

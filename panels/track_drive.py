@@ -1,0 +1,120 @@
+"""The "Track & Drive" panel, in the 3D Viewport's sidebar and the Clip Editor's."""
+from __future__ import annotations
+
+import bpy
+
+from ..facedrive_addon import clip_io, fcurves, rig_io
+
+
+def _state(layout, label, ok, detail=""):
+    row = layout.row()
+    row.label(text=f"{label}: {detail}" if detail else label, icon="CHECKMARK" if ok else "RADIOBUT_OFF")
+
+
+def draw_panel(layout, context):
+    scene = context.scene
+    s = scene.facedrive
+    obj = context.active_object
+    space = getattr(context, "space_data", None)
+    clip = getattr(space, "clip", None) if space is not None and space.type == "CLIP_EDITOR" else None
+    clip = clip or scene.active_clip
+
+    col = layout.column(align=True)
+    col.prop(scene, "active_clip", text="Clip")
+    face_ok = obj is not None and obj.type == "MESH"
+    col.label(text=f"Face: {obj.name}" if face_ok else "Face: select a mesh", icon="MESH_MONKEY" if face_ok else "ERROR")
+
+    box = layout.box()
+    tracks = clip_io.point_tracks(clip) if clip is not None else {}
+    _state(box, "Tracked", len(tracks) == 15, f"{len(tracks)}/15 tracks" if clip is not None else "no clip")
+    fitted = face_ok and fcurves.fit_action(obj) is not None
+    _state(box, "Fitted", fitted, obj.facedrive.clip_name if fitted else "")
+    rigged = face_ok and rig_io.has_rig(obj)
+    _state(box, "Rig", rigged)
+    driving = face_ok and obj.facedrive.driving
+    _state(box, "Driving", driving)
+    if face_ok and obj.facedrive.error:
+        box.label(text=obj.facedrive.error, icon="ERROR")
+
+    row = layout.row()
+    row.scale_y = 1.6
+    row.operator("facedrive.track_and_drive", icon="TRACKING")
+
+    col = layout.column(align=True)
+    col.prop(s, "neutral_offset")
+    col.prop(s, "mirrored")
+    col.prop(s, "stabilise")
+    col.prop(s, "fit_mode")
+    sub = col.row(align=True)
+    sub.prop(s, "degree")
+    if s.fit_mode in {"AUTO", "WINDOWED"}:
+        sub.prop(s, "window")
+    row = col.row(align=True)
+    row.prop(s, "alpha")
+    row.prop(s, "beta")
+    row.prop(s, "gamma")
+    if face_ok:
+        col.prop(obj.facedrive, "jaw_mode")
+        row = col.row(align=True)
+        row.prop(obj.facedrive, "jaw_alpha")
+        if obj.facedrive.jaw_mode != "AMPLITUDE":
+            row.prop(obj.facedrive, "omega")
+
+    col = layout.column(align=True)
+    row = col.row(align=True)
+    row.operator("facedrive.track_clip", icon="TRACKER")
+    row.operator("facedrive.fit_curves", icon="GRAPH")
+    row = col.row(align=True)
+    row.operator("facedrive.add_landmarks", icon="EMPTY_AXIS")
+    row.operator("facedrive.setup_rig", icon="MOD_ARMATURE")
+    row = col.row(align=True)
+    if driving:
+        row.operator("facedrive.drive", text="Stop Driving", icon="PAUSE").enable = False
+    else:
+        row.operator("facedrive.drive", icon="PLAY").enable = True
+    row.operator("facedrive.bake", icon="SHAPEKEY_DATA")
+    col.operator("facedrive.clear", icon="TRASH")
+    if face_ok and obj.facedrive.status:
+        layout.label(text=obj.facedrive.status[:80], icon="INFO")
+
+
+class VIEW3D_PT_facedrive(bpy.types.Panel):
+    bl_label = "Track & Drive"
+    bl_idname = "VIEW3D_PT_facedrive"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "FaceDrive"
+
+    def draw(self, context):
+        draw_panel(self.layout, context)
+
+
+class VIEW3D_PT_facedrive_muscles(bpy.types.Panel):
+    bl_label = "Muscle Gains"
+    bl_idname = "VIEW3D_PT_facedrive_muscles"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "FaceDrive"
+    bl_parent_id = "VIEW3D_PT_facedrive"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.type == "MESH" and len(obj.facedrive.gains) > 0
+
+    def draw(self, context):
+        col = self.layout.column(align=True)
+        for g in context.active_object.facedrive.gains:
+            col.prop(g, "gain", text=g.name)
+
+
+class CLIP_PT_facedrive(bpy.types.Panel):
+    bl_label = "Track & Drive"
+    bl_idname = "CLIP_PT_facedrive"
+    bl_space_type = "CLIP_EDITOR"
+    bl_region_type = "UI"
+    bl_category = "FaceDrive"
+
+    def draw(self, context):
+        draw_panel(self.layout, context)

@@ -1,0 +1,180 @@
+"""The operators on the bpy module: Track & Drive, track + fit, the handler's guarantees, bake, clear."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.blender.conftest import key_co, vertex_co
+
+CURVE_PROPS = ("fd_mouth", "fd_eye_l", "fd_eye_r", "fd_face", "fd_brow")
+
+
+def drive_grid(bl, head, grid_clip):
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    return bl.context.scene
+
+
+def test_track_and_drive_makes_native_data(bl, head, grid_clip):
+    scene = drive_grid(bl, head, grid_clip)
+    clip = scene.active_clip
+    assert clip is not None and clip.frame_duration == 75
+    names = sorted(t.name for t in clip.tracking.tracks)
+    assert len(names) == 15 and "P1 upper lip" in names and "N nose tip" in names
+    for t in clip.tracking.tracks:
+        assert len(t.markers) == 75
+        assert t.markers.find_frame(1, exact=True).is_keyed           # the initialisation
+        assert not t.markers.find_frame(40, exact=True).is_keyed      # tracked
+    from facedrive.facedrive_addon import fcurves
+
+    act = fcurves.fit_action(head)
+    paths = {fc.data_path for fc in fcurves.action_fcurves(act)}
+    for p in CURVE_PROPS:
+        assert f'["{p}"]' in paths and f'["{p}_raw"]' in paths
+    fc = next(fc for fc in fcurves.action_fcurves(act) if fc.data_path == '["fd_mouth"]')
+    assert len(fc.keyframe_points) == 75
+    assert len(head["fd_coefficients"]) == 16 * 5
+    assert head.facedrive.driving and head.data.shape_keys.key_blocks["FaceDrive"].value == 1.0
+    assert (scene.frame_start, scene.frame_end) == (1, 75)
+    values = []
+    for f in range(1, 76, 5):
+        scene.frame_set(f)
+        values.append([head[p] for p in CURVE_PROPS])
+    values = np.array(values)
+    assert values.min() >= 0 and values.max() <= 1 and values[:, 0].max() > 0.5   # the speaker's mouth moves
+
+
+def test_track_then_fit_step_by_step(bl, head, grid_clip):
+    clip = bl.data.movieclips.load(str(grid_clip))
+    bl.context.scene.active_clip = clip
+    assert bl.ops.facedrive.track_clip() == {"FINISHED"}
+    assert len(clip.tracking.tracks) == 15
+    assert bl.ops.facedrive.fit_curves() == {"FINISHED"}
+    assert "fd_mouth" in head.keys() and not head.facedrive.driving
+    assert bl.ops.facedrive.drive() == {"FINISHED"} and head.facedrive.driving
+
+
+def test_retracking_keeps_hand_placed_markers(bl, head, grid_clip):
+    scene = drive_grid(bl, head, grid_clip)
+    clip = scene.active_clip
+    track = next(t for t in clip.tracking.tracks if t.name.startswith("P2 "))
+    m = track.markers.find_frame(30, exact=True)
+    moved = (m.co[0] + 0.01, m.co[1] - 0.01)
+    m.co = moved
+    m.is_keyed = True                                   # what a hand move in the Clip Editor does
+    assert bl.ops.facedrive.track_clip() == {"FINISHED"}
+    m = track.markers.find_frame(30, exact=True)
+    assert m.is_keyed and tuple(m.co) == pytest.approx(moved)
+
+
+def test_deformation_is_a_pure_function_of_the_frame(bl, head, grid_clip):
+    scene = drive_grid(bl, head, grid_clip)
+    kb = head.data.shape_keys.key_blocks["FaceDrive"]
+    for f in range(1, 41):
+        scene.frame_set(f)
+    played = key_co(kb).copy()
+    scene.frame_set(70)
+    scene.frame_set(40)
+    assert np.array_equal(key_co(kb), played)
+    assert np.abs(played - key_co(head.data.shape_keys.key_blocks["Basis"])).max() > 1e-3
+
+
+def test_rest_shape_is_never_written(bl, head, grid_clip, tmp_path, addon):
+    before = vertex_co(head.data).copy()
+    scene = drive_grid(bl, head, grid_clip)
+    name = head.name
+    basis = lambda: key_co(bl.data.objects[name].data.shape_keys.key_blocks["Basis"])   # noqa: E731
+    for f in (5, 30, 60, 12):
+        scene.frame_set(f)
+    assert np.array_equal(basis(), before) and np.array_equal(vertex_co(head.data), before)
+    path = tmp_path / "driven.blend"
+    bl.ops.wm.save_as_mainfile(filepath=str(path))
+    bl.ops.wm.open_mainfile(filepath=str(path))
+    obj = bl.data.objects["FaceDrive head"]
+    assert obj.facedrive.driving
+    bl.context.scene.frame_set(33)
+    assert np.array_equal(basis(), before)
+    addon.unregister()
+    addon.register()
+    bl.context.scene.frame_set(34)
+    assert np.array_equal(basis(), before)
+    bl.ops.ed.undo_push(message="before clear")
+    bl.context.view_layer.objects.active = obj
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    assert obj.data.shape_keys is None
+    assert np.array_equal(vertex_co(obj.data), before)
+    assert not any(k.startswith("fd_") or k.startswith("facedrive_") for k in obj.keys())
+
+
+def test_save_and_reload_drives_the_same(bl, head, grid_clip, tmp_path):
+    scene = drive_grid(bl, head, grid_clip)
+    scene.frame_set(25)
+    want = key_co(head.data.shape_keys.key_blocks["FaceDrive"]).copy()
+    path = tmp_path / "s.blend"
+    bl.ops.wm.save_as_mainfile(filepath=str(path))
+    bl.ops.wm.read_factory_settings(use_empty=True)
+    bl.ops.wm.open_mainfile(filepath=str(path))
+    scene = bl.context.scene
+    scene.frame_set(3)
+    scene.frame_set(25)
+    got = key_co(bl.data.objects["FaceDrive head"].data.shape_keys.key_blocks["FaceDrive"])
+    np.testing.assert_allclose(got, want, atol=1e-7)
+
+
+def test_hand_override_changes_only_the_frames_it_covers(bl, head, grid_clip):
+    from bpy_extras import anim_utils
+
+    scene = drive_grid(bl, head, grid_clip)
+    kb = head.data.shape_keys.key_blocks["FaceDrive"]
+    base = {}
+    for f in range(20, 61, 2):
+        scene.frame_set(f)
+        base[f] = key_co(kb).copy()
+    # The documented way: key an offset in the active action (blend ADD), 0 on both sides.
+    ad = head.animation_data
+    assert ad.action_blend_type == "ADD"
+    act = bl.data.actions.new("my overrides")
+    ad.action = act
+    if hasattr(act, "slots"):
+        slot = act.slots.new(id_type="OBJECT", name=head.name)
+        ad.action_slot = slot
+        fcs = anim_utils.action_ensure_channelbag_for_slot(act, slot).fcurves
+    else:
+        fcs = act.fcurves
+    fc = fcs.new('["fd_mouth"]')
+    for f, v in ((30, 0.0), (40, 0.4), (50, 0.0)):
+        fc.keyframe_points.insert(f, v)
+    changed = []
+    for f in range(20, 61, 2):
+        scene.frame_set(f)
+        if not np.array_equal(key_co(kb), base[f]):
+            changed.append(f)
+    assert changed and min(changed) > 30 and max(changed) < 50 and 40 in changed
+
+
+def test_an_exception_is_reported_once_and_stops_that_object(bl, head, grid_clip, capfd):
+    scene = drive_grid(bl, head, grid_clip)
+    head.shape_key_remove(head.data.shape_keys.key_blocks["FaceDrive"])   # break it
+    for f in (10, 11, 12, 13):
+        scene.frame_set(f)
+    err = capfd.readouterr().err
+    assert err.count("FaceDrive: stopped driving 'FaceDrive head'") == 1
+    assert not head.facedrive.driving and "FaceDrive" in head.facedrive.error
+
+
+def test_bake_plays_without_the_addon(bl, head, grid_clip, addon):
+    scene = drive_grid(bl, head, grid_clip)
+    drv_frames = {}
+    for f in (10, 35, 60):
+        scene.frame_set(f)
+        drv_frames[f] = key_co(head.data.shape_keys.key_blocks["FaceDrive"]).copy()
+    assert bl.ops.facedrive.bake() == {"FINISHED"}
+    assert not head.facedrive.driving
+    addon.unregister()
+    try:
+        for f, want in drv_frames.items():
+            scene.frame_set(f)
+            ev = head.evaluated_get(bl.context.evaluated_depsgraph_get())
+            got = vertex_co(ev.data)
+            assert np.abs(got - want).max() < 1e-5, f
+    finally:
+        addon.register()

@@ -1,0 +1,27 @@
+"""The bake reproduces the driven face as plain shape-key blends, within its stated bound."""
+import numpy as np
+
+from facedrive_addon.core.bake import bake_error_bound, bake_keys, bake_values
+from facedrive_addon.core.drive import FaceDriver
+from facedrive_addon.core.performance import laugh
+
+
+def test_baked_blend_matches_the_driver(sample_head):
+    head, rig = sample_head
+    drv = FaceDriver(head.vertices, rig)
+    gains = rig.default_gains() * np.linspace(0.5, 1.5, len(rig.muscles))
+    keys = bake_keys(drv, gains)
+    curves = laugh(60)
+    values = bake_values(drv, keys, curves)
+    stack = np.stack([k.offsets for k in keys])                 # (K, N, 3)
+    bound = bake_error_bound(drv)
+    e = np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"])
+    assert 0 < bound < 1e-3 * e                                 # far below what anyone can see
+    worst = 0.0
+    for f in range(0, 60, 3):
+        baked = np.tensordot(values[f], stack, axes=1)
+        driven = drv.offsets(curves[f], gains)
+        worst = max(worst, float(np.linalg.norm(baked - driven, axis=1).max()))
+    assert worst <= bound + 1e-6, (worst, bound)
+    assert values.min() >= 0 and values.max() <= 1
+    assert len(keys) == len(rig.muscles) + 12 + 8 * len(rig.eyelids)
