@@ -28,11 +28,11 @@ _busy = False
 
 
 def curve_values(obj) -> np.ndarray:
-    """The five curve values of ``obj`` on the current frame (0 where a property is missing)."""
+    """The five curve values of ``obj`` (pass the evaluated object) on the current frame (0 where missing)."""
     return np.array([float(obj.get(p, 0.0)) for p in CURVE_PROPS], dtype=np.float64)
 
 
-def crank_for(obj, scene, drv):
+def crank_for(obj, scene, drv, values_of=None):
     """θ2 for the object's jaw mode on the scene's current frame (None: follow the mouth curve)."""
     mode = obj.facedrive.jaw_mode
     if mode == "AMPLITUDE" or drv.rig.jaw is None:
@@ -41,11 +41,15 @@ def crank_for(obj, scene, drv):
         fps = scene.render.fps / scene.render.fps_base
         start = obj.get("fd_frame_start", scene.frame_start)
         return float(crank_continuous((scene.frame_current - start) / fps, obj.facedrive.omega))
-    return float(obj.get(CRANK_PROP, 0.0))
+    return float((values_of or obj).get(CRANK_PROP, 0.0))
 
 
-def drive_object(obj, scene) -> None:
-    """Deform one rigged object for the scene's current frame (raises on any problem)."""
+def drive_object(obj, scene, depsgraph=None) -> None:
+    """Deform one rigged object for the scene's current frame (raises on any problem).
+
+    The curve values are read from the object as ``depsgraph`` evaluated it: while rendering, the
+    animation is evaluated on the render's own copies and never reaches the original object.
+    """
     drv = rig_io.driver_for(obj)
     keys = obj.data.shape_keys
     kb = keys.key_blocks.get(rig_io.DRIVE_KEY) if keys is not None else None
@@ -57,13 +61,14 @@ def drive_object(obj, scene) -> None:
         buf = (np.empty_like(rest), np.empty_like(rest))
         _buffers[obj.as_pointer()] = buf
     off, co = buf
-    drv.offsets(curve_values(obj), rig_io.gains_of(obj, drv), crank_for(obj, scene, drv), out=off)
+    src = obj.evaluated_get(depsgraph) if depsgraph is not None else obj
+    drv.offsets(curve_values(src), rig_io.gains_of(obj, drv), crank_for(obj, scene, drv, src), out=off)
     np.add(rest, off, out=co)
     rig_io.write_key(kb, co)
     obj.data.update()
 
 
-def drive_scene(scene) -> None:
+def drive_scene(scene, depsgraph=None) -> None:
     """Drive every face object of the scene that has driving on."""
     global _busy
     if _busy or scene is None:
@@ -81,7 +86,7 @@ def drive_scene(scene) -> None:
                     raise rig_io.RigError(f"'{obj.name}' shares its mesh with '{other}'; only one can drive it "
                                           "(Object ▸ Relations ▸ Make Single User)")
                 meshes[obj.data.as_pointer()] = obj.name
-                drive_object(obj, scene)
+                drive_object(obj, scene, depsgraph)
             except Exception as exc:                   # reported once, then this object stops
                 msg = str(exc) or exc.__class__.__name__
                 print(f"FaceDrive: stopped driving '{obj.name}': {msg}", file=sys.stderr)
@@ -94,7 +99,11 @@ def drive_scene(scene) -> None:
 
 @persistent
 def on_frame_change(scene, depsgraph=None):
-    drive_scene(scene)
+    drive_scene(scene, depsgraph)
+    # A render evaluated this frame before the handler ran: evaluate again so it sees the new shape.
+    if depsgraph is not None and depsgraph.mode == "RENDER" and any(
+            getattr(o, "facedrive", None) is not None and o.facedrive.driving for o in scene.objects):
+        depsgraph.update()
 
 
 @persistent

@@ -178,3 +178,27 @@ def test_bake_plays_without_the_addon(bl, head, grid_clip, addon):
             assert np.abs(got - want).max() < 1e-5, f
     finally:
         addon.register()
+
+
+def test_rendered_animation_shows_the_driven_face(bl, head, grid_clip, tmp_path):
+    """A render evaluates animation on its own copies: the handler must read those, not the originals."""
+    import cv2
+
+    scene = drive_grid(bl, head, grid_clip)
+    from facedrive.facedrive_addon.sample import add_studio
+
+    add_studio(scene, 96, 96)
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.frame_start, scene.frame_end = 18, 21
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.filepath = str(tmp_path / "anim_")
+    bl.ops.render.render(animation=True)
+    for f in (18, 21):
+        scene.frame_set(f)
+        scene.render.filepath = str(tmp_path / f"still_{f}.png")
+        bl.ops.render.render(write_still=True)
+        anim = cv2.imread(str(tmp_path / f"anim_{f:04d}.png")).astype(float)
+        still = cv2.imread(str(tmp_path / f"still_{f}.png")).astype(float)
+        assert np.abs(anim - still).mean() < 0.05, f
+    a, b = (cv2.imread(str(tmp_path / f"anim_{f:04d}.png")).astype(float) for f in (18, 21))
+    assert np.abs(a - b).mean() > 0.05                  # and the face did move between them
