@@ -1,13 +1,12 @@
 """Blender tests: the real ``bpy`` module, each test from a clean file, the add-on registered once.
 
 The add-on is imported the way Blender imports an extension: as a package (the repository root,
-through a symlink named ``facedrive`` in a temporary folder on ``sys.path``).
+through a symlink named ``facedrive`` in a temporary folder on ``sys.path``; scripts/_addon.py).
+The built extension zip, installed as a user installs it, is tested in tests/install/.
 """
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import pytest
@@ -17,18 +16,12 @@ REPO = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="session")
 def addon():
-    home = Path(tempfile.mkdtemp(prefix="facedrive-addon-"))
-    os.environ.setdefault("BLENDER_USER_RESOURCES", str(home / "user"))   # never the real user config
-    import bpy  # noqa: F401  (the real module)
+    sys.path.insert(0, str(REPO / "scripts"))
+    from _addon import import_addon
 
-    (home / "facedrive").symlink_to(REPO, target_is_directory=True)
-    sys.path.insert(0, str(home))
-    import facedrive
-
-    facedrive.register()
+    facedrive = import_addon()
     yield facedrive
     facedrive.unregister()
-    sys.path.remove(str(home))
 
 
 @pytest.fixture
