@@ -118,6 +118,9 @@ class JawDef:
     omega: float = DEFAULT_OMEGA
     lip_band: float = 0.03         # E: width of the upper/lower transition across the lips
     cheek_band: float = 0.35       # E: the same on the cheeks beyond the mouth corners
+    corner_weight: float = 0.15    # jaw weight at the mouth corners
+    corner_reach: float = 0.5      # … reached from this share of the half mouth width inward
+    corner_depth: float = 0.25     # E: and fading out this far below the slit
 
 
 @dataclass(frozen=True)
@@ -310,6 +313,11 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
     band = lip_band + (definition.jaw.cheek_band - lip_band) * lateral
     lo = -0.5 * lip_band * (1 - lateral) - 0.05 * lateral
     jaw_w = 1.0 - _smoothstep(lo, lo + band, rel)
+    # The mouth corners follow the jaw only a little (the lower lip stretches toward them): near the
+    # slit and the corners the weight falls to corner_weight.
+    J = definition.jaw
+    corner = _smoothstep(-J.corner_reach * half_mouth, 0.0, beyond) * (1.0 - _smoothstep(0.0, J.corner_depth, -rel))
+    jaw_w *= 1.0 - (1.0 - J.corner_weight) * corner
     pivot_w = q["JAW"][2]
     jaw_w *= _smoothstep(pivot_w - 0.12, pivot_w + 0.12, w)        # nothing behind the jaw joint
     chin_v = q["P2"][1] - 0.55
