@@ -4,13 +4,15 @@
 #   make demo    the main job on the bundled sample; results in out/demo/
 #   make test    the whole test suite (what CI runs)
 #   make bench   the benchmarks under bench/ (not tests; they print ratios)
+#   make build   the extension zips, one per platform, in build/dist/
+#   make sample  re-make sample_blends/ (the sample head filmed while driven by a known laugh)
 
 PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 READY  := $(VENV)/.ready
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench build sample clean
 
 $(READY): requirements.txt
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else \
@@ -28,6 +30,12 @@ test: $(READY)
 
 bench: $(READY)
 	$(PY) bench/run_all.py
+
+build: $(READY)
+	$(PY) scripts/build_extension.py
+
+sample: $(READY)
+	$(PY) scripts/make_sample.py
 
 clean:
 	rm -rf $(VENV) out build .pytest_cache

@@ -1,0 +1,85 @@
+"""Per-frame cost of scene.frame_set with the FaceDrive handler driving a face, against Blender's own
+evaluation of 10 animated shape keys on the same mesh, in one run (bpy module).
+
+    .venv/bin/python bench/bench_handler.py
+
+Goal (issue 4): the handler's frame at most 0.5× the native 10-shape-key frame, at 50k and 200k vertices.
+"""
+from _common import table  # noqa: E402  (sets the thread count first)
+
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "scripts"))
+from _addon import import_addon  # noqa: E402
+
+SIZES = {"50k": (280, 178), "200k": (560, 356)}
+FRAMES = 120
+
+
+def per_frame(scene, frames=FRAMES, rounds=3):
+    best = float("inf")
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for f in range(1, frames + 1):
+            scene.frame_set(f)
+        best = min(best, (time.perf_counter() - t0) / frames)
+    return best
+
+
+def main():
+    import_addon()
+    import bpy
+
+    from facedrive.facedrive_addon import fcurves, mesh_io, rig_io, workflow
+    from facedrive.facedrive_addon.core.head import HeadParams, make_head
+    from facedrive.facedrive_addon.core.performance import laugh
+
+    rows = []
+    for label, (na, nd) in SIZES.items():
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        scene = bpy.context.scene
+        scene.frame_start, scene.frame_end = 1, FRAMES
+        head = make_head(HeadParams(n_around=na, n_down=nd))
+        n = len(head.vertices)
+        # Native yardstick: the same mesh with 10 shape keys animated.
+        me = mesh_io.new_mesh("native", head.vertices, head.faces)
+        nat = bpy.data.objects.new("native", me)
+        scene.collection.objects.link(nat)
+        nat.shape_key_add(name="Basis", from_mix=False)
+        rng = np.random.default_rng(0)
+        act, fcs = fcurves.new_action("native keys", me.shape_keys)
+        for k in range(10):
+            kb = nat.shape_key_add(name=f"k{k}", from_mix=False)
+            rig_io.write_key(kb, (head.vertices + rng.normal(0, 1e-3, head.vertices.shape)).astype(np.float32))
+            fcurves.keyed_curve(fcs, f'key_blocks["k{k}"].value', np.arange(1, FRAMES + 1),
+                                rng.uniform(0, 1, FRAMES), "LINEAR")
+        ad = me.shape_keys.animation_data_create()
+        ad.action = act
+        if hasattr(ad, "action_slot") and len(act.slots):
+            ad.action_slot = act.slots[0]
+        native = per_frame(scene)                     # the scene with the native mesh only
+        scene.collection.objects.unlink(nat)
+        base = per_frame(scene)                       # the scene with neither (frame_set itself)
+        # FaceDrive: the same head driven by a known laugh.
+        me2 = mesh_io.new_mesh("face", head.vertices, head.faces)
+        face = bpy.data.objects.new("face", me2)
+        scene.collection.objects.link(face)
+        rig_io.store_landmarks(face, head.landmarks)
+        bpy.context.view_layer.objects.active = face
+        workflow.setup_rig(face)
+        c = laugh(FRAMES)
+        fcurves.write_fit(face, np.arange(1, FRAMES + 1), c, c)
+        workflow.start_driving(face, scene)
+        driven = per_frame(scene)
+        rows.append([label, f"{n}", f"{1e3 * base:.2f}", f"{1e3 * (native - base):.2f}",
+                     f"{1e3 * (driven - base):.2f}", f"{(driven - base) / max(native - base, 1e-9):.2f}×"])
+    table(rows, ["mesh", "vertices", "frame_set, empty scene (ms)", "10 native shape keys (ms)",
+                 "FaceDrive handler (ms)", "FaceDrive / native"])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

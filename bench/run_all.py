@@ -1,0 +1,12 @@
+"""Run every benchmark under bench/ in turn (``make bench``)."""
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+for script in ("bench_drive.py", "bench_handler.py", "bench_tracking.py"):
+    print(f"\n## {script}\n", flush=True)
+    code = subprocess.call([sys.executable, str(HERE / script)], cwd=HERE.parent)
+    if code:
+        sys.exit(code)

@@ -1,0 +1,41 @@
+"""Run inside a fresh Blender Python (bpy module or a Blender binary): install the built zip as a user
+would, enable it, run Track & Drive on the sample scene, uninstall, re-install. Prints one JSON line.
+
+    python _install_run.py ZIP SAMPLE_BLEND          (BLENDER_USER_RESOURCES set to a temp folder)
+"""
+import json
+import sys
+
+import bpy
+
+argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+zip_path, scene_path = argv[0], argv[1]
+report = {"blender": bpy.app.version_string, "python": sys.version.split()[0]}
+import numpy
+
+report["numpy_before"] = numpy.__version__
+bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default", enable_on_install=True)
+report["enabled"] = "bl_ext.user_default.facedrive" in bpy.context.preferences.addons
+bpy.ops.wm.open_mainfile(filepath=scene_path)
+head = bpy.data.objects["FaceDrive head"]
+bpy.context.view_layer.objects.active = head
+report["result"] = sorted(bpy.ops.facedrive.track_and_drive())
+bpy.context.scene.frame_set(40)
+report["fd_mouth_40"] = float(head["fd_mouth"])
+report["driving"] = bool(head.facedrive.driving)
+import cv2
+import scipy
+
+report["cv2"] = cv2.__version__
+report["cv2_path"] = cv2.__file__
+report["scipy"] = scipy.__version__
+import numpy as np2
+
+report["numpy_after"] = np2.__version__
+repo_index = next(i for i, r in enumerate(bpy.context.preferences.extensions.repos) if r.module == "user_default")
+bpy.ops.extensions.package_uninstall(repo_index=repo_index, pkg_id="facedrive")
+report["after_uninstall"] = "bl_ext.user_default.facedrive" in bpy.context.preferences.addons
+report["op_after_uninstall"] = hasattr(bpy.types, "FACEDRIVE_OT_track_and_drive")
+bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default", enable_on_install=True)
+report["reinstalled"] = hasattr(bpy.types, "FACEDRIVE_OT_track_and_drive")
+print("FACEDRIVE_REPORT " + json.dumps(report))
