@@ -105,7 +105,7 @@ class MuscleDef:
     semi_y: float = 1.0
     size_of: str = "mouth"         # sphincter semi-axes: multiples of half the mouth width, or of E ("E")
     bilateral: bool = True
-    exclude: str | None = None     # "upper_lip" | "lower_lip" | None
+    exclude: str | None = None     # "upper_lip" | "lower_lip" | "eyes" (lids and eye corners) | None
     group: str = "mouth"
 
 
@@ -176,12 +176,14 @@ DEFAULT_DEFINITION = RigDefinition(muscles=(
               max_contraction=0.025, semi_x=0.16, semi_y=0.13, size_of="E", depth=0.15, group="cheek"),
     # --- brows, driven by l5 ------------------------------------------------------------------
     MuscleDef("frontalis_inner", "linear", A(("P11",), (-0.02, 0.55, 0), depth=0.08), A(("P11",), depth=0.02),
-              curve="brow", max_contraction=0.06, zone_angle_deg=28, r_start=1.0, r_finish=1.15, group="brow"),
+              curve="brow", max_contraction=0.06, zone_angle_deg=28, r_start=1.0, r_finish=1.15, exclude="eyes",
+              group="brow"),
     MuscleDef("frontalis_outer", "linear", A(("P13",), (-0.04, 0.5, 0), depth=0.08), A(("P13",), depth=0.02),
-              curve="brow", max_contraction=0.05, zone_angle_deg=28, r_start=1.0, r_finish=1.15, group="brow"),
+              curve="brow", max_contraction=0.05, zone_angle_deg=28, r_start=1.0, r_finish=1.15, exclude="eyes",
+              group="brow"),
     MuscleDef("corrugator", "linear", A(("P11", "P12"), (0.04, -0.05, 0), depth=0.08), A(("P11",), depth=0.02),
               curve="brow", max_contraction=0.025, gain=0.5, zone_angle_deg=25, r_start=0.95, r_finish=1.2,
-              group="brow"),
+              exclude="eyes", group="brow"),
 ))
 del A
 
@@ -443,6 +445,11 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
             raise ValueError(f"exclude mask must have shape ({p.shape[0]},), got {ex.shape}")
         base_excl |= ex
     surface = skin_surface(reg.face, ~base_excl)
+    eye_zone = np.zeros(p.shape[0], dtype=bool)
+    for side, corner in (("L", "P9"), ("R", "P10")):
+        wu, wl = reg.lids[side][0], reg.lids[side][1]
+        eye_zone |= (wu > 0.2) | (wl > 0.2)
+        eye_zone |= np.linalg.norm(reg.face[:, :2] - q[corner][:2], axis=1) < 0.035
     muscles = []
     for md in definition.muscles:
         if md.curve not in CURVES:
@@ -452,6 +459,10 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
             mask |= reg.upper_lip
         elif md.exclude == "lower_lip":
             mask |= reg.lower_lip
+        elif md.exclude == "eyes":
+            # The brows' muscles leave the lids and the eye corners to the eye curves and the face
+            # curve: otherwise raising the brows reads as opening the eyes and as a smile.
+            mask |= eye_zone
         excl = np.flatnonzero(mask)
         for mirrored in ((False, True) if md.bilateral else (False,)):
             name, muscle = _place(md, q, frame, mirrored, surface)
