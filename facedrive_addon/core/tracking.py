@@ -70,6 +70,12 @@ class TrackerSettings:
         Helper features on the rigid parts of the face, for the head's similarity transform.
     flat_frame_std : float
         A frame whose grey-level standard deviation is below this carries no image (grey/black).
+    rest_share : float
+        Share of a point's patches that must find the neutral appearance at the point's rest place
+        for the point to be put back there.
+    lid_shift : float
+        The lids' grid shift (small: the lid margin's edge is what moves in a blink; skin above or
+        below it follows only partly).
     lower_lip_shift : float
         The lower lip's grid shift (it sits farther down, on the lip–chin edge, so that an opening
         mouth does not pass under its patches).
@@ -87,6 +93,8 @@ class TrackerSettings:
     n_helpers: int = 80
     flat_frame_std: float = 2.0
     lower_lip_shift: float = 3.0
+    lid_shift: float = 0.5
+    rest_share: float = 0.67
 
 
 def work_reduction(eye_px: float, settings: TrackerSettings = TrackerSettings()) -> int:
@@ -191,6 +199,8 @@ class FaceTracker:
         self.K = len(grid)
         shift = np.full(P.N_POINTS, settings.patch_shift)
         shift[ix("P2")] = settings.lower_lip_shift
+        for c in ("P5", "P6", "P7", "P8"):
+            shift[ix(c)] = settings.lid_shift
         self.offsets = (grid[None] + shift[:, None, None] * d[:, None, :]) * settings.patch_spacing * e
 
         # Helper features on the rigid face: inside the face's box, away from the mouth and the eyes.
@@ -284,6 +294,23 @@ class FaceTracker:
                 est[i] = np.median(votes[i][m], axis=0)
                 inlier = m & (np.linalg.norm(votes[i] - est[i], axis=1) <= tol)
                 conf[i] = inlier.mean()
+        # Return to rest: where the neutral appearance is found again at a point's rest place (carried
+        # by the head), the point is there. This undoes drift larger than re-anchoring may correct.
+        p0 = self.patch0[self.nh:]
+        at_rest = self._apply(p0.astype(np.float64)).astype(np.float32)
+        r, sr = self._lk(self.g0, g, p0, at_rest, 1)
+        rb, srb = self._lk(g, self.g0, r, p0, 1)
+        rok = (sr & srb & (np.linalg.norm(rb - p0, axis=1) < self.anchor_fb)
+               & (np.linalg.norm(r - at_rest, axis=1) < tol)).reshape(n, self.K)
+        rvotes = r.reshape(n, self.K, 2).astype(np.float64) - offt
+        for i in np.flatnonzero(rok.mean(axis=1) >= self.s.rest_share):
+            e_rest = np.median(rvotes[i][rok[i]], axis=0)
+            if np.linalg.norm(e_rest - est[i]) > tol:
+                est[i] = e_rest
+                sub[i] = e_rest + offt[i]
+                sok[i] = rok[i]
+                votes[i] = rvotes[i]
+                conf[i] = max(conf[i], rok[i].mean())
         lost = conf < self.s.lost_below
         pred = self._apply(self._u)
         est[lost] = pred[lost]
