@@ -171,9 +171,7 @@ def apply_curves(obj, res, scene, clip_name: str = "") -> str:
     obj["fd_fit"] = json.dumps(res.fit.to_dict(), default=_plain)   # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
     msg = f"{len(res.frames)} frames fitted ({res.fit.reason})"
-    if res.gaps.any:
-        msg += "; " + res.gaps.summary()
-    for w in res.warnings:
+    for w in res.warnings:                    # gaps bridged, degree lowered, …
         msg += f"; {w}"
     return msg
 

@@ -73,6 +73,9 @@ class TrackerSettings:
     rest_share : float
         Share of a point's patches that must find the neutral appearance at the point's rest place
         for the point to be put back there.
+    brow_shift, eye_corner_shift : float
+        The brows' grid shift (up, away from the eyes, whose blinks would disturb them) and the eye
+        corners' (outward).
     lid_shift : float
         The lids' grid shift (small: the lid margin's edge is what moves in a blink; skin above or
         below it follows only partly).
@@ -95,6 +98,8 @@ class TrackerSettings:
     lower_lip_shift: float = 3.0
     lid_shift: float = 0.5
     rest_share: float = 0.67
+    brow_shift: float = 0.75
+    eye_corner_shift: float = 1.5
 
 
 def work_reduction(eye_px: float, settings: TrackerSettings = TrackerSettings()) -> int:
@@ -194,6 +199,8 @@ class FaceTracker:
             d[ix(c)] = (0, 1)
         d[ix("P9")] = _unit(x0[ix("P9")] - eye_c["L"])
         d[ix("P10")] = _unit(x0[ix("P10")] - eye_c["R"])
+        for c in ("P11", "P12", "P13", "P14"):
+            d[ix(c)] = (0, -1)                      # brows: away from the eyes, whose blinks disturb
         g = np.array([-1.0, 0.0, 1.0])
         grid = np.array([(a, b) for b in g for a in g])
         self.K = len(grid)
@@ -201,6 +208,10 @@ class FaceTracker:
         shift[ix("P2")] = settings.lower_lip_shift
         for c in ("P5", "P6", "P7", "P8"):
             shift[ix(c)] = settings.lid_shift
+        for c in ("P11", "P12", "P13", "P14"):
+            shift[ix(c)] = settings.brow_shift
+        for c in ("P9", "P10"):
+            shift[ix(c)] = settings.eye_corner_shift
         self.offsets = (grid[None] + shift[:, None, None] * d[:, None, :]) * settings.patch_spacing * e
 
         # Helper features on the rigid face: inside the face's box, away from the mouth and the eyes.
