@@ -34,8 +34,16 @@ bench: $(READY)
 build: $(READY)
 	$(PY) scripts/build_extension.py
 
-sample: $(READY)
-	$(PY) scripts/make_sample.py
+# The sample scene is saved by the oldest supported Blender (4.2 LTS), so that every version opens it.
+BPY42 := build/venv-bpy42-dev
+$(BPY42)/.ready:
+	$(PYTHON) -m venv $(BPY42)
+	$(BPY42)/bin/python -m pip install --disable-pip-version-check --quiet bpy==4.2.23 numpy==1.26.4 \
+	  scipy==1.15.3 opencv-contrib-python-headless==4.11.0.86
+	@touch $@
+
+sample: $(READY) $(BPY42)/.ready
+	$(BPY42)/bin/python scripts/make_sample.py
 
 clean:
 	rm -rf $(VENV) out build .pytest_cache

@@ -1,0 +1,104 @@
+"""Make sample_blends/: the sample head filmed while driven by a known laugh (maintainers run this).
+
+    .venv/bin/python scripts/make_sample.py [--frames 250] [--size 360]
+
+Writes
+- sample_blends/sample_clip.mp4   the rendered clip (H.264), the project's own footage;
+- sample_blends/sample_truth.csv  the five curves that drove it (the ground truth);
+- sample_blends/sample_head.blend the sample head with its landmarks (rig) and the clip loaded, not
+  yet tracked or driven: what `make demo` and the tests start from.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+OUT = REPO / "sample_blends"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=250)
+    ap.add_argument("--size", type=int, default=360)
+    ap.add_argument("--samples", type=int, default=8)
+    ap.add_argument("--out", default=str(OUT))
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(REPO / "scripts"))
+    from _addon import import_addon
+
+    import_addon()
+    for p in build_sample(Path(args.out), args.frames, args.size, args.samples):
+        print(f"wrote {p} ({p.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8) -> list[Path]:
+    """Render the sample clip and save the sample scene into ``out`` (the add-on must be registered
+    and importable as ``facedrive``). Returns the files written."""
+    import bpy
+    import numpy as np
+    from mathutils import Vector
+
+    from facedrive.facedrive_addon import fcurves, rig_io, sample, workflow
+    from facedrive.facedrive_addon.core import points as P
+    from facedrive.facedrive_addon.core.performance import laugh
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    head = sample.add_sample_head(scene.collection)
+    sample.add_studio(scene, size, size)
+    scene.cycles.samples = samples
+    scene.render.fps = 25
+    n = frames
+    scene.frame_start, scene.frame_end = 1, n
+    truth = laugh(n)
+    out.mkdir(parents=True, exist_ok=True)
+    np.savetxt(out / "sample_truth.csv", np.column_stack([np.arange(1, n + 1), truth]), delimiter=",",
+               fmt=["%d"] + ["%.6f"] * 5, header="frame,fd_mouth,fd_eye_l,fd_eye_r,fd_face,fd_brow", comments="")
+    bpy.context.view_layer.objects.active = head
+    landmarks = rig_io.landmarks_of(head)
+    workflow.setup_rig(head)
+    fcurves.write_fit(head, np.arange(1, n + 1), truth, truth)
+    workflow.start_driving(head, scene)
+    r = scene.render
+    if hasattr(r.image_settings, "media_type"):
+        r.image_settings.media_type = "VIDEO"
+    r.image_settings.file_format = "FFMPEG"
+    r.ffmpeg.format = "MPEG4"
+    r.ffmpeg.codec = "H264"
+    r.ffmpeg.constant_rate_factor = "HIGH"
+    r.filepath = str(out / "sample_clip_")
+    t0 = time.perf_counter()
+    bpy.ops.render.render(animation=True)
+    print(f"rendered {n} frames in {time.perf_counter() - t0:.0f} s")
+    clip_path = out / "sample_clip.mp4"
+    sorted(out.glob("sample_clip_*.mp4"))[-1].replace(clip_path)
+    # The ready scene: head with landmarks, nothing tracked or driven, the clip loaded (relative path).
+    workflow.clear(head)
+    rig_io.store_landmarks(head, landmarks)
+    workflow.setup_rig(head)
+    clip = bpy.data.movieclips.load(str(clip_path))
+    scene.active_clip = clip
+    # The fifteen points on the first frame, as a user would place them in the Clip Editor: the
+    # head's own landmarks seen through the camera (keyed markers, taken as truth by the tracker).
+    from bpy_extras.object_utils import world_to_camera_view
+
+    for p in P.POINTS:
+        t = clip.tracking.tracks.new(name=P.track_name(p), frame=1)
+        co = world_to_camera_view(scene, scene.camera, head.matrix_world @ Vector(landmarks[p.id]))
+        t.markers.find_frame(1).co = (co.x, co.y)
+    scene.frame_set(1)
+    blend = out / "sample_head.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), compress=True, relative_remap=True)
+    clip.filepath = "//" + clip_path.name
+    bpy.ops.wm.save_mainfile(compress=True)
+    for extra in out.glob("*.blend1"):
+        extra.unlink()
+    return [clip_path, out / "sample_truth.csv", blend]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""Set up a real Blender for a screenshot of the N-panel (maintainers; run under a display):
+
+    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend &
+    # wait for FACEDRIVE_READY on stdout, then: import -window root docs/panel.png
+
+Installs the extension zip into the (temporary) user folder, opens the scene, runs Track & Drive and
+shows the FaceDrive tab of the 3D Viewport's sidebar. (Blender's own screen.screenshot reads back
+black under a software-GL virtual display, hence the outside grab.)
+"""
+import sys
+
+import bpy
+
+zip_path, scene_path = sys.argv[sys.argv.index("--") + 1:][:2]
+
+
+def shoot():
+    win = bpy.context.window_manager.windows[0]
+    screen = win.screen
+    area = max((a for a in screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
+    space = area.spaces.active
+    space.show_region_ui = True
+    ui = next(r for r in area.regions if r.type == "UI")
+    try:
+        ui.active_panel_category = "FaceDrive"
+    except (AttributeError, TypeError):
+        pass
+    space.shading.type = "SOLID"
+    space.shading.color_type = "VERTEX"
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    with bpy.context.temp_override(window=win, area=area, region=region):
+        bpy.ops.view3d.view_axis(type="FRONT")
+        bpy.ops.view3d.view_selected()
+    print("FACEDRIVE_READY", flush=True)           # the caller grabs the screen (import -window root)
+    return None
+
+
+def start():
+    bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default", enable_on_install=True)
+    bpy.ops.wm.open_mainfile(filepath=scene_path)
+    head = bpy.data.objects["FaceDrive head"]
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o == head)
+    bpy.context.view_layer.objects.active = head
+    win = bpy.context.window_manager.windows[0]
+    with bpy.context.temp_override(window=win, view_layer=bpy.context.scene.view_layers[0]):
+        print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
+    bpy.context.scene.frame_set(12)
+    bpy.app.timers.register(shoot, first_interval=2.0)
+    return None
+
+
+def guarded(fn):
+    def run():
+        try:
+            return fn()
+        except Exception:
+            import traceback
+
+            traceback.print_exc()
+            bpy.ops.wm.quit_blender()
+    return run
+
+
+shoot = guarded(shoot)
+bpy.app.timers.register(guarded(start), first_interval=1.0)
