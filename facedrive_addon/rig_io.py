@@ -31,6 +31,14 @@ class RigError(ValueError):
     """A face object that cannot carry (or has lost) its rig; the message says what to do."""
 
 
+def active_face(context):
+    """The active object, also where the context has no ``active_object`` (timers, some scripts)."""
+    obj = getattr(context, "active_object", None)
+    if obj is None and getattr(context, "view_layer", None) is not None:
+        obj = context.view_layer.objects.active
+    return obj
+
+
 def check_face_object(obj, need_rig: bool = False) -> None:
     """Raise :class:`RigError` unless ``obj`` is a local, editable mesh object (with a rig if asked)."""
     if obj is None:

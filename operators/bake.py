@@ -21,7 +21,7 @@ class FACEDRIVE_OT_bake(bpy.types.Operator):
         return face_poll(cls, context, need_rig=True)
 
     def execute(self, context):
-        obj, scene = context.active_object, context.scene
+        obj, scene = rig_io.active_face(context), context.scene
         try:
             msg = baking.bake(obj, scene, scene.frame_start, scene.frame_end)
         except (ValueError, rig_io.RigError) as exc:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import bpy
 
-from ..facedrive_addon import workflow
+from ..facedrive_addon import rig_io, workflow
 from .fit import face_poll
 
 
@@ -20,7 +20,7 @@ class FACEDRIVE_OT_clear(bpy.types.Operator):
         return face_poll(cls, context)
 
     def execute(self, context):
-        obj = context.active_object
+        obj = rig_io.active_face(context)
         workflow.clear(obj)
         self.report({"INFO"}, f"removed FaceDrive from '{obj.name}'")
         return {"FINISHED"}

@@ -75,7 +75,7 @@ class FACEDRIVE_OT_track_and_drive(ModalJobMixin, bpy.types.Operator):
         return face_poll(cls, context)
 
     def make_job(self, context):
-        obj = context.active_object
+        obj = rig_io.active_face(context)
         try:
             rig_io.check_face_object(obj)
         except rig_io.RigError as exc:
@@ -131,7 +131,7 @@ class FACEDRIVE_OT_drive(bpy.types.Operator):
         return face_poll(cls, context, need_rig=True)
 
     def execute(self, context):
-        obj = context.active_object
+        obj = rig_io.active_face(context)
         if not self.enable:
             obj.facedrive.driving = False
             self.report({"INFO"}, f"'{obj.name}' is no longer driven (its last pose stays in the shape key)")

@@ -10,7 +10,7 @@ from .track import active_clip
 
 def face_poll(cls, context, need_rig=False) -> bool:
     try:
-        rig_io.check_face_object(context.active_object, need_rig=need_rig)
+        rig_io.check_face_object(rig_io.active_face(context), need_rig=need_rig)
     except rig_io.RigError as exc:
         cls.poll_message_set(str(exc)[0].upper() + str(exc)[1:])
         return False
@@ -33,7 +33,7 @@ class FACEDRIVE_OT_fit_curves(bpy.types.Operator):
         return face_poll(cls, context)
 
     def execute(self, context):
-        obj = context.active_object
+        obj = rig_io.active_face(context)
         try:
             msg = fit_from_clip(obj, active_clip(context), context.scene)
         except (StepError, rig_io.RigError) as exc:

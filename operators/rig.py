@@ -43,7 +43,7 @@ class FACEDRIVE_OT_add_landmarks(bpy.types.Operator):
         return face_poll(cls, context)
 
     def execute(self, context):
-        obj = context.active_object
+        obj = rig_io.active_face(context)
         if workflow.landmarks_from_empties(obj):
             self.report({"INFO"}, f"'{obj.name}' already has landmark empties: move them, then Set Up Rig")
             return {"CANCELLED"}
@@ -80,7 +80,7 @@ class FACEDRIVE_OT_setup_rig(bpy.types.Operator):
         return face_poll(cls, context)
 
     def execute(self, context):
-        obj = context.active_object
+        obj = rig_io.active_face(context)
         try:
             msg = workflow.setup_rig(obj)
         except (StepError, rig_io.RigError) as exc:

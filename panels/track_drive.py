@@ -14,7 +14,7 @@ def _state(layout, label, ok, detail=""):
 def draw_panel(layout, context):
     scene = context.scene
     s = scene.facedrive
-    obj = context.active_object
+    obj = rig_io.active_face(context)
     space = getattr(context, "space_data", None)
     clip = getattr(space, "clip", None) if space is not None and space.type == "CLIP_EDITOR" else None
     clip = clip or scene.active_clip
@@ -100,12 +100,12 @@ class VIEW3D_PT_facedrive_muscles(bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
+        obj = rig_io.active_face(context)
         return obj is not None and obj.type == "MESH" and len(obj.facedrive.gains) > 0
 
     def draw(self, context):
         col = self.layout.column(align=True)
-        for g in context.active_object.facedrive.gains:
+        for g in rig_io.active_face(context).facedrive.gains:
             col.prop(g, "gain", text=g.name)
 
 
