@@ -38,4 +38,11 @@ report["after_uninstall"] = "bl_ext.user_default.facedrive" in bpy.context.prefe
 report["op_after_uninstall"] = hasattr(bpy.types, "FACEDRIVE_OT_track_and_drive")
 bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default", enable_on_install=True)
 report["reinstalled"] = hasattr(bpy.types, "FACEDRIVE_OT_track_and_drive")
-print("FACEDRIVE_REPORT " + json.dumps(report))
+print("FACEDRIVE_REPORT " + json.dumps(report), flush=True)
+if bpy.app.version < (4, 3, 0) and not bpy.app.binary_path:
+    # The bpy *module* of 4.2 crashes at interpreter exit whenever any handler is left in
+    # bpy.app.handlers (one @persistent no-op on load_post is enough; 5.0 and the real binaries exit
+    # cleanly). Everything above has run and been reported; leave without the teardown.
+    import os
+
+    os._exit(0)

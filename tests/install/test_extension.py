@@ -14,16 +14,6 @@ RUN = Path(__file__).with_name("_install_run.py")
 SAMPLE = REPO / "sample_blends" / "sample_head.blend"
 
 
-@pytest.fixture(scope="session")
-def linux_zip():
-    """Build the linux-x64 zip (wheels cached in build/wheels)."""
-    subprocess.run([sys.executable, str(REPO / "scripts" / "build_extension.py"), "--platforms", "linux-x64"],
-                   check=True, cwd=REPO)
-    zips = sorted((REPO / "build" / "dist").glob("facedrive-*-linux_x64.zip"))
-    assert zips
-    return zips[-1]
-
-
 def test_zip_holds_no_tests_or_data(linux_zip):
     import zipfile
 
