@@ -156,13 +156,36 @@ def remove_fit(obj) -> None:
                     bpy.data.actions.remove(a)
 
 
-def fitted_series(obj, k: int, frames) -> np.ndarray:
-    """Curve k of the fit action evaluated at ``frames`` (without overrides)."""
+def fitted_series(obj, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Curve k of the fit action: its key frames and values (without overrides)."""
     act = fit_action(obj)
     if act is None:
         raise ValueError(f"'{obj.name}' has no FaceDrive fit")
     path = f'["{CURVE_PROPS[k]}"]'
     for fc in action_fcurves(act):
         if fc.data_path == path:
-            return np.array([fc.evaluate(float(x)) for x in frames])
+            co = np.empty(len(fc.keyframe_points) * 2, dtype=np.float32)
+            fc.keyframe_points.foreach_get("co", co)
+            co = co.reshape(-1, 2)
+            return co[:, 0].astype(np.float64), co[:, 1].astype(np.float64)
     raise ValueError(f"the fit of '{obj.name}' has no curve {CURVE_PROPS[k]}")
+
+
+def replace_crank(obj, frames, crank) -> None:
+    """Write (or remove, with ``crank`` None) the fit action's crank-angle curve ``fd_crank``."""
+    act = fit_action(obj)
+    if act is None:
+        return
+    if _layered(act):
+        bags = [b for layer in act.layers for s in layer.strips for b in s.channelbags]
+        fcurves = bags[0].fcurves if bags else None
+    else:
+        fcurves = act.fcurves
+    if fcurves is None:
+        return
+    old = next((fc for fc in fcurves if fc.data_path == '["fd_crank"]'), None)
+    if old is not None:
+        fcurves.remove(old)
+    if crank is not None:
+        obj["fd_crank"] = float(crank[0])
+        keyed_curve(fcurves, '["fd_crank"]', frames, crank, "LINEAR", group="FaceDrive jaw")

@@ -37,9 +37,3 @@ def new_mesh(name: str, vertices, faces, colors=None, color_name: str = "Col"):
         me.color_attributes.render_color_index = me.color_attributes.find(color_name)
     return me
 
-
-def read_positions(mesh) -> np.ndarray:
-    """Vertex positions of a mesh as (N, 3) float32 (the mesh's own coordinates, not shape keys)."""
-    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3)

@@ -35,6 +35,15 @@ def _redrive(self, context):
     handler.drive_scene(context.scene)
 
 
+def _jaw_changed(self, context):
+    """Jaw mode, α or ω changed: the curve-driven crank depends on them; recompute it, then redrive."""
+    from . import workflow
+
+    obj = self.id_data
+    workflow.refresh_crank(obj, context.scene)
+    _redrive(self, context)
+
+
 class FaceDriveSceneSettings(bpy.types.PropertyGroup):
     """Tracking and fitting settings of a scene (``scene.facedrive``)."""
 
@@ -83,11 +92,11 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     driving: BoolProperty(name="Drive", default=False, update=_redrive,
                           description="Deform this mesh from its FaceDrive curves on every frame change")
     has_rig: BoolProperty(name="Has rig", default=False, options={"HIDDEN"})
-    jaw_mode: EnumProperty(name="Jaw", items=JAW_MODES, default="AMPLITUDE", update=_redrive,
+    jaw_mode: EnumProperty(name="Jaw", items=JAW_MODES, default="AMPLITUDE", update=_jaw_changed,
                            description="How the mouth curve turns the jaw linkage's crank")
-    jaw_alpha: FloatProperty(name="Jaw α", default=0.1745329, min=0.01, max=0.6, subtype="ANGLE", update=_redrive,
+    jaw_alpha: FloatProperty(name="Jaw α", default=0.1745329, min=0.01, max=0.6, subtype="ANGLE", update=_jaw_changed,
                              description="Half the widest jaw opening (the linkage's α)")
-    omega: FloatProperty(name="ω", default=linkage.DEFAULT_OMEGA, min=0.01, soft_max=20.0, update=_redrive,
+    omega: FloatProperty(name="ω", default=linkage.DEFAULT_OMEGA, min=0.01, soft_max=20.0, update=_jaw_changed,
                          description="Crank speed for the crank modes, radians per second")
     gains: CollectionProperty(type=FaceDriveMuscleGain)
     clip_name: StringProperty(name="Clip", default="", description="The movie clip the curves came from")

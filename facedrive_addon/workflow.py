@@ -161,6 +161,19 @@ def crank_series(obj, drv: FaceDriver, res, scene) -> np.ndarray | None:
     return drv.crank_series(res.frames, res.fitted[:, 0], fps)
 
 
+def refresh_crank(obj, scene) -> None:
+    """After a change of jaw mode: recompute the curve-driven crank from the fitted mouth curve."""
+    if fcurves.fit_action(obj) is None or not rig_io.has_rig(obj):
+        return
+    drv = rig_io.driver_for(obj)
+    if obj.facedrive.jaw_mode != "CURVE" or drv.rig.jaw is None:
+        fcurves.replace_crank(obj, None, None)
+        return
+    frames, mouth = fcurves.fitted_series(obj, 0)
+    fps = scene.render.fps / scene.render.fps_base
+    fcurves.replace_crank(obj, frames, drv.crank_series(frames, mouth, fps))
+
+
 def apply_curves(obj, res, scene, clip_name: str = "") -> str:
     """Write the fitted curves, the raw samples and the coefficients onto the face object."""
     crank = None

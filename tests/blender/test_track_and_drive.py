@@ -202,3 +202,24 @@ def test_rendered_animation_shows_the_driven_face(bl, head, grid_clip, tmp_path)
         assert np.abs(anim - still).mean() < 0.05, f
     a, b = (cv2.imread(str(tmp_path / f"anim_{f:04d}.png")).astype(float) for f in (18, 21))
     assert np.abs(a - b).mean() > 0.05                  # and the face did move between them
+
+
+def test_jaw_modes(bl, head, grid_clip):
+    scene = drive_grid(bl, head, grid_clip)
+    kb = head.data.shape_keys.key_blocks["FaceDrive"]
+    shapes = {}
+    for mode in ("AMPLITUDE", "CURVE", "CONTINUOUS"):
+        head.facedrive.jaw_mode = mode
+        scene.frame_set(30)
+        shapes[mode] = key_co(kb).copy()
+        scene.frame_set(60)
+        scene.frame_set(30)
+        assert np.array_equal(key_co(kb), shapes[mode]), mode            # still a function of the frame
+    from facedrive.facedrive_addon import fcurves
+
+    head.facedrive.jaw_mode = "CURVE"
+    assert any(fc.data_path == '["fd_crank"]' for fc in fcurves.action_fcurves(fcurves.fit_action(head)))
+    assert not np.array_equal(shapes["AMPLITUDE"], shapes["CONTINUOUS"])
+    assert not np.array_equal(shapes["AMPLITUDE"], shapes["CURVE"])
+    head.facedrive.jaw_mode = "AMPLITUDE"
+    assert not any(fc.data_path == '["fd_crank"]' for fc in fcurves.action_fcurves(fcurves.fit_action(head)))
