@@ -92,6 +92,8 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     driving: BoolProperty(name="Drive", default=False, update=_redrive,
                           description="Deform this mesh from its FaceDrive curves on every frame change")
     has_rig: BoolProperty(name="Has rig", default=False, options={"HIDDEN"})
+    show_muscles: BoolProperty(name="Show Muscles", default=False,
+                               description="Draw the rig's muscles over the face in the 3D Viewport")
     jaw_mode: EnumProperty(name="Jaw", items=JAW_MODES, default="AMPLITUDE", update=_jaw_changed,
                            description="How the mouth curve turns the jaw linkage's crank")
     jaw_alpha: FloatProperty(name="Jaw α", default=0.1745329, min=0.01, max=0.6, subtype="ANGLE", update=_jaw_changed,

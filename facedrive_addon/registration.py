@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import handler, props
+from . import handler, overlay, props
 
 
 def _classes():
@@ -21,11 +21,13 @@ def register():
         bpy.utils.register_class(cls)
     props.register()
     handler.register()
+    overlay.register()
     bpy.types.VIEW3D_MT_mesh_add.append(_add_menu)
 
 
 def unregister():
     bpy.types.VIEW3D_MT_mesh_add.remove(_add_menu)
+    overlay.unregister()
     handler.unregister()
     props.unregister()
     for cls in reversed(_classes()):

@@ -90,7 +90,7 @@ class VIEW3D_PT_facedrive(bpy.types.Panel):
 
 
 class VIEW3D_PT_facedrive_muscles(bpy.types.Panel):
-    bl_label = "Muscle Gains"
+    bl_label = "Muscles"
     bl_idname = "VIEW3D_PT_facedrive_muscles"
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
@@ -104,8 +104,10 @@ class VIEW3D_PT_facedrive_muscles(bpy.types.Panel):
         return obj is not None and obj.type == "MESH" and len(obj.facedrive.gains) > 0
 
     def draw(self, context):
+        obj = rig_io.active_face(context)
+        self.layout.prop(obj.facedrive, "show_muscles")
         col = self.layout.column(align=True)
-        for g in rig_io.active_face(context).facedrive.gains:
+        for g in obj.facedrive.gains:
             col.prop(g, "gain", text=g.name)
 
 

@@ -223,3 +223,18 @@ def test_jaw_modes(bl, head, grid_clip):
     assert not np.array_equal(shapes["AMPLITUDE"], shapes["CURVE"])
     head.facedrive.jaw_mode = "AMPLITUDE"
     assert not any(fc.data_path == '["fd_crank"]' for fc in fcurves.action_fcurves(fcurves.fit_action(head)))
+
+
+def test_muscle_overlay_lines_follow_the_rig(bl, head):
+    from facedrive.facedrive_addon import overlay, workflow
+
+    workflow.setup_rig(head)
+    lines = overlay.muscle_lines(head)
+    groups = {g for g, _ in lines}
+    assert groups == {"cheek", "mouth", "brow"}
+    n = sum(len(p) for _, p in lines)
+    assert n > 2 * 20 and all(np.all(np.isfinite(p)) for _, p in lines)
+    head.location = (1.0, 0.0, 0.0)
+    bl.context.view_layer.update()
+    moved = overlay.muscle_lines(head)
+    assert np.allclose(moved[0][1][:, 0] - lines[0][1][:, 0], 1.0, atol=1e-5)     # world space
