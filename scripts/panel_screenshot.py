@@ -1,6 +1,6 @@
 """Set up a real Blender for a screenshot of the N-panel (maintainers; run under a display):
 
-    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend &
+    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] &
     # wait for FACEDRIVE_READY on stdout, then: import -window root docs/panel.png
 
 Installs the extension zip into the (temporary) user folder, opens the scene, runs Track & Drive and
@@ -11,7 +11,9 @@ import sys
 
 import bpy
 
-zip_path, scene_path = sys.argv[sys.argv.index("--") + 1:][:2]
+args = sys.argv[sys.argv.index("--") + 1:]
+zip_path, scene_path = args[:2]
+TRACK = "--no-track" not in args          # with --no-track the button is left for a click
 
 
 def shoot():
@@ -43,9 +45,11 @@ def start():
         o.select_set(o == head)
     bpy.context.view_layer.objects.active = head
     win = bpy.context.window_manager.windows[0]
-    with bpy.context.temp_override(window=win, view_layer=bpy.context.scene.view_layers[0]):
-        print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
-    bpy.context.scene.frame_set(12)
+    if TRACK:
+        with bpy.context.temp_override(window=win, view_layer=bpy.context.scene.view_layers[0]):
+            print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
+        head.facedrive.show_muscles = True
+        bpy.context.scene.frame_set(130)
     bpy.app.timers.register(shoot, first_interval=2.0)
     return None
 
