@@ -27,8 +27,9 @@ PLATFORMS = {
     # Blender platform → pip platform tags (newest first; pip takes any that match)
     "linux-x64": ["manylinux_2_17_x86_64", "manylinux2014_x86_64"],
     "windows-x64": ["win_amd64"],
-    "macos-arm64": ["macosx_14_0_arm64", "macosx_13_0_arm64", "macosx_12_0_arm64", "macosx_11_0_arm64"],
-    "macos-x64": ["macosx_14_0_x86_64", "macosx_13_0_x86_64", "macosx_12_0_x86_64", "macosx_10_13_x86_64"],
+    # macOS: the oldest release a wheel supports first (OpenCV 4.11 itself needs macOS 13)
+    "macos-arm64": ["macosx_12_0_arm64", "macosx_13_0_arm64", "macosx_11_0_arm64", "macosx_14_0_arm64"],
+    "macos-x64": ["macosx_10_13_x86_64", "macosx_12_0_x86_64", "macosx_13_0_x86_64", "macosx_14_0_x86_64"],
 }
 PYTHONS = ("3.11", "3.13")
 PACKAGES = ("opencv-contrib-python-headless", "scipy")
@@ -52,25 +53,25 @@ def packager() -> Path:
 
 
 def download(platforms, cache: Path) -> list[Path]:
-    cache.mkdir(parents=True, exist_ok=True)
+    """One wheel per (platform, Python, package), as pip picks it for those tags."""
+    want = []
     for plat in platforms:
         for py in PYTHONS:
             for pkg in PACKAGES:
+                dest = cache / plat / py / pkg
+                dest.mkdir(parents=True, exist_ok=True)
                 cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--disable-pip-version-check",
-                       "--only-binary=:all:", "--no-deps", "--dest", str(cache), "--python-version", py,
+                       "--only-binary=:all:", "--no-deps", "--dest", str(dest), "--python-version", py,
                        "--implementation", "cp", pinned(pkg)]
                 for tag in PLATFORMS[plat]:
                     cmd += ["--platform", tag]
                 subprocess.run(cmd, check=True)
-    wheels = sorted(cache.glob("*.whl"))
-    want = []
-    for w in wheels:
-        name = w.name.lower()
-        if not any(name.startswith(p.replace("-", "_")) for p in PACKAGES):
-            continue
-        if any(_matches(name, plat) for plat in platforms):
-            want.append(w)
-    return want
+                got = sorted(dest.glob("*.whl"), key=lambda w: w.stat().st_mtime)
+                if not got:
+                    raise SystemExit(f"no {pkg} wheel for {plat}, Python {py}")
+                want.append(got[-1])
+    unique = {w.name: w for w in want}                       # OpenCV's abi3 wheel serves both Pythons
+    return sorted(unique.values(), key=lambda w: w.name)
 
 
 def _matches(wheel_name: str, platform: str) -> bool:
