@@ -47,7 +47,7 @@ def point_tracks(clip) -> dict:
     """``{point id: track}`` of the clip's point tracks (the first one per id)."""
     out = {}
     for t in clip.tracking.tracks:
-        pid = P.parse_track_name(t.name) if "." not in t.name.split(" ", 1)[0] else None
+        pid = P.parse_track_name(t.name)               # "P1.001" (a duplicate) is not a point track
         if pid is not None and pid not in out:
             out[pid] = t
     return out
