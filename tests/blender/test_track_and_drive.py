@@ -238,3 +238,29 @@ def test_muscle_overlay_lines_follow_the_rig(bl, head):
     bl.context.view_layer.update()
     moved = overlay.muscle_lines(head)
     assert np.allclose(moved[0][1][:, 0] - lines[0][1][:, 0], 1.0, atol=1e-5)     # world space
+
+
+def test_a_face_with_its_own_shape_keys_modifier_and_transform(bl, head, grid_clip):
+    """The user's shape keys stay as they were, a modifier still applies, and Clear leaves them."""
+    head.shape_key_add(name="Basis", from_mix=False)
+    mine = head.shape_key_add(name="my smile", from_mix=False)
+    co = key_co(mine)
+    co[:, 2] += 0.001
+    mine.data.foreach_set("co", co.ravel())
+    mine.value = 0.3
+    head.modifiers.new("Subdivision", "SUBSURF").levels = 1
+    head.scale = (2.0, 2.0, 2.0)
+    head.rotation_euler = (0.0, 0.0, 0.4)
+    before_mine = key_co(mine).copy()
+    before_basis = key_co(head.data.shape_keys.key_blocks["Basis"]).copy()
+    scene = drive_grid(bl, head, grid_clip)
+    keys = head.data.shape_keys.key_blocks
+    assert [k.name for k in keys][:2] == ["Basis", "my smile"] and "FaceDrive" in keys
+    scene.frame_set(20)
+    ev = head.evaluated_get(bl.context.evaluated_depsgraph_get())
+    assert len(ev.data.vertices) > len(head.data.vertices)              # the modifier still applies
+    assert np.array_equal(key_co(keys["my smile"]), before_mine) and keys["my smile"].value == pytest.approx(0.3)
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    keys = head.data.shape_keys.key_blocks
+    assert [k.name for k in keys] == ["Basis", "my smile"]
+    assert np.array_equal(key_co(keys["Basis"]), before_basis)
