@@ -78,15 +78,20 @@ def draw_panel(layout, context):
         layout.label(text=obj.facedrive.status[:80], icon="INFO")
 
 
-class VIEW3D_PT_facedrive(bpy.types.Panel):
+class _TrackDrive:
+    """The panel's body, shared by the 3D Viewport's sidebar and the Clip Editor's."""
+
     bl_label = "Track & Drive"
-    bl_idname = "VIEW3D_PT_facedrive"
-    bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "FaceDrive"
 
     def draw(self, context):
         draw_panel(self.layout, context)
+
+
+class VIEW3D_PT_facedrive(_TrackDrive, bpy.types.Panel):
+    bl_idname = "VIEW3D_PT_facedrive"
+    bl_space_type = "VIEW_3D"
 
 
 class VIEW3D_PT_facedrive_muscles(bpy.types.Panel):
@@ -111,12 +116,6 @@ class VIEW3D_PT_facedrive_muscles(bpy.types.Panel):
             col.prop(g, "gain", text=g.name)
 
 
-class CLIP_PT_facedrive(bpy.types.Panel):
-    bl_label = "Track & Drive"
+class CLIP_PT_facedrive(_TrackDrive, bpy.types.Panel):
     bl_idname = "CLIP_PT_facedrive"
     bl_space_type = "CLIP_EDITOR"
-    bl_region_type = "UI"
-    bl_category = "FaceDrive"
-
-    def draw(self, context):
-        draw_panel(self.layout, context)
