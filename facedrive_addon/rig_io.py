@@ -133,8 +133,13 @@ def driver_for(obj) -> FaceDriver:
 
 
 def rest_of(obj) -> np.ndarray:
-    driver_for(obj)
-    return _cache[obj.as_pointer()][2]
+    """The rest positions the object's driver was built on (call right after :func:`driver_for`,
+    which has checked the cache is current; the per-frame handler does not check twice)."""
+    entry = _cache.get(obj.as_pointer())
+    if entry is None:
+        driver_for(obj)
+        entry = _cache[obj.as_pointer()]
+    return entry[2]
 
 
 def forget(obj=None) -> None:

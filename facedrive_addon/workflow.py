@@ -141,10 +141,11 @@ def curves_from_clip(clip, scene):
     lo, hi = np.where(have)[0][[0, -1]]
     pts, present = pts[lo:hi + 1], present[lo:hi + 1]
     scene_frames = clip_io.scene_frame_of_clip_frame(clip, np.arange(lo + 1, hi + 2))
-    return _curves(pts, present, scene_frames, scene)
+    return curves_from_points(pts, present, scene_frames, scene)
 
 
-def _curves(points, valid, scene_frames, scene):
+def curves_from_points(points, valid, scene_frames, scene):
+    """The five curves of (F, 15, 2) tracked points with the scene's settings (nothing written)."""
     s = scene.facedrive
     try:
         res = compute_curves(points, frames=np.asarray(scene_frames, float), valid=valid,

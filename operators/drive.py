@@ -37,7 +37,7 @@ class _TrackAndDriveJob:
         clip, obj, scene = self.clip, self.obj, self.scene
         scene_frames = workflow.clip_io.scene_frame_of_clip_frame(
             clip, np.array([workflow.clip_io.clip_frame_of_index(clip, i) for i in res.frames]))
-        curves = workflow._curves(res.points_or_nan(), ~res.lost, scene_frames, scene)
+        curves = workflow.curves_from_points(res.points_or_nan(), ~res.lost, scene_frames, scene)
         # From here on only writes.
         msgs = [self.track.apply()]
         if self.landmarks is not None:
