@@ -1,6 +1,6 @@
 """Tracking: FaceDrive's tracker against plain OpenCV LK and Blender's own libmv, in one run.
 
-    .venv/bin/python bench/bench_tracking.py [--frames 1000] [--speed-frames 300]
+    .venv/bin/python bench/bench_tracking.py [--frames 1000] [--speed-frames 300] [--repeat 3]
 
 Accuracy on the 1000 annotated FGNet frames (720×576), every tracker initialised from the
 annotation at frame 0: median and 95th-percentile NME (mean point error / outer-eye-corner
@@ -8,7 +8,8 @@ distance, per frame), share of point-frames lost, frames per second with decodin
 Lost libmv markers (disabled after a failure) count as lost and are scored at their last position.
 
 Speed: frames per second at 360×288, 720×576 and 1920×1080 (the real frames rescaled and written as
-a JPEG sequence first), FaceDrive against libmv (LocScale) on the same frames, and their ratio.
+a JPEG sequence first), FaceDrive against libmv (LocScale) on the same frames, and their ratio; each
+the best of --repeat alternating runs.
 Goals (issue 3): ≥ 2× libmv at 720×576 and > 25 fps at 1080p.
 """
 from _common import shared_data_dir, table  # noqa: E402  (sets the thread count first)
@@ -122,6 +123,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--speed-frames", type=int, default=300)
+    ap.add_argument("--repeat", type=int, default=3, help="speed runs per tracker and size (best counts)")
     args = ap.parse_args(argv)
     data = shared_data_dir()
     if data is None:
@@ -154,8 +156,10 @@ def main(argv=None):
             k = np.array([size[0] / 720.0, size[1] / 576.0])
             x0 = init * k
             m = len(seq)
-            _, _, t_ours = ours(seq[0], m, x0)
-            _, _, t_libmv = libmv(seq[0], m, x0, "LocScale")
+            t_ours = t_libmv = float("inf")
+            for _ in range(args.repeat):        # alternating, best of each: this machine's timing is noisy
+                t_ours = min(t_ours, ours(seq[0], m, x0)[2])
+                t_libmv = min(t_libmv, libmv(seq[0], m, x0, "LocScale")[2])
             rows.append([f"{size[0]}×{size[1]}", f"{m / t_ours:.0f}", f"{m / t_libmv:.0f}",
                          f"{t_libmv / t_ours:.2f}×"])
     table(rows, ["frame size", "FaceDrive fps", "libmv LocScale fps", "FaceDrive / libmv speed"])

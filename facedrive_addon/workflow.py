@@ -19,7 +19,7 @@ from .core.drive import FaceDriver
 from .core.landmarks import LANDMARK_IDS, check_landmarks
 from .core.rigdef import DEFAULT_DEFINITION, build_rig
 from .core.tracking import TrackResult, TrackerSettings, track_frames, work_reduction
-from .core.video import open_source
+from .core.video import open_source, read_ahead
 
 
 class StepError(ValueError):
@@ -73,8 +73,9 @@ class TrackJob:
         eye = float(np.linalg.norm(init[P.index_of("P9")] - init[P.index_of("P10")]))
         self.reduction = work_reduction(eye, self.settings)
         self.total = self.stop - self.start
-        self._gen = track_frames(self.source.frames(self.start, self.stop, reduce=self.reduction), init,
-                                 1.0 / self.reduction, self.hints, self.settings)
+        # The next frames decode in a background thread while this one is tracked (see close()).
+        self._gen = track_frames(read_ahead(self.source.frames(self.start, self.stop, reduce=self.reduction)),
+                                 init, 1.0 / self.reduction, self.hints, self.settings)
         self.index = np.empty(self.total, int)
         self.points = np.empty((self.total, P.N_POINTS, 2))
         self.conf = np.zeros((self.total, P.N_POINTS))
@@ -89,8 +90,10 @@ class TrackJob:
                 i, ft = next(self._gen)
             except StopIteration:
                 self.total = self.done
+                self.close()
                 return True
             except ValueError as exc:
+                self.close()
                 raise StepError(f"tracking '{self.clip.name}' failed: {exc}") from None
             k = self.done
             self.index[k], self.points[k], self.conf[k], self.lost[k] = i, ft.points, ft.confidence, ft.lost
@@ -98,8 +101,13 @@ class TrackJob:
                 self.bad.append(int(i))
             self.done += 1
             if self.done >= self.total:
+                self.close()
                 return True
         return False
+
+    def close(self) -> None:
+        """Stop reading the clip (finished, failed or cancelled); the tracked frames stay."""
+        self._gen.close()
 
     def result(self) -> TrackResult:
         k = self.done

@@ -14,14 +14,15 @@ STEP_SECONDS = 0.08
 
 
 class ModalJobMixin:
-    """Subclasses implement ``make_job(context)`` (a job with ``advance(n)``, ``done``, ``total``)
-    and ``finish(context, job)`` (writes the result, returns a message)."""
+    """Subclasses implement ``make_job(context)`` (a job with ``advance(n)``, ``done``, ``total``,
+    ``close()``) and ``finish(context, job)`` (writes the result, returns a message)."""
 
     _timer = None
     _job = None
     _label = "FaceDrive"
 
     def execute(self, context):
+        job = None
         try:
             job = self.make_job(context)
             job.advance()
@@ -29,6 +30,9 @@ class ModalJobMixin:
         except StepError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
+        finally:
+            if job is not None:
+                job.close()
         self.report({"INFO"}, msg)
         return {"FINISHED"}
 
@@ -52,6 +56,8 @@ class ModalJobMixin:
                                               " — Esc to cancel")
 
     def _end(self, context):
+        if self._job is not None:
+            self._job.close()
         wm = context.window_manager
         if self._timer is not None:
             wm.event_timer_remove(self._timer)

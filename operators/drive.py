@@ -30,6 +30,9 @@ class _TrackAndDriveJob:
     def advance(self, n=1 << 30):
         return self.track.advance(n)
 
+    def close(self):
+        self.track.close()
+
     def apply(self) -> str:
         res = self.track.result()
         if len(res.frames) < 2:

@@ -36,6 +36,7 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from . import points as P
+from .video import read_ahead
 
 __all__ = ["TrackerSettings", "FaceTracker", "FrameTrack", "TrackResult", "track_clip", "track_frames",
            "work_reduction", "TrackingCancelled"]
@@ -243,10 +244,29 @@ class FaceTracker:
 
     # --------------------------------------------------------------------------------------------
     def _lk(self, a, b, p, init, levels):
+        """Pyramidal LK of points ``p`` in ``a`` to ``b``, starting at ``init``; (positions, ok).
+
+        Only the part of the frames the points can reach is handed to OpenCV: its cost is mostly the
+        image pyramid and gradients, built over whatever it is given. The crop's origin sits on the
+        coarsest level's grid, so the pyramid is the one the whole frame would have there.
+        """
         cv2 = self._cv2
-        q, st, _ = cv2.calcOpticalFlowPyrLK(a, b, p, init.copy(), winSize=self.win, maxLevel=levels,
-                                            criteria=self.crit, flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
-        return q, st[:, 0] == 1
+        step = 1 << levels
+        reach = (self.win[0] // 2 + 2) * step
+        lo = np.minimum(p.min(axis=0), init.min(axis=0)) - reach
+        hi = np.maximum(p.max(axis=0), init.max(axis=0)) + reach
+        h, w = self.shape
+        x0 = max(int(lo[0]) // step * step, 0)
+        y0 = max(int(lo[1]) // step * step, 0)
+        x1 = min(int(hi[0]) + 1, w)
+        y1 = min(int(hi[1]) + 1, h)
+        if x1 - x0 < 2 * reach or y1 - y0 < 2 * reach:      # far outside the frame: nothing to crop to
+            x0, y0, x1, y1 = 0, 0, w, h
+        o = np.array([x0, y0], np.float32)
+        q, st, _ = cv2.calcOpticalFlowPyrLK(a[y0:y1, x0:x1], b[y0:y1, x0:x1], p - o, init - o,
+                                            winSize=self.win, maxLevel=levels, criteria=self.crit,
+                                            flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
+        return q + o, st[:, 0] == 1
 
     def _apply(self, pts):
         return pts @ self._M[:, :2].T + self._M[:, 2]
@@ -271,17 +291,30 @@ class FaceTracker:
             return FrameTrack(self.points.copy(), np.zeros(n), np.ones(n, bool), bad_frame=True)
         g = _grey(frame)
         cur = self._cur
+        nh, K = self.nh, self.K
         q, st = self._lk(self._prev, g, cur, cur, self.s.levels)
-        qb, stb = self._lk(g, self._prev, q, cur, self.s.levels)
+        # Backward from where the flow went, starting where it should come back: fine levels suffice.
+        qb, stb = self._lk(g, self._prev, q, cur, 1)
         ok = st & stb & (np.linalg.norm(qb - cur, axis=1) < self.fb_max)
-        a, sta = self._lk(self.g0, g, self.patch0, q, 1)
-        ab, stab = self._lk(g, self.g0, a, self.patch0, 1)
-        aok = (sta & stab & (np.linalg.norm(ab - self.patch0, axis=1) < self.anchor_fb)
-               & (np.linalg.norm(a - q, axis=1) < self.anchor_max))
+
+        # One match against the neutral frame serves two checks: every patch from its frame-to-frame
+        # estimate (re-anchoring), and every point patch from its rest place carried by the head
+        # (return to rest; the head's motion of this frame is taken as the helpers' median flow).
+        M_old = self._M
+        p0 = self.patch0[nh:]
+        hok = ok[:nh]
+        shift = np.median(q[:nh][hok] - cur[:nh][hok], axis=0) if hok.sum() >= 3 else np.zeros(2, np.float32)
+        rest_guess = (self._apply(p0.astype(np.float64)) + shift).astype(np.float32)
+        src = np.vstack([self.patch0, p0])
+        m, stm = self._lk(self.g0, g, src, np.vstack([q, rest_guess]), 1)
+        mb, stmb = self._lk(g, self.g0, m, src, 1)
+        mok = stm & stmb & (np.linalg.norm(mb - src, axis=1) < self.anchor_fb)
+        na = len(self.patch0)
+        a, r = m[:na], m[na:]
+        aok = mok[:na] & (np.linalg.norm(a - q, axis=1) < self.anchor_max)
         q[aok] = a[aok]
         ok |= aok
 
-        M_old = self._M
         rows = self._head_rows[ok[self._head_rows]]
         if len(rows) >= 3:
             # The head's motion since the last frame, composed onto the last estimate. (Fitting
@@ -293,32 +326,23 @@ class FaceTracker:
                 self._M = np.hstack([D[:, :2] @ M_old[:, :2], (D[:, :2] @ M_old[:, 2] + D[:, 2])[:, None]])
         A = self._M[:, :2]
         offt = self.offsets @ A.T                                    # (15, K, 2)
-        sub = q[self.nh:].reshape(n, self.K, 2).astype(np.float64)
-        sok = ok[self.nh:].reshape(n, self.K)
+        sub = q[nh:].reshape(n, K, 2).astype(np.float64)
+        sok = ok[nh:].reshape(n, K)
         votes = sub - offt
-        est = self.points.copy()
-        conf = np.zeros(n)
         tol = 2.0 * self.eye_px / 160.0
-        for i in range(n):
-            m = sok[i]
-            if m.sum() >= 2:
-                est[i] = np.median(votes[i][m], axis=0)
-                inlier = m & (np.linalg.norm(votes[i] - est[i], axis=1) <= tol)
-                conf[i] = inlier.mean()
+        est, conf = _vote(votes, sok, self.points, tol)
         # Return to rest: where the neutral appearance is found again at a point's rest place (carried
         # by the head), the point is there. This undoes drift larger than re-anchoring may correct.
-        p0 = self.patch0[self.nh:]
-        at_rest = self._apply(p0.astype(np.float64)).astype(np.float32)
-        r, sr = self._lk(self.g0, g, p0, at_rest, 1)
-        rb, srb = self._lk(g, self.g0, r, p0, 1)
-        rok = (sr & srb & (np.linalg.norm(rb - p0, axis=1) < self.anchor_fb)
-               & (np.linalg.norm(r - at_rest, axis=1) < tol)).reshape(n, self.K)
-        rvotes = r.reshape(n, self.K, 2).astype(np.float64) - offt
-        for i in np.flatnonzero(rok.mean(axis=1) >= self.s.rest_share):
-            e_rest = np.median(rvotes[i][rok[i]], axis=0)
-            if np.linalg.norm(e_rest - est[i]) > tol:
-                est[i] = e_rest
-                sub[i] = e_rest + offt[i]
+        at_rest = self._apply(p0.astype(np.float64))
+        rok = (mok[na:] & (np.linalg.norm(r - at_rest, axis=1) < tol)).reshape(n, K)
+        rvotes = r.reshape(n, K, 2).astype(np.float64) - offt
+        back = np.flatnonzero(rok.mean(axis=1) >= self.s.rest_share)
+        if len(back):
+            e_rest, _ = _vote(rvotes[back], rok[back], est[back], np.inf)
+            far = np.linalg.norm(e_rest - est[back], axis=1) > tol
+            for i, e_i in zip(back[far], e_rest[far]):
+                est[i] = e_i
+                sub[i] = e_i + offt[i]
                 sok[i] = rok[i]
                 votes[i] = rvotes[i]
                 conf[i] = max(conf[i], rok[i].mean())
@@ -348,16 +372,35 @@ class FaceTracker:
         # A lost point's patches are not re-seeded on the prediction (a poor head estimate would
         # then be locked in): they stay where they were, carried by this frame's head motion.
         if lost.any():
-            prev_sub = cur[self.nh:].reshape(n, self.K, 2)[lost].astype(np.float64)
+            prev_sub = cur[nh:].reshape(n, self.K, 2)[lost].astype(np.float64)
             A_old_inv = np.linalg.inv(M_old[:, :2])
             sub[lost] = (prev_sub - M_old[:, 2]) @ A_old_inv.T @ A.T + self._M[:, 2]
-        q[self.nh:] = sub.reshape(-1, 2)
-        hbad = ~ok[:self.nh]
-        q[:self.nh][hbad] = self._apply(self.patch0[:self.nh][hbad].astype(np.float64))
+        q[nh:] = sub.reshape(-1, 2)
+        hbad = ~ok[:nh]
+        q[:nh][hbad] = self._apply(self.patch0[:nh][hbad].astype(np.float64))
         self._cur = q.astype(np.float32)
         self._prev = g
         self.points = est
         return FrameTrack(est.copy(), conf, lost)
+
+
+def _vote(votes: np.ndarray, ok: np.ndarray, fallback: np.ndarray, tol: float):
+    """Each point's position from its patches' votes: ``(points, confidence)``.
+
+    ``votes`` (n, K, 2) and ``ok`` (n, K): the median of a point's passing votes (where at least two
+    pass; else ``fallback``), and the share of its K votes within ``tol`` of that median.
+    """
+    cnt = ok.sum(axis=1)
+    srt = np.sort(np.where(ok[..., None], votes, np.inf), axis=1)     # passing votes first
+    lo = np.maximum(cnt - 1, 0) // 2
+    hi = cnt // 2
+    med = 0.5 * (np.take_along_axis(srt, lo[:, None, None], axis=1)
+                 + np.take_along_axis(srt, np.minimum(hi, votes.shape[1] - 1)[:, None, None], axis=1))[:, 0]
+    have = cnt >= 2
+    est = np.where(have[:, None], med, fallback)
+    near = ok & (np.linalg.norm(votes - est[:, None, :], axis=2) <= tol)
+    conf = np.where(have, near.mean(axis=1), 0.0)
+    return est, conf
 
 
 def _grey(img: np.ndarray) -> np.ndarray:
@@ -488,14 +531,17 @@ def track_clip(source, init_points, start: int = 0, stop: int | None = None, hin
     bad = []
     t0 = time.perf_counter()
     k = 0
-    for k, (i, ft) in enumerate(track_frames(source.frames(start, stop, reduce=r), x0, 1.0 / r, hints,
-                                             settings)):
-        frames[k], pts[k], conf[k], lost[k] = i, ft.points, ft.confidence, ft.lost
-        if ft.bad_frame:
-            bad.append(int(i))
-        if progress is not None:
-            progress(k + 1, total)
-        if should_stop is not None and should_stop():
-            raise TrackingCancelled(f"tracking stopped by the user at frame {i}")
+    stream = track_frames(read_ahead(source.frames(start, stop, reduce=r)), x0, 1.0 / r, hints, settings)
+    try:
+        for k, (i, ft) in enumerate(stream):
+            frames[k], pts[k], conf[k], lost[k] = i, ft.points, ft.confidence, ft.lost
+            if ft.bad_frame:
+                bad.append(int(i))
+            if progress is not None:
+                progress(k + 1, total)
+            if should_stop is not None and should_stop():
+                raise TrackingCancelled(f"tracking stopped by the user at frame {i}")
+    finally:
+        stream.close()
     k += 1
     return TrackResult(frames[:k], pts[:k], conf[:k], lost[:k], bad, r, time.perf_counter() - t0)

@@ -11,14 +11,16 @@ grow with the clip's length. A frame that fails to decode in the middle of a cli
 from __future__ import annotations
 
 import os
+import queue
 import re
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 
-__all__ = ["ClipInfo", "VideoSource", "open_source", "IMAGE_SUFFIXES"]
+__all__ = ["ClipInfo", "VideoSource", "open_source", "read_ahead", "IMAGE_SUFFIXES"]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".exr", ".bmp", ".webp", ".jp2")
 _DIGITS = re.compile(r"^(.*?)(\d+)(\.[^.]+)$")
@@ -211,3 +213,60 @@ def open_source(path: str | os.PathLike) -> VideoSource:
         raise ValueError(f"{path!r} holds {info.n_frames} frame(s); tracking needs at least 2 "
                          "(the neutral frame and one more)")
     return src
+
+
+class _Failed:
+    def __init__(self, exc: BaseException):
+        self.exc = exc
+
+
+_END = object()
+
+
+def read_ahead(frames, depth: int = 4):
+    """Iterate ``frames`` with the next ``depth`` items decoded by a background thread.
+
+    OpenCV decodes without holding Python's lock, so the next frames are read while the caller
+    works on this one. Items, their order and exceptions are the same as iterating ``frames``
+    directly; closing this generator (or dropping it) stops the thread and closes ``frames``.
+    """
+    box: queue.Queue = queue.Queue(maxsize=max(int(depth), 1))
+    stop = threading.Event()
+
+    def put(item) -> bool:
+        while not stop.is_set():
+            try:
+                box.put(item, timeout=0.05)
+                return True
+            except queue.Full:
+                pass
+        return False
+
+    def work():
+        it = iter(frames)
+        try:
+            for item in it:
+                if not put(item):
+                    break
+            else:
+                put(_END)
+        except BaseException as exc:       # handed to the consumer, raised there
+            put(_Failed(exc))
+        finally:
+            close = getattr(it, "close", None)
+            if close is not None:
+                close()
+
+    thread = threading.Thread(target=work, name="facedrive-read-ahead", daemon=True)
+    thread.start()
+    try:
+        while True:
+            item = box.get()
+            if item is _END:
+                return
+            if isinstance(item, _Failed):
+                raise item.exc
+            yield item
+    finally:
+        stop.set()
+        thread.join()
