@@ -5,6 +5,7 @@ import numpy as np
 
 from . import fcurves, handler, rig_io
 from .core.bake import bake_error_bound, bake_keys, bake_values
+from .core.linkage import FRAME_LOCAL_MODES
 
 BAKE_PREFIX = "FD "
 BAKE_ACTION = "FaceDrive bake"
@@ -35,7 +36,7 @@ def bake(obj, scene, frame_start: int, frame_end: int) -> str:
     was = obj.facedrive.driving
     obj.facedrive.driving = False                 # evaluate the curves only, not the mesh, while sampling
     curves = np.empty((len(frames), 5))
-    crank = np.empty(len(frames)) if obj.facedrive.jaw_mode != "AMPLITUDE" else None
+    crank = np.empty(len(frames)) if obj.facedrive.jaw_mode not in FRAME_LOCAL_MODES else None
     current = scene.frame_current
     try:
         for i, f in enumerate(frames):

@@ -18,7 +18,7 @@ from bpy.app.handlers import persistent
 
 from . import rig_io
 from .core.curves import CURVE_PROPS
-from .core.linkage import crank_continuous
+from .core.linkage import FRAME_LOCAL_MODES, crank_continuous
 
 CRANK_PROP = "fd_crank"
 """Crank angle θ2 per frame (radians), keyed by the fit for the curve-driven jaw mode."""
@@ -35,7 +35,7 @@ def curve_values(obj) -> np.ndarray:
 def crank_for(obj, scene, drv, values_of=None):
     """θ2 for the object's jaw mode on the scene's current frame (None: follow the mouth curve)."""
     mode = obj.facedrive.jaw_mode
-    if mode == "AMPLITUDE" or drv.rig.jaw is None:
+    if mode in FRAME_LOCAL_MODES or drv.rig.jaw is None:
         return None
     if mode == "CONTINUOUS":
         fps = scene.render.fps / scene.render.fps_base

@@ -4,6 +4,7 @@ from __future__ import annotations
 import bpy
 
 from ..facedrive_addon import clip_io, fcurves, rig_io
+from ..facedrive_addon.core.linkage import FRAME_LOCAL_MODES
 
 
 def _state(layout, label, ok, detail=""):
@@ -57,7 +58,7 @@ def draw_panel(layout, context):
         col.prop(obj.facedrive, "jaw_mode")
         row = col.row(align=True)
         row.prop(obj.facedrive, "jaw_alpha")
-        if obj.facedrive.jaw_mode != "AMPLITUDE":
+        if obj.facedrive.jaw_mode not in FRAME_LOCAL_MODES:
             row.prop(obj.facedrive, "omega")
 
     col = layout.column(align=True)

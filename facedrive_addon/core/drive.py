@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .curves import N_CURVES
-from .linkage import crank_amplitude, crank_continuous, crank_from_curve, jaw_angle
+from .linkage import FRAME_LOCAL_MODES, crank_continuous, crank_from_curve, crank_of_mouth, jaw_angle
 from .muscles import MuscleField, check_rest
 from .rig import Rig
 from .rotation import Rotor
@@ -91,8 +91,9 @@ class FaceDriver:
         return g * self._scale * c[self._curve_of]
 
     def crank_angle(self, mouth: float) -> float:
-        """θ2 for the default ``"AMPLITUDE"`` jaw mode."""
-        return float(crank_amplitude(mouth, self.rig.jaw.alpha))
+        """θ2 from the frame's mouth value: the rig's mode where it is frame-local, else ``"AMPLITUDE"``."""
+        jaw = self.rig.jaw
+        return float(crank_of_mouth(jaw.mode if jaw.mode in FRAME_LOCAL_MODES else "AMPLITUDE", mouth, jaw.alpha))
 
     def crank_series(self, frames, mouth, fps: float) -> np.ndarray:
         """θ2 at each frame for the rig's jaw mode.
@@ -116,8 +117,8 @@ class FaceDriver:
         f = np.asarray(frames, dtype=np.float64)
         if not fps > 0:
             raise ValueError(f"fps must be > 0, got {fps!r}")
-        if jaw.mode == "AMPLITUDE":
-            return crank_amplitude(mouth, jaw.alpha)
+        if jaw.mode in FRAME_LOCAL_MODES:
+            return crank_of_mouth(jaw.mode, mouth, jaw.alpha)
         if jaw.mode == "CONTINUOUS":
             return crank_continuous((f - f[0]) / fps, jaw.omega)
         return crank_from_curve(mouth, 1.0 / fps, jaw.alpha, jaw.omega)
@@ -134,8 +135,8 @@ class FaceDriver:
         gains : (M,) float, optional
             Per-muscle gains (default: the rig's).
         crank : float, optional
-            Crank angle θ2 (radians) of the frame; default: the ``"AMPLITUDE"`` mode's θ2_max · l1.
-            Pass it for the other jaw modes (:meth:`crank_series`).
+            Crank angle θ2 (radians) of the frame; default: from l1 by the rig's jaw mode where that is
+            frame-local (``"AMPLITUDE"``, ``"OPENING"``). Pass it for the others (:meth:`crank_series`).
         out : (N, 3) float32, optional
             Written into (overwritten) and returned.
 

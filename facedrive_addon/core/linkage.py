@@ -16,9 +16,14 @@ one turn of the crank β sweeps [0, 2α] and back with a non-uniform speed, reac
 
 Crank modes (how θ2 follows time or the mouth curve l1):
 
-``"AMPLITUDE"`` (our default)
+``"AMPLITUDE"`` (our default, SPEC §4)
     θ2 = θ2_max · l1(t), θ2_max = π + 2α: the video sets how wide, the linkage shapes the speed.
-    A pure function of the frame's l1 value.
+    A pure function of the frame's l1 value. The opening is an S-shaped function of l1 (β/2α is
+    0.03 at l1 = 0.1, 0.5 at 0.5, 0.97 at 0.9): small openings of speech are damped.
+``"OPENING"`` (our option)
+    The crank angle at which the linkage gives β = 2α · l1 (:func:`crank_opening`): the jaw opens
+    in proportion to the mouth curve, which is itself the measured opening, so the face opens as
+    wide as the video did at every frame. Also a pure function of l1.
 ``"CONTINUOUS"`` (paper)
     θ2 = ω · t, ω = 2π/3 rad/s by default: the jaw opens and closes on its own.
 ``"CURVE"`` (paper, "discontinuous")
@@ -33,9 +38,11 @@ import math
 import numpy as np
 
 __all__ = ["jaw_angle", "crank_at_widest", "crank_continuous", "crank_from_curve", "crank_amplitude",
-           "JAW_MODES", "DEFAULT_OMEGA"]
+           "crank_opening", "crank_of_mouth", "JAW_MODES", "FRAME_LOCAL_MODES", "DEFAULT_OMEGA"]
 
-JAW_MODES = ("AMPLITUDE", "CONTINUOUS", "CURVE")
+JAW_MODES = ("AMPLITUDE", "OPENING", "CONTINUOUS", "CURVE")
+FRAME_LOCAL_MODES = ("AMPLITUDE", "OPENING")
+"""Modes whose crank angle is a function of the frame's l1 alone (no crank series needed)."""
 DEFAULT_OMEGA = 2.0 * math.pi / 3.0
 """The paper's crank speed ω = 2π/3 rad/s."""
 
@@ -83,6 +90,37 @@ def crank_at_widest(alpha: float) -> float:
 def crank_amplitude(l1, alpha: float):
     """``"AMPLITUDE"`` mode: θ2 = θ2_max · l1 (l1 clamped to [0, 1])."""
     return crank_at_widest(alpha) * np.clip(np.asarray(l1, dtype=np.float64), 0.0, 1.0)
+
+
+_INVERSE_SAMPLES = 4097
+_inverse_cache: dict = {}
+
+
+def crank_opening(l1, alpha: float):
+    """``"OPENING"`` mode: the θ2 in [0, θ2_max] at which ``jaw_angle(θ2) = 2α · l1`` (l1 clamped).
+
+    β rises monotonically over [0, θ2_max], so the inverse is one-valued; it is tabulated once per α
+    (4097 samples, piecewise linear: error below 1e-5 rad in β).
+    """
+    a = _check_alpha(alpha)
+    table = _inverse_cache.get(a)
+    if table is None:
+        theta = np.linspace(0.0, crank_at_widest(a), _INVERSE_SAMPLES)
+        beta = np.maximum.accumulate(jaw_angle(theta, a))
+        table = _inverse_cache.setdefault(a, (beta, theta))
+    beta, theta = table
+    y = np.clip(np.asarray(l1, dtype=np.float64), 0.0, 1.0)
+    out = np.interp(2.0 * a * y, beta, theta)
+    return float(out) if out.ndim == 0 else out
+
+
+def crank_of_mouth(mode: str, l1, alpha: float):
+    """θ2 of a frame-local mode (:data:`FRAME_LOCAL_MODES`) for mouth curve value(s) ``l1``."""
+    if mode == "AMPLITUDE":
+        return crank_amplitude(l1, alpha)
+    if mode == "OPENING":
+        return crank_opening(l1, alpha)
+    raise ValueError(f"jaw mode {mode!r} is not a function of the mouth curve alone ({FRAME_LOCAL_MODES})")
 
 
 def crank_continuous(t_s, omega: float = DEFAULT_OMEGA):

@@ -80,7 +80,7 @@ class Jaw:
         Half the largest opening, radians (the widest opening is 2α).
     weights : (N,) float32
         How much each vertex follows the jaw (0 … 1).
-    mode : {"AMPLITUDE", "CONTINUOUS", "CURVE"}
+    mode : {"AMPLITUDE", "OPENING", "CONTINUOUS", "CURVE"}
         How the crank follows the mouth curve (:mod:`facedrive_addon.core.linkage`).
     omega : float
         Crank speed for ``"CONTINUOUS"`` and ``"CURVE"``, rad/s.

@@ -208,7 +208,7 @@ def test_jaw_modes(bl, head, grid_clip):
     scene = drive_grid(bl, head, grid_clip)
     kb = head.data.shape_keys.key_blocks["FaceDrive"]
     shapes = {}
-    for mode in ("AMPLITUDE", "CURVE", "CONTINUOUS"):
+    for mode in ("AMPLITUDE", "OPENING", "CURVE", "CONTINUOUS"):
         head.facedrive.jaw_mode = mode
         scene.frame_set(30)
         shapes[mode] = key_co(kb).copy()
@@ -221,6 +221,9 @@ def test_jaw_modes(bl, head, grid_clip):
     assert any(fc.data_path == '["fd_crank"]' for fc in fcurves.action_fcurves(fcurves.fit_action(head)))
     assert not np.array_equal(shapes["AMPLITUDE"], shapes["CONTINUOUS"])
     assert not np.array_equal(shapes["AMPLITUDE"], shapes["CURVE"])
+    assert not np.array_equal(shapes["AMPLITUDE"], shapes["OPENING"])
+    head.facedrive.jaw_mode = "OPENING"
+    assert not any(fc.data_path == '["fd_crank"]' for fc in fcurves.action_fcurves(fcurves.fit_action(head)))
     head.facedrive.jaw_mode = "AMPLITUDE"
     assert not any(fc.data_path == '["fd_crank"]' for fc in fcurves.action_fcurves(fcurves.fit_action(head)))
 

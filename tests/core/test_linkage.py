@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from facedrive_addon.core.linkage import (crank_amplitude, crank_at_widest, crank_continuous,
+from facedrive_addon.core.linkage import (crank_amplitude, crank_at_widest, crank_continuous, crank_of_mouth, crank_opening,
                                           crank_from_curve, jaw_angle)
 
 ALPHA = math.radians(12.0)
@@ -64,3 +64,17 @@ def test_bad_crank_inputs():
         crank_from_curve([0, 1], 0.0, ALPHA)
     with pytest.raises(ValueError, match="mouth curve"):
         crank_from_curve([0, float("nan")], 0.04, ALPHA)
+
+
+def test_opening_mode_opens_the_jaw_in_proportion_to_the_mouth_curve():
+    l1 = np.linspace(0.0, 1.0, 101)
+    theta = crank_opening(l1, ALPHA)
+    np.testing.assert_allclose(jaw_angle(theta, ALPHA), 2 * ALPHA * l1, atol=1e-5)
+    assert np.all(np.diff(theta) > 0) and theta[0] == 0.0
+    assert theta[-1] == pytest.approx(crank_at_widest(ALPHA))
+    assert crank_opening(-0.5, ALPHA) == 0.0 and crank_opening(2.0, ALPHA) == pytest.approx(crank_at_widest(ALPHA))
+    # The default mode damps small openings (the linkage's S-shape); this one does not.
+    assert jaw_angle(crank_amplitude(0.1, ALPHA), ALPHA) < 0.05 * 2 * ALPHA
+    assert crank_of_mouth("OPENING", 0.1, ALPHA) == pytest.approx(crank_opening(0.1, ALPHA))
+    with pytest.raises(ValueError, match="not a function of the mouth curve"):
+        crank_of_mouth("CURVE", 0.1, ALPHA)
