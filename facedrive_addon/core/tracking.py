@@ -99,7 +99,7 @@ class TrackerSettings:
     lower_lip_shift: float = 3.0
     lid_shift: float = 0.5
     rest_share: float = 0.67
-    brow_shift: float = 0.75
+    brow_shift: float = 1.25
     eye_corner_shift: float = 1.5
 
 
