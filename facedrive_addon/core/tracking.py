@@ -479,9 +479,20 @@ def track_frames(frames: Iterable[tuple[int, np.ndarray | None]], init_points, s
     ------
     (index, FrameTrack)
         Points in full-size pixels.
+
+    Closing the generator (or reaching the end, or an error) closes ``frames`` too.
     """
     hints = hints or {}
     it = iter(frames)
+    try:
+        yield from _track(it, init_points, scale, hints, settings)
+    finally:
+        close = getattr(it, "close", None)        # e.g. stop a read-ahead thread
+        if close is not None:
+            close()
+
+
+def _track(it, init_points, scale, hints, settings):
     try:
         i0, first = next(it)
     except StopIteration:

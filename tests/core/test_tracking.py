@@ -189,6 +189,8 @@ def test_cancel_between_frames(fgnet):
         track_clip(open_source(frames[0]), fgnet_to_points(lm)[0], stop=200,
                    progress=lambda done, total: seen.append((done, total)), should_stop=lambda: len(seen) >= 5)
     assert seen[-1] == (5, 200)
+    import threading
+    assert not [t for t in threading.enumerate() if t.name == "facedrive-read-ahead"]   # reading stopped
 
 
 def test_hints_are_truth_on_their_frames(fgnet):
