@@ -11,6 +11,7 @@ Writes
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -35,9 +36,16 @@ def main(argv=None):
     return 0
 
 
-def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8) -> list[Path]:
+def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8,
+                 jaw_mode: str = "OPENING") -> list[Path]:
     """Render the sample clip and save the sample scene into ``out`` (the add-on must be registered
-    and importable as ``facedrive``). Returns the files written."""
+    and importable as ``facedrive``). Returns the files written.
+
+    The sample head opens its jaw as the video does (jaw mode ``"OPENING"``): the mouth curve measured
+    from the clip is then the curve that drove it, and the closed loop compares the two one to one.
+    (A new rig's default, ``"AMPLITUDE"`` — SPEC §4 — shapes the opening through the linkage's S-curve,
+    which no tracker could undo.)
+    """
     import bpy
     import numpy as np
     from mathutils import Vector
@@ -49,6 +57,7 @@ def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     head = sample.add_sample_head(scene.collection)
+    head.facedrive.jaw_mode = jaw_mode
     sample.add_studio(scene, size, size)
     scene.cycles.samples = samples
     scene.render.fps = 25
@@ -101,4 +110,10 @@ def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # The bpy 4.2 *module* (which `make sample` uses, so that every Blender from 4.2 on opens the
+    # .blend) crashes in its interpreter teardown once the add-on has registered a frame handler;
+    # everything is written and reported by now, so leave without the teardown.
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

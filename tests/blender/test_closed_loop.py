@@ -2,17 +2,20 @@
 and compare the fitted curves with the ones that drove it. Leaves the Fig. 6 strip and the curve plot
 in out/test-artifacts/ for a person to look at.
 
-Measured (250 frames, 360 × 360, Cycles 8 samples, bpy 5.0): r = 0.98, 0.99, 0.99, 0.96, 0.97
-(l1 … l5), RMSE = 0.11, 0.03, 0.05, 0.20, 0.09; on the bundled sample (rendered by 4.2):
-r = 0.95, 0.99, 0.99, 0.94, 0.99, RMSE = 0.15, 0.04, 0.04, 0.23, 0.05. With 4 samples (a noisier
-render) l4 and l5 fall to 0.92 and 0.91: the face and brow points sit on smooth skin.
+Measured (250 frames, 360 × 360, Cycles 8 samples, bpy 5.0; the sample head's jaw in the "OPENING"
+mode, which opens it in proportion to l1): r = 0.991, 0.996, 0.990, 0.966, 0.996 (l1 … l5),
+RMSE = 0.060, 0.028, 0.045, 0.204, 0.034.
 
-Against the goal (r ≥ 0.95, RMSE ≤ 0.05): the eyes meet both; l1 and l5 meet r; l4 is at the edge
-(0.94–0.96 across renders). RMSE is not met for l1, l4 (and l5 by a little): the measured curves are
-normalised displacements of tracked points, not proportional to the driving values — the jaw
-linkage turns l1 into an opening non-linearly (by design, SPEC §4), and l4 is the mean of four
-separately normalised displacements, which peaks below 1 when its points peak at different frames.
-The bounds below are the measured values with a margin, so that a regression fails.
+Against the goal (r ≥ 0.95, RMSE ≤ 0.05): every r is met; RMSE is met for the eyes and the brows.
+l1 is 0.060: the smile's muscles lift the upper lip, which the mouth curve measures as opening (with
+the driven vertices projected exactly, no tracker, l1 RMSE is 0.058 on this performance). l4 is 0.20:
+its eye-corner terms d'_9, d'_10 are each normalised by their own maximum, and the sample's visible
+eye corners hardly move in a smile (the corner vertex moves 1.7 px, the dark corner of the eye less),
+so those two terms are normalised noise and the measured face curve plateaus near 0.62 where the
+driving one is 0.9–1.0 (on the bundled sample, l4 RMSE is 0.011 with exact points and 0.042 with
+only the eye corners exact and every other point tracked).
+The bounds below are the measured values with a margin (the goal where it is met), so that a
+regression fails.
 """
 from __future__ import annotations
 
@@ -22,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
-R_MIN = {0: 0.95, 1: 0.95, 2: 0.95, 3: 0.93, 4: 0.95}
-RMSE_MAX = {0: 0.17, 1: 0.05, 2: 0.06, 3: 0.26, 4: 0.11}
+R_MIN = {0: 0.97, 1: 0.95, 2: 0.95, 3: 0.95, 4: 0.97}
+RMSE_MAX = {0: 0.08, 1: 0.05, 2: 0.06, 3: 0.24, 4: 0.05}
 
 
 def test_closed_loop_on_a_rendered_clip(bl, tmp_path):

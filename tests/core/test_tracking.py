@@ -4,7 +4,8 @@ Figures (issue 3) are measured on the 1000 annotated FGNet frames, initialised f
 at frame 0. The FGNet frame-0 annotation itself is off from frame 1's by 0.028 NME (the points move
 0.003 between other consecutive frames; see test_frame0_annotation_is_inconsistent), which a tracker
 that follows the frame-0 image faithfully carries as a constant offset: the median bound below allows
-for that (measured 0.031), and the curves are compared with neutral frame 1.
+for that (measured 0.0326; 0.031 on average over runs whose start is jittered by 0.3 px, the spread
+0.030–0.033), and the curves are compared with neutral frame 1 (measured r: l1 0.95, l4 0.97).
 """
 from __future__ import annotations
 
