@@ -48,7 +48,7 @@ def bake(obj, scene, frame_start: int, frame_end: int) -> str:
         scene.frame_set(current)
         obj.facedrive.driving = was
     keys = bake_keys(drv, gains)
-    values = bake_values(drv, keys, curves, crank)
+    values = bake_values(drv, keys, curves, crank, gains)
     remove_bake(obj)
     rig_io.ensure_drive_key(obj)
     rest = rig_io.rest_of(obj)

@@ -22,8 +22,8 @@ FIT_MODES = (
 JAW_MODES = (
     ("AMPLITUDE", "Follow the mouth", "Crank angle = the widest opening's angle × mouth curve: the video sets "
                                       "how far, the linkage shapes the speed (default)"),
-    ("OPENING", "Open as the video", "The jaw opens in proportion to the mouth curve (the crank turns to match): "
-                                     "small openings of speech show as small openings, not damped"),
+    ("OPENING", "Open as the video", "The mouth opens as wide as the mouth curve says, lips and jaw together "
+                                     "(the crank turns to match): small openings of speech are not damped"),
     ("CONTINUOUS", "Continuous crank", "The paper's continuous mode: the crank turns at ω regardless of the video"),
     ("CURVE", "Curve-driven crank", "The paper's discontinuous mode: the crank turns at ±ω, reversing where the "
                                     "mouth curve turns"),

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .drive import FaceDriver
-from .linkage import jaw_angle
 
 __all__ = ["BakedKey", "bake_keys", "bake_values", "bake_error_bound", "JAW_SAMPLES", "LID_SAMPLES"]
 
@@ -74,7 +73,7 @@ def _hat(x, n):
     return np.clip(1.0 - np.abs(t[:, None] - k[None, :]), 0.0, 1.0)
 
 
-def bake_values(driver: FaceDriver, keys: list[BakedKey], curves, crank=None) -> np.ndarray:
+def bake_values(driver: FaceDriver, keys: list[BakedKey], curves, crank=None, gains=None) -> np.ndarray:
     """Shape-key values per frame.
 
     Parameters
@@ -83,6 +82,8 @@ def bake_values(driver: FaceDriver, keys: list[BakedKey], curves, crank=None) ->
         Curve values per frame (as the handler read them).
     crank : (F,) float, optional
         Crank angle per frame (the jaw's crank modes); default: follow the mouth curve.
+    gains : (M,) float, optional
+        The gains the keys were baked with (the ``"OPENING"`` jaw depends on them).
 
     Returns
     -------
@@ -93,8 +94,8 @@ def bake_values(driver: FaceDriver, keys: list[BakedKey], curves, crank=None) ->
     out = np.zeros((len(c), len(keys)))
     jaw_w = lid_w = None
     if rig.jaw is not None:
-        th = np.array([driver.crank_angle(m) for m in c[:, 0]]) if crank is None else np.asarray(crank, float)
-        beta = np.array([jaw_angle(t, rig.jaw.alpha) for t in th])
+        th = [None] * len(c) if crank is None else np.asarray(crank, float)
+        beta = np.array([driver.jaw_angle(cf, gains, t) for cf, t in zip(c, th)])
         jaw_w = _hat(beta / (2.0 * rig.jaw.alpha), JAW_SAMPLES)
     lid_w = {s: _hat(c[:, lid.curve], LID_SAMPLES) for s, (lid, _, _) in enumerate(driver.lids)}
     for j, key in enumerate(keys):

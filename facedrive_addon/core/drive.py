@@ -1,7 +1,8 @@
 """The per-frame function: five curve values → vertex offsets (SPEC §3–6).
 
     offsets = Σ_m Δl_m · U_m            muscles (U_m: unit field of muscle m, Δl_m = gain · max · curve)
-            + jaw rotation by β          β = linkage(θ2), θ2 from the mouth curve (or time)
+            + jaw rotation by β          β = linkage(θ2), θ2 from the mouth curve (or time);
+                                         "OPENING": β that parts the lips by l1 × widest
             + lid rotations              upper and lower lid of each eye, by the eye's curve
 
 Every term is computed from the rest pose, so the result is a pure function of (rest, rig, curve
@@ -51,6 +52,32 @@ class FaceDriver:
             (lid, Rotor(p, lid.centre, lid.axis, lid.upper_weights), Rotor(p, lid.centre, lid.axis, lid.lower_weights))
             for lid in rig.eyelids)
         self._layout()
+        self._opening = self._opening_model(p)
+
+    def _opening_model(self, p):
+        """For ``"OPENING"``: how the muscles and the jaw open the mouth between the lip middles.
+
+        Returns None without lip vertices; else (per-muscle opening per unit Δl (M,), the jaw's
+        opening at sampled β (increasing), those β).
+        """
+        jaw = self.rig.jaw
+        if jaw is None or jaw.lips is None:
+            return None
+        up = jaw.up
+        where = np.full(self.n_vertices, -1, dtype=np.int64)
+        where[self.touched] = np.arange(self.touched.size)
+        per_muscle = np.zeros(len(self.rig.muscles))
+        for vertex, sign in zip(jaw.lips, (1.0, -1.0)):
+            k = where[vertex]
+            if k >= 0 and self._matrix.shape[1]:
+                per_muscle += sign * (up @ self._matrix[3 * k:3 * k + 3].toarray())
+        lips = Rotor(p[list(jaw.lips)], jaw.pivot, jaw.axis, jaw.weights[list(jaw.lips)])
+        betas = np.linspace(0.0, 2.0 * jaw.alpha, 257)
+        opening = np.array([(lips.offsets(b) @ up) @ (1.0, -1.0) for b in betas])
+        opening = np.maximum.accumulate(opening)
+        if not opening[-1] > 0:
+            return None                      # the jaw does not part these lips: nothing to match
+        return per_muscle, opening, betas
 
     def _layout(self):
         """One compact buffer over every vertex anything moves: the jaw's vertices first (a slice),
@@ -89,6 +116,28 @@ class FaceDriver:
         if not np.all(np.isfinite(g)):
             raise ValueError("gains contain NaN or infinite values")
         return g * self._scale * c[self._curve_of]
+
+    def jaw_angle(self, curves, gains=None, crank=None) -> float:
+        """β, the jaw's opening angle (radians) for one frame's curve values.
+
+        ``"OPENING"`` (with the rig's lip vertices) opens the jaw so that the mouth, muscles and jaw
+        together, opens by l1 × the jaw's widest opening: a smile that already parts the lips takes
+        its share off the jaw's. The other modes go through the crank (``crank`` or, for
+        ``"AMPLITUDE"``, from l1).
+        """
+        if self.rig.jaw is None:
+            return 0.0
+        c = self.check_curves(curves)
+        return self._beta(c, self.contractions(c, gains), crank)
+
+    def _beta(self, c, dl, crank):
+        jaw = self.rig.jaw
+        if crank is None and jaw.mode == "OPENING" and self._opening is not None:
+            per_muscle, opening, betas = self._opening
+            lips = float(per_muscle @ dl) if per_muscle.size else 0.0
+            return float(np.interp(c[0] * opening[-1] - lips, opening, betas))
+        theta2 = self.crank_angle(c[0]) if crank is None else float(crank)
+        return float(jaw_angle(theta2, jaw.alpha))
 
     def crank_angle(self, mouth: float) -> float:
         """θ2 from the frame's mouth value: the rig's mode where it is frame-local, else ``"AMPLITUDE"``."""
@@ -156,8 +205,7 @@ class FaceDriver:
             return out
         buf = self._matrix @ dl                                  # (3·T,) muscles, compact
         if self.jaw is not None and self._n_jaw:
-            theta2 = self.crank_angle(c[0]) if crank is None else float(crank)
-            beta = jaw_angle(theta2, self.rig.jaw.alpha)
+            beta = self._beta(c, dl, crank)
             if beta != 0.0:
                 self.jaw.local_offsets(beta, out=buf[:3 * self._n_jaw].reshape(-1, 3))
         for (lid, upper, lower), (fu, fl) in zip(self.lids, self._lid_flat):

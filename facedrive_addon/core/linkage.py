@@ -21,9 +21,11 @@ Crank modes (how θ2 follows time or the mouth curve l1):
     A pure function of the frame's l1 value. The opening is an S-shaped function of l1 (β/2α is
     0.03 at l1 = 0.1, 0.5 at 0.5, 0.97 at 0.9): small openings of speech are damped.
 ``"OPENING"`` (our option)
-    The crank angle at which the linkage gives β = 2α · l1 (:func:`crank_opening`): the jaw opens
-    in proportion to the mouth curve, which is itself the measured opening, so the face opens as
-    wide as the video did at every frame. Also a pure function of l1.
+    The mouth opens as wide as the video did: the mouth curve is itself the measured opening, so
+    the lip middles part by l1 × the jaw's widest opening. Where the rig knows its lip vertices,
+    :meth:`.drive.FaceDriver.jaw_angle` takes the share the other muscles already open (a smile
+    lifts the upper lip) off the jaw's; without them β = 2α · l1. The crank turns to match
+    (:func:`crank_opening`). A pure function of the frame's curve values.
 ``"CONTINUOUS"`` (paper)
     θ2 = ω · t, ω = 2π/3 rad/s by default: the jaw opens and closes on its own.
 ``"CURVE"`` (paper, "discontinuous")

@@ -84,6 +84,11 @@ class Jaw:
         How the crank follows the mouth curve (:mod:`facedrive_addon.core.linkage`).
     omega : float
         Crank speed for ``"CONTINUOUS"`` and ``"CURVE"``, rad/s.
+    lips : (int, int), optional
+        Vertices of the upper and the lower lip's middle (P1, P2): where ``"OPENING"`` measures the
+        mouth's opening, as the mouth curve does in the video.
+    up : (3,) float, optional
+        The face's up direction (object space), along which that opening is measured.
     """
 
     pivot: np.ndarray
@@ -92,6 +97,8 @@ class Jaw:
     weights: np.ndarray
     mode: str = "AMPLITUDE"
     omega: float = DEFAULT_OMEGA
+    lips: tuple | None = None
+    up: np.ndarray | None = None
 
     def __post_init__(self):
         if self.mode not in JAW_MODES:
@@ -101,6 +108,18 @@ class Jaw:
         if not (math.isfinite(self.omega) and self.omega > 0):
             raise ValueError(f"jaw crank speed ω must be > 0 rad/s, got {self.omega!r}")
         object.__setattr__(self, "weights", _weights(self.weights, None, "jaw weights"))
+        if (self.lips is None) != (self.up is None):
+            raise ValueError("jaw lips and up go together: give both or neither")
+        if self.lips is not None:
+            lips = tuple(int(i) for i in self.lips)
+            n = self.weights.shape[0]
+            if len(lips) != 2 or not all(0 <= i < n for i in lips) or lips[0] == lips[1]:
+                raise ValueError(f"jaw lips must be two different vertex indices in 0…{n - 1}, got {self.lips!r}")
+            up = np.asarray(self.up, dtype=np.float64)
+            if up.shape != (3,) or not np.all(np.isfinite(up)) or np.linalg.norm(up) < 1e-12:
+                raise ValueError(f"jaw up must be a finite non-zero 3-vector, got {self.up!r}")
+            object.__setattr__(self, "lips", lips)
+            object.__setattr__(self, "up", up / np.linalg.norm(up))
 
 
 @dataclass(frozen=True, eq=False)

@@ -406,6 +406,22 @@ def skin_surface(face_coords, usable=None, radius: float = 0.04):
     return surface
 
 
+def _lip_vertices(p, lm, reg: Regions, exclude) -> tuple[int, int] | None:
+    """The mesh vertices nearest to P1 on the upper lip and to P2 on the lower lip (any vertex where
+    the lips cannot be told apart); None for a mesh with a single vertex."""
+    if p.shape[0] < 2:
+        return None
+    free = np.ones(p.shape[0], bool) if exclude is None else ~np.asarray(exclude, bool)
+    out = []
+    for pid, region in (("P1", reg.upper_lip), ("P2", reg.lower_lip)):
+        pool = free & region if (free & region).any() else free if free.any() else np.ones(p.shape[0], bool)
+        idx = np.flatnonzero(pool)
+        out.append(int(idx[np.argmin(np.linalg.norm(p[idx] - lm[pid], axis=1))]))
+    if out[0] == out[1]:
+        return None
+    return out[0], out[1]
+
+
 def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITION,
               exclude=None, edges=None, regions_: Regions | None = None) -> Rig:
     """Fit the rig definition to one face mesh.
@@ -470,7 +486,7 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
                                      md.gain, excl, md.group))
     jd = definition.jaw
     jaw = Jaw(pivot=lm["JAW"], axis=frame.axes[0], alpha=math.radians(jd.alpha_deg), weights=reg.jaw,
-              mode=jd.mode, omega=jd.omega)
+              mode=jd.mode, omega=jd.omega, lips=_lip_vertices(p, lm, reg, exclude), up=frame.axes[1])
     lids = []
     for side, curve in (("L", CURVES.index("eye_l")), ("R", CURVES.index("eye_r"))):
         wu, wl, centre, up_angle, lo_angle = reg.lids[side]

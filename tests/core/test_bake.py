@@ -1,18 +1,23 @@
 """The bake reproduces the driven face as plain shape-key blends, within its stated bound."""
+import dataclasses
+
 import numpy as np
+import pytest
 
 from facedrive_addon.core.bake import bake_error_bound, bake_keys, bake_values
 from facedrive_addon.core.drive import FaceDriver
 from facedrive_addon.core.performance import laugh
 
 
-def test_baked_blend_matches_the_driver(sample_head):
+@pytest.mark.parametrize("mode", ["AMPLITUDE", "OPENING"])
+def test_baked_blend_matches_the_driver(sample_head, mode):
     head, rig = sample_head
+    rig = dataclasses.replace(rig, jaw=dataclasses.replace(rig.jaw, mode=mode))
     drv = FaceDriver(head.vertices, rig)
     gains = rig.default_gains() * np.linspace(0.5, 1.5, len(rig.muscles))
     keys = bake_keys(drv, gains)
     curves = laugh(60)
-    values = bake_values(drv, keys, curves)
+    values = bake_values(drv, keys, curves, gains=gains)
     stack = np.stack([k.offsets for k in keys])                 # (K, N, 3)
     bound = bake_error_bound(drv)
     e = np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"])

@@ -1,4 +1,5 @@
 """The per-frame function on the sample head: pure, order-independent, and doing what each curve says."""
+import dataclasses
 import math
 
 import numpy as np
@@ -108,3 +109,34 @@ def test_bad_input(driver, sample_head):
         driver.offsets(np.zeros(5), gains=np.ones(3))
     with pytest.raises(ValueError, match="mesh has 10"):
         FaceDriver(np.zeros((10, 3)), rig)
+
+
+def test_opening_mode_opens_the_mouth_as_wide_as_the_curve_says(sample_head):
+    """"OPENING": lips and jaw together part the lip middles by l1 × the widest opening, so a smile
+    that already parts them (the face curve lifts the upper lip) takes its share off the jaw."""
+    head, rig = sample_head
+    rig = dataclasses.replace(rig, jaw=dataclasses.replace(rig.jaw, mode="OPENING"))
+    drv = FaceDriver(head.vertices, rig)
+    upper, lower = rig.jaw.lips
+    assert upper in np.flatnonzero(np.linalg.norm(head.vertices - head.landmarks["P1"], axis=1) < 0.003)
+    assert lower in np.flatnonzero(np.linalg.norm(head.vertices - head.landmarks["P2"], axis=1) < 0.003)
+
+    def opening(c):
+        o = drv.offsets(np.asarray(c, float))
+        return float((o[upper] - o[lower]) @ rig.jaw.up)
+
+    widest = opening([1, 0, 0, 0, 0])
+    assert widest > 0.1 * np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"])
+    assert drv.jaw_angle([1, 0, 0, 0, 0]) == pytest.approx(2 * rig.jaw.alpha)
+    smile = opening([0, 0, 0, 1, 0])
+    assert 0 < smile < 0.3 * widest                       # the smile alone parts the lips a little
+    for l1 in (0.25, 0.5, 0.8, 1.0):
+        assert opening([l1, 0, 0, 0, 0]) == pytest.approx(l1 * widest, rel=2e-3)
+        assert opening([l1, 0, 0, 1, 0]) == pytest.approx(l1 * widest, rel=2e-3)
+        assert drv.jaw_angle([l1, 0, 0, 1, 0]) < drv.jaw_angle([l1, 0, 0, 0, 0])
+    assert drv.jaw_angle([0.5 * smile / widest, 0, 0, 1, 0]) == 0.0      # the jaw cannot close further
+    # Lower gains on the smile's muscles leave more of the opening to the jaw.
+    assert drv.jaw_angle([0.5, 0, 0, 1, 0], 0.5 * rig.default_gains()) > drv.jaw_angle([0.5, 0, 0, 1, 0])
+    # A rig without lip vertices opens the jaw in proportion to l1.
+    plain = FaceDriver(head.vertices, dataclasses.replace(rig, jaw=dataclasses.replace(rig.jaw, lips=None, up=None)))
+    assert plain.jaw_angle([0.5, 0, 0, 1, 0]) == pytest.approx(rig.jaw.alpha, abs=1e-4)

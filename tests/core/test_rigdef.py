@@ -70,3 +70,18 @@ def test_impossible_landmarks(sample_head, change, match):
     change(lm)
     with pytest.raises(ValueError, match=match):
         build_rig(head.vertices, lm)
+
+
+def test_jaw_lips_are_checked(sample_head):
+    import dataclasses
+
+    _, rig = sample_head
+    jaw = rig.jaw
+    with pytest.raises(ValueError, match="give both or neither"):
+        dataclasses.replace(jaw, up=None)
+    with pytest.raises(ValueError, match="two different vertex indices"):
+        dataclasses.replace(jaw, lips=(jaw.lips[0], jaw.lips[0]))
+    with pytest.raises(ValueError, match="two different vertex indices"):
+        dataclasses.replace(jaw, lips=(0, len(jaw.weights)))
+    with pytest.raises(ValueError, match="non-zero 3-vector"):
+        dataclasses.replace(jaw, up=(0.0, 0.0, 0.0))
