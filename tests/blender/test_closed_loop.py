@@ -3,17 +3,19 @@ and compare the fitted curves with the ones that drove it. Leaves the Fig. 6 str
 in out/test-artifacts/ for a person to look at.
 
 Measured (250 frames, 360 × 360, Cycles 8 samples, bpy 5.0; the sample head's jaw in the "OPENING"
-mode, which opens it in proportion to l1): r = 0.991, 0.996, 0.990, 0.966, 0.996 (l1 … l5),
-RMSE = 0.060, 0.028, 0.045, 0.204, 0.034.
+mode, where lips and jaw part the mouth by l1 × the widest opening): r = 0.983, 0.996, 0.991, 0.979,
+0.996 (l1 … l5), RMSE = 0.055, 0.031, 0.042, 0.185, 0.033. With the driven vertices projected
+exactly (no tracker) the same curves come back with RMSE 0.006, 0.005, 0.005, 0.010, 0.009: what
+remains is the tracker's.
 
 Against the goal (r ≥ 0.95, RMSE ≤ 0.05): every r is met; RMSE is met for the eyes and the brows.
-l1 is 0.060: the smile's muscles lift the upper lip, which the mouth curve measures as opening (with
-the driven vertices projected exactly, no tracker, l1 RMSE is 0.058 on this performance). l4 is 0.20:
-its eye-corner terms d'_9, d'_10 are each normalised by their own maximum, and the sample's visible
-eye corners hardly move in a smile (the corner vertex moves 1.7 px, the dark corner of the eye less),
-so those two terms are normalised noise and the measured face curve plateaus near 0.62 where the
-driving one is 0.9–1.0 (on the bundled sample, l4 RMSE is 0.011 with exact points and 0.042 with
-only the eye corners exact and every other point tracked).
+l1 is at 0.055: the lip flocks sit on the skin above the upper lip and below the lower lip (where
+real footage keeps its look while the mouth opens), which follows the lips only in part — the upper
+lip's 3 px lift in the smile is not seen at all. l4 is 0.19: its eye-corner terms d'_9, d'_10 are
+each normalised by their own maximum, and the sample's eye corners hardly move in a smile (1.7 px,
+and the skin around them less), so those two terms are mostly normalised noise and the measured
+face curve plateaus near 0.65 where the driving one is 0.9–1.0 (on the bundled sample, l4 RMSE is
+0.047 with only the eye corners exact and every other point tracked).
 The bounds below are the measured values with a margin (the goal where it is met), so that a
 regression fails.
 """
@@ -26,7 +28,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
 R_MIN = {0: 0.97, 1: 0.95, 2: 0.95, 3: 0.95, 4: 0.97}
-RMSE_MAX = {0: 0.08, 1: 0.05, 2: 0.06, 3: 0.24, 4: 0.05}
+RMSE_MAX = {0: 0.08, 1: 0.05, 2: 0.06, 3: 0.22, 4: 0.05}
 
 
 def test_closed_loop_on_a_rendered_clip(bl, tmp_path):
