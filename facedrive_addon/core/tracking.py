@@ -167,7 +167,7 @@ class FaceTracker:
         self._cv2 = cv2
         self.s = settings
         g0 = _grey(first)
-        if float(g0.std()) < settings.flat_frame_std:
+        if _flat(g0, settings.flat_frame_std):
             raise ValueError("the initialisation frame is blank (grey or black): no face to track")
         x0 = _check_points(init_points, "init_points")
         e = float(np.linalg.norm(x0[P.index_of("P9")] - x0[P.index_of("P10")]))
@@ -287,7 +287,7 @@ class FaceTracker:
     def step(self, frame: np.ndarray | None) -> FrameTrack:
         """Track into the next frame (grey, working size; None for a frame that failed to decode)."""
         n = P.N_POINTS
-        if frame is None or frame.shape[:2] != self.shape or float(frame[::4, ::4].std()) < self.s.flat_frame_std:
+        if frame is None or frame.shape[:2] != self.shape or _flat(frame, self.s.flat_frame_std):
             return FrameTrack(self.points.copy(), np.zeros(n), np.ones(n, bool), bad_frame=True)
         g = _grey(frame)
         cur = self._cur
@@ -382,6 +382,13 @@ class FaceTracker:
         self._prev = g
         self.points = est
         return FrameTrack(est.copy(), conf, lost)
+
+
+def _flat(img: np.ndarray, below: float) -> bool:
+    """Whether an image carries no picture (its grey levels' standard deviation is below ``below``)."""
+    import cv2
+
+    return float(cv2.meanStdDev(np.ascontiguousarray(img))[1].mean()) < below
 
 
 def _vote(votes: np.ndarray, ok: np.ndarray, fallback: np.ndarray, tol: float):
