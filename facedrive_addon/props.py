@@ -19,14 +19,17 @@ FIT_MODES = (
     ("WINDOWED", "Windowed", "Overlapping local polynomials blended smoothly (long clips)"),
     ("SPLINE", "Smoothing spline", "A smoothing spline (long clips; slower)"),
 )
+# Each item carries its stored number: files keep the number, so a mode added later must not renumber
+# the others (OPENING came after CONTINUOUS and CURVE, and is listed second for the menu).
 JAW_MODES = (
     ("AMPLITUDE", "Follow the mouth", "Crank angle = the widest opening's angle × mouth curve: the video sets "
-                                      "how far, the linkage shapes the speed (default)"),
+                                      "how far, the linkage shapes the speed (default)", 0),
     ("OPENING", "Open as the video", "The mouth opens as wide as the mouth curve says, lips and jaw together "
-                                     "(the crank turns to match): small openings of speech are not damped"),
-    ("CONTINUOUS", "Continuous crank", "The paper's continuous mode: the crank turns at ω regardless of the video"),
+                                     "(the crank turns to match): small openings of speech are not damped", 3),
+    ("CONTINUOUS", "Continuous crank", "The paper's continuous mode: the crank turns at ω regardless of the video",
+     1),
     ("CURVE", "Curve-driven crank", "The paper's discontinuous mode: the crank turns at ±ω, reversing where the "
-                                    "mouth curve turns"),
+                                    "mouth curve turns", 2),
 )
 
 

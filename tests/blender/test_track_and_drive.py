@@ -267,3 +267,22 @@ def test_a_face_with_its_own_shape_keys_modifier_and_transform(bl, head, grid_cl
     keys = head.data.shape_keys.key_blocks
     assert [k.name for k in keys] == ["Basis", "my smile"]
     assert np.array_equal(key_co(keys["Basis"]), before_basis)
+
+
+def test_jaw_modes_keep_their_stored_numbers(bl, head, tmp_path):
+    """Files store an enum's number: a mode added later must not renumber the others."""
+    items = bl.types.Object.bl_rna.properties["facedrive"].fixed_type.properties["jaw_mode"].enum_items
+    assert {i.identifier: i.value for i in items} == {"AMPLITUDE": 0, "CONTINUOUS": 1, "CURVE": 2, "OPENING": 3}
+    path = tmp_path / "modes.blend"
+    for mode in ("OPENING", "CONTINUOUS", "CURVE", "AMPLITUDE"):
+        bl.data.objects["FaceDrive head"].facedrive.jaw_mode = mode
+        bl.ops.wm.save_as_mainfile(filepath=str(path))
+        bl.ops.wm.open_mainfile(filepath=str(path))
+        assert bl.data.objects["FaceDrive head"].facedrive.jaw_mode == mode
+
+
+def test_the_sample_scene_opens_its_jaw_as_the_video(bl):
+    from pathlib import Path
+
+    bl.ops.wm.open_mainfile(filepath=str(Path(__file__).resolve().parents[2] / "sample_blends" / "sample_head.blend"))
+    assert bl.data.objects["FaceDrive head"].facedrive.jaw_mode == "OPENING"
