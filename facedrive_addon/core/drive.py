@@ -158,7 +158,8 @@ class FaceDriver:
 
         Returns
         -------
-        (F,) float, radians.
+        (F,) float, radians. For ``"OPENING"``: the crank of the jaw alone (β = 2α · l1); the opening
+        the driver applies also takes the lips' share off (:meth:`jaw_angle`), which needs all curves.
         """
         jaw = self.rig.jaw
         if jaw is None:
