@@ -1,0 +1,53 @@
+"""The closed loop without a camera or a tracker: drive the sample head with known curves, take the
+fifteen points straight from the driven mesh (seen from the front), compute the curves from them, and
+get the driving curves back. This is what the rendered closed loop (tests/blender/test_closed_loop.py)
+can at best reach; what it loses beyond this is the tracker's.
+
+Measured: RMSE 0.017, 0.004, 0.004, 0.009, 0.009 (l1 … l5) with the sample's "OPENING" jaw (the
+front view sees the lips part a little less than the face's own up direction, along which the jaw
+matches them); with the default "AMPLITUDE" jaw the mouth curve comes back S-shaped (RMSE 0.054),
+by design (SPEC §4).
+"""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from facedrive_addon.core import points as P
+from facedrive_addon.core.curves import compute_curves
+from facedrive_addon.core.drive import FaceDriver
+from facedrive_addon.core.performance import laugh
+
+
+def _measured(sample_head, mode, n=250):
+    head, rig = sample_head
+    rig = dataclasses.replace(rig, jaw=dataclasses.replace(rig.jaw, mode=mode))
+    drv = FaceDriver(head.vertices, rig)
+    V = head.vertices
+    free = np.ones(len(V), bool)
+    free[head.groups["exclude"]] = False
+    idx = np.array([np.flatnonzero(free)[np.argmin(np.linalg.norm(V[free] - head.landmarks[p.id], axis=1))]
+                    for p in P.POINTS])
+    lm = np.array([head.landmarks[p.id] for p in P.POINTS])
+    truth = laugh(n)
+    px = 1.0 / np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"]) * 150.0     # E = 150 px
+    pts = np.empty((n, P.N_POINTS, 2))
+    for f, c in enumerate(truth):
+        x = lm + drv.offsets(c)[idx]                     # the landmarks carried by their vertices
+        pts[f] = np.stack([x[:, 0], -x[:, 2]], axis=1) * px          # front view: image x, y down
+    return compute_curves(pts).fitted, truth
+
+
+def test_the_driving_curves_come_back_from_the_driven_mesh(sample_head):
+    fitted, truth = _measured(sample_head, "OPENING")
+    rmse = np.sqrt(np.mean((fitted - truth) ** 2, axis=0))
+    r = [np.corrcoef(fitted[:, k], truth[:, k])[0, 1] for k in range(5)]
+    assert np.all(rmse <= 0.02), rmse
+    assert min(r) >= 0.998, r
+
+
+def test_the_default_jaw_shapes_the_mouth_curve(sample_head):
+    fitted, truth = _measured(sample_head, "AMPLITUDE")
+    rmse = np.sqrt(np.mean((fitted - truth) ** 2, axis=0))
+    assert rmse[0] == pytest.approx(0.06, abs=0.02)      # the linkage's S-curve, plus the smile's lips
+    assert np.all(rmse[1:] <= 0.02), rmse
