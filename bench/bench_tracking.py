@@ -1,6 +1,6 @@
 """Tracking: FaceDrive's tracker against plain OpenCV LK and Blender's own libmv, in one run.
 
-    .venv/bin/python bench/bench_tracking.py [--frames 1000] [--speed-frames 300] [--repeat 3]
+    .venv/bin/python bench/bench_tracking.py [--frames 1000] [--speed-frames 300] [--repeat 3] [--jitter 3]
 
 Accuracy on the 1000 annotated FGNet frames (720×576), every tracker initialised from the
 annotation at frame 0: median and 95th-percentile NME (mean point error / outer-eye-corner
@@ -124,6 +124,8 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--speed-frames", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=3, help="speed runs per tracker and size (best counts)")
+    ap.add_argument("--jitter", type=int, default=3,
+                    help="extra FaceDrive runs from the annotation moved by 0.3 px (Gaussian) per point")
     args = ap.parse_args(argv)
     data = shared_data_dir()
     if data is None:
@@ -145,6 +147,17 @@ def main(argv=None):
     pts, lost, dt = ours(files[0], n, init)
     rows.append(["FaceDrive"] + score(pts, lost, lm, dt))
     table(rows, ["tracker", "median NME", "p95 NME", "point-frames lost", "fps (incl. decode)"])
+    if args.jitter > 0:
+        # The tracker's path depends on sub-pixel detail (a re-anchoring accepted or not), so one run's
+        # median is one draw: the spread over slightly moved starts shows how far a figure is luck.
+        gt = fgnet_to_points(lm)
+        meds = [np.median(np.linalg.norm(pts - gt, axis=2).mean(axis=1) / eye_distance(lm))]
+        for seed in range(1, args.jitter + 1):
+            x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
+            p_j, _, _ = ours(files[0], n, x0)
+            meds.append(np.median(np.linalg.norm(p_j - gt, axis=2).mean(axis=1) / eye_distance(lm)))
+        print(f"FaceDrive median NME over {len(meds)} starts (the annotation, then moved by 0.3 px): "
+              f"mean {np.mean(meds):.4f}, min {min(meds):.4f}, max {max(meds):.4f}")
 
     print(f"\nSpeed, {args.speed_frames} frames (FGNet rescaled, JPEG sequence), one process")
     rows = []
