@@ -122,7 +122,7 @@ def scaled_sequence(files, size, folder):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
-    ap.add_argument("--speed-frames", type=int, default=300)
+    ap.add_argument("--speed-frames", type=int, default=300, help="0: accuracy only")
     ap.add_argument("--repeat", type=int, default=3, help="speed runs per tracker and size (best counts)")
     ap.add_argument("--jitter", type=int, default=3,
                     help="extra FaceDrive runs from the annotation moved by 0.3 px (Gaussian) per point")
@@ -159,6 +159,8 @@ def main(argv=None):
         print(f"FaceDrive median NME over {len(meds)} starts (the annotation, then moved by 0.3 px): "
               f"mean {np.mean(meds):.4f}, min {min(meds):.4f}, max {max(meds):.4f}")
 
+    if args.speed_frames <= 0:
+        return 0
     print(f"\nSpeed, {args.speed_frames} frames (FGNet rescaled, JPEG sequence), one process")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
