@@ -64,11 +64,9 @@ class FaceDriver:
         if jaw is None or jaw.lips is None:
             return None
         up = jaw.up
-        where = np.full(self.n_vertices, -1, dtype=np.int64)
-        where[self.touched] = np.arange(self.touched.size)
         per_muscle = np.zeros(len(self.rig.muscles))
         for vertex, sign in zip(jaw.lips, (1.0, -1.0)):
-            k = where[vertex]
+            k = self._where[vertex]
             if k >= 0 and self._matrix.shape[1]:
                 per_muscle += sign * (up @ self._matrix[3 * k:3 * k + 3].toarray())
         lips = Rotor(p[list(jaw.lips)], jaw.pivot, jaw.axis, jaw.weights[list(jaw.lips)])
@@ -90,6 +88,7 @@ class FaceDriver:
         self._matrix = self.muscles.matrix_for(self.touched)
         where = np.full(self.n_vertices, -1, dtype=np.int64)
         where[self.touched] = np.arange(self.touched.size)
+        self._where = where                       # vertex → its place in the compact buffer (−1: none)
         self._lid_flat = tuple(
             ((3 * where[u.index][:, None] + np.arange(3)).ravel(), (3 * where[l.index][:, None] + np.arange(3)).ravel())
             for _, u, l in self.lids)
