@@ -243,18 +243,21 @@ class FaceTracker:
         self.points = x0.copy()
 
     # --------------------------------------------------------------------------------------------
-    def _lk(self, a, b, p, init, levels):
+    def _lk(self, a, b, p, init, levels, extent=None):
         """Pyramidal LK of points ``p`` in ``a`` to ``b``, starting at ``init``; (positions, ok).
 
         Only the part of the frames the points can reach is handed to OpenCV: its cost is mostly the
         image pyramid and gradients, built over whatever it is given. The crop's origin sits on the
         coarsest level's grid, so the pyramid is the one the whole frame would have there.
+        ``extent`` (points, init) sets the crop instead of ``p`` and ``init``: a check run on some of
+        a call's points passes the call's own, so that it sees the same crop and gives the same result.
         """
         cv2 = self._cv2
         step = 1 << levels
         reach = (self.win[0] // 2 + 2) * step
-        lo = np.minimum(p.min(axis=0), init.min(axis=0)) - reach
-        hi = np.maximum(p.max(axis=0), init.max(axis=0)) + reach
+        ep, ei = (p, init) if extent is None else extent
+        lo = np.minimum(ep.min(axis=0), ei.min(axis=0)) - reach
+        hi = np.maximum(ep.max(axis=0), ei.max(axis=0)) + reach
         h, w = self.shape
         x0 = max(int(lo[0]) // step * step, 0)
         y0 = max(int(lo[1]) // step * step, 0)
@@ -307,11 +310,21 @@ class FaceTracker:
         rest_guess = (self._apply(p0.astype(np.float64)) + shift).astype(np.float32)
         src = np.vstack([self.patch0, p0])
         m, stm = self._lk(self.g0, g, src, np.vstack([q, rest_guess]), 1)
-        mb, stmb = self._lk(g, self.g0, m, src, 1)
-        mok = stm & stmb & (np.linalg.norm(mb - src, axis=1) < self.anchor_fb)
         na = len(self.patch0)
         a, r = m[:na], m[na:]
-        aok = mok[:na] & (np.linalg.norm(a - q, axis=1) < self.anchor_max)
+        tol = 2.0 * self.eye_px / 160.0
+        # The backward check only where the match could be used: near the frame-to-frame estimate
+        # (re-anchoring: about half the patches) or near the rest place (return to rest, checked
+        # below with this frame's head; the guess here is the helpers' shift, hence the margin).
+        cand = stm.copy()
+        cand[:na] &= np.linalg.norm(a - q, axis=1) < self.anchor_max
+        cand[na:] &= np.linalg.norm(r - rest_guess, axis=1) < 2.0 * tol
+        mok = np.zeros(len(src), bool)
+        c = np.flatnonzero(cand)
+        if len(c):
+            mb, stmb = self._lk(g, self.g0, m[c], src[c], 1, extent=(m, src))
+            mok[c] = stmb & (np.linalg.norm(mb - src[c], axis=1) < self.anchor_fb)
+        aok = mok[:na]
         q[aok] = a[aok]
         ok |= aok
 
@@ -329,7 +342,6 @@ class FaceTracker:
         sub = q[nh:].reshape(n, K, 2).astype(np.float64)
         sok = ok[nh:].reshape(n, K)
         votes = sub - offt
-        tol = 2.0 * self.eye_px / 160.0
         est, conf = _vote(votes, sok, self.points, tol)
         # Return to rest: where the neutral appearance is found again at a point's rest place (carried
         # by the head), the point is there. This undoes drift larger than re-anchoring may correct.
