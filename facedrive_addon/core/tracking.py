@@ -301,18 +301,22 @@ class FaceTracker:
         ok = st & stb & (np.linalg.norm(qb - cur, axis=1) < self.fb_max)
 
         # One match against the neutral frame serves two checks: every patch from its frame-to-frame
-        # estimate (re-anchoring), and every point patch from its rest place carried by the head
-        # (return to rest; the head's motion of this frame is taken as the helpers' median flow).
+        # estimate (re-anchoring), and the patches of the points away from rest from their rest places
+        # carried by the head (return to rest; this frame's head motion is the helpers' median flow).
         M_old = self._M
         p0 = self.patch0[nh:]
         hok = ok[:nh]
         shift = np.median(q[:nh][hok] - cur[:nh][hok], axis=0) if hok.sum() >= 3 else np.zeros(2, np.float32)
-        rest_guess = (self._apply(p0.astype(np.float64)) + shift).astype(np.float32)
-        src = np.vstack([self.patch0, p0])
+        tol = 2.0 * self.eye_px / 160.0
+        # Return to rest is looked for only where a point is farther from its rest place (carried by
+        # the head) than re-anchoring reaches: nearer, re-anchoring corrects it by itself.
+        away = np.repeat(np.linalg.norm(self.points - self._apply(self.x0), axis=1) > self.anchor_max, K)
+        p0r = p0[away]
+        rest_guess = (self._apply(p0r.astype(np.float64)) + shift).astype(np.float32)
+        src = np.vstack([self.patch0, p0r])
         m, stm = self._lk(self.g0, g, src, np.vstack([q, rest_guess]), 1)
         na = len(self.patch0)
         a, r = m[:na], m[na:]
-        tol = 2.0 * self.eye_px / 160.0
         # The backward check only where the match could be used: near the frame-to-frame estimate
         # (re-anchoring: about half the patches) or near the rest place (return to rest, checked
         # below with this frame's head; the guess here is the helpers' shift, hence the margin).
@@ -345,9 +349,13 @@ class FaceTracker:
         est, conf = _vote(votes, sok, self.points, tol)
         # Return to rest: where the neutral appearance is found again at a point's rest place (carried
         # by the head), the point is there. This undoes drift larger than re-anchoring may correct.
-        at_rest = self._apply(p0.astype(np.float64))
-        rok = (mok[na:] & (np.linalg.norm(r - at_rest, axis=1) < tol)).reshape(n, K)
-        rvotes = r.reshape(n, K, 2).astype(np.float64) - offt
+        at_rest = self._apply(p0r.astype(np.float64))
+        rok = np.zeros(n * K, bool)
+        rok[away] = mok[na:] & (np.linalg.norm(r - at_rest, axis=1) < tol)
+        rok = rok.reshape(n, K)
+        r_all = np.zeros((n * K, 2))
+        r_all[away] = r
+        rvotes = r_all.reshape(n, K, 2) - offt
         back = np.flatnonzero(rok.mean(axis=1) >= self.s.rest_share)
         if len(back):
             e_rest, _ = _vote(rvotes[back], rok[back], est[back], np.inf)
