@@ -105,7 +105,7 @@ class MuscleDef:
     semi_y: float = 1.0
     size_of: str = "mouth"         # sphincter semi-axes: multiples of half the mouth width, or of E ("E")
     bilateral: bool = True
-    exclude: str | None = None     # "upper_lip" | "lower_lip" | "eyes" (lids and eye corners) | None
+    exclude: str | None = None     # "upper_lip" | "lower_lip" | "eyes" (lids and eye corners) | "brows" | None
     group: str = "mouth"
 
 
@@ -171,9 +171,12 @@ DEFAULT_DEFINITION = RigDefinition(muscles=(
               A(("P2",), depth=0.02), max_contraction=0.025, half_width=0.2, r_start=0.9, r_finish=1.12,
               depth=0.2, bilateral=False, exclude="upper_lip", group="mouth"),
     # Our addition (module docstring): the lateral part of orbicularis oculi, which in a smile draws
-    # the skin at the eye's outer corner inward (crow's feet); its ellipse leaves the lid middles out.
-    MuscleDef("orbicularis_oculi", "sphincter", A(("P9",), (0.04, -0.05, 0), depth=0.03),
-              max_contraction=0.025, semi_x=0.16, semi_y=0.13, size_of="E", depth=0.15, group="cheek"),
+    # the eye's outer corner and the skin around and below it inward and up (crow's feet, the cheek
+    # raised). A sheet, so that the corner and its surroundings move alike; it leaves the lid
+    # middles (behind its origin line) and the brows out.
+    MuscleDef("orbicularis_oculi", "sheet", A(("P9",), (-0.14, 0.06, 0), depth=0.02),
+              A(("P9",), (0.20, -0.08, 0), depth=0.02), max_contraction=0.03, half_width=0.12,
+              r_start=0.5, r_finish=1.3, depth=0.25, exclude="brows", group="cheek"),
     # --- brows, driven by l5 ------------------------------------------------------------------
     MuscleDef("frontalis_inner", "linear", A(("P11",), (-0.02, 0.55, 0), depth=0.08), A(("P11",), depth=0.02),
               curve="brow", max_contraction=0.06, zone_angle_deg=28, r_start=1.0, r_finish=1.15, exclude="eyes",
@@ -466,6 +469,12 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
         wu, wl = reg.lids[side][0], reg.lids[side][1]
         eye_zone |= (wu > 0.2) | (wl > 0.2)
         eye_zone |= np.linalg.norm(reg.face[:, :2] - q[corner][:2], axis=1) < 0.035
+    brow_zone = np.zeros(p.shape[0], dtype=bool)
+    for inner, outer in (("P11", "P13"), ("P12", "P14")):
+        a, b = q[inner][:2], q[outer][:2]
+        ab = b - a
+        t = np.clip((reg.face[:, :2] - a) @ ab / (ab @ ab), -0.3, 1.0)
+        brow_zone |= np.linalg.norm(reg.face[:, :2] - (a + t[:, None] * ab), axis=1) < 0.035
     muscles = []
     for md in definition.muscles:
         if md.curve not in CURVES:
@@ -479,6 +488,9 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
             # The brows' muscles leave the lids and the eye corners to the eye curves and the face
             # curve: otherwise raising the brows reads as opening the eyes and as a smile.
             mask |= eye_zone
+        elif md.exclude == "brows":
+            # The eye-corner muscle leaves the brows to the brow curve.
+            mask |= brow_zone
         excl = np.flatnonzero(mask)
         for mirrored in ((False, True) if md.bilateral else (False,)):
             name, muscle = _place(md, q, frame, mirrored, surface)
