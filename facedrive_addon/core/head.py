@@ -447,11 +447,15 @@ def _colours(shape: _Shape, hp: HeadParams, V):
     x, y, z = V[:, 0], V[:, 1], V[:, 2]
     col = np.tile(_srgb_to_linear(hp.skin), (len(V), 1))
     col *= (1.0 + 0.05 * _noise(V, rng, 8, 40, 300))[:, None]
-    # Freckle-like spots: texture for the tracker.
+    # Freckles, centred on the skin of the face's front: the texture a tracker follows on real skin
+    # (spots placed in the volume would mostly miss the surface).
+    face = np.flatnonzero((y < -0.03) & (np.abs(x) < 0.075) & (z > -0.11) & (z < 0.09))
     spots = np.zeros(len(V))
-    for c in rng.uniform([-0.07, -0.11, -0.1], [0.07, -0.02, 0.09], (300, 3)):
-        spots += np.exp(-np.sum((V - c) ** 2, axis=1) / (2 * 0.0011 ** 2))
-    col *= (1.0 - 0.2 * np.clip(spots, 0, 1))[:, None]
+    for c, a in zip(V[rng.choice(face, 1200, replace=False)], rng.uniform(0.5, 1.0, 1200)):
+        d2 = np.sum((V - c) ** 2, axis=1)
+        near = d2 < (4 * 0.0014) ** 2
+        spots[near] += a * np.exp(-d2[near] / (2 * 0.0014 ** 2))
+    col *= (1.0 - 0.3 * np.clip(spots, 0, 1))[:, None]
 
     def paint(weight, rgb):
         nonlocal col

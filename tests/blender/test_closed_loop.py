@@ -3,21 +3,23 @@ and compare the fitted curves with the ones that drove it. Leaves the Fig. 6 str
 in out/test-artifacts/ for a person to look at.
 
 Measured (250 frames, 360 × 360, Cycles 8 samples, bpy 5.0; the sample head's jaw in the "OPENING"
-mode, where lips and jaw part the mouth by l1 × the widest opening): r = 0.983, 0.996, 0.991, 0.979,
-0.996 (l1 … l5), RMSE = 0.055, 0.031, 0.042, 0.185, 0.033. With the driven vertices projected
-exactly (no tracker) the same curves come back with RMSE 0.006, 0.005, 0.005, 0.010, 0.009: what
+mode, where lips and jaw part the mouth by l1 × the widest opening): r = 0.998, 0.997, 0.991, 0.993,
+0.997 (l1 … l5), RMSE = 0.020, 0.029, 0.046, 0.080, 0.030. With the driven vertices projected
+exactly (no tracker) the same curves come back with RMSE 0.017, 0.009, 0.009, 0.009, 0.001: what
 remains is the tracker's.
 
-Against the goal (r ≥ 0.95, RMSE ≤ 0.05): every r is met; RMSE is met for the eyes and the brows.
-l1 is at 0.055: the lip flocks sit on the skin above the upper lip and below the lower lip (where
-real footage keeps its look while the mouth opens), which follows the lips only in part — the upper
-lip's 3 px lift in the smile is not seen at all. l4 is 0.19: its eye-corner terms d'_9, d'_10 are
-each normalised by their own maximum, and the sample's eye corners hardly move in a smile (1.7 px,
-and the skin around them less), so those two terms are mostly normalised noise and the measured
-face curve plateaus near 0.65 where the driving one is 0.9–1.0 (on the bundled sample, l4 RMSE is
-0.047 with only the eye corners exact and every other point tracked).
-The bounds below are the measured values with a margin (the goal where it is met), so that a
-regression fails.
+Against the goal (r ≥ 0.95, RMSE ≤ 0.05): every r is met, and RMSE for l1, l2, l3, l5. l4 is at
+0.08: its eye-corner terms d'_9, d'_10 are each normalised by their own maximum, and the tracked eye
+corners follow about a third of their 3.4 px smile motion (their patches sit on the skin beside the
+corner, where blinks do not disturb them on real footage), with the noise that leaves; and the mouth
+corners lag a little as the smile fades.
+Two changes to the sample head brought the loop here: freckles on the skin (the texture a
+tracker follows on real skin; a smooth head leaves the patches around the mouth and eye corners
+reading "no motion") and the lateral orbicularis oculi as a sheet, which moves the eye corner and the
+skin around it alike (the earlier small sphincter moved the corner 1.8 px and left its surroundings
+still: l1 RMSE was 0.055 and l4 0.185).
+The bounds below are the goal where it is met and the measured value with a margin where it is not,
+so that a regression fails.
 """
 from __future__ import annotations
 
@@ -27,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
-R_MIN = {0: 0.97, 1: 0.95, 2: 0.95, 3: 0.95, 4: 0.97}
-RMSE_MAX = {0: 0.08, 1: 0.05, 2: 0.06, 3: 0.22, 4: 0.05}
+R_MIN = {0: 0.98, 1: 0.97, 2: 0.97, 3: 0.98, 4: 0.98}
+RMSE_MAX = {0: 0.05, 1: 0.05, 2: 0.05, 3: 0.10, 4: 0.05}
 
 
 def test_closed_loop_on_a_rendered_clip(bl, tmp_path):
