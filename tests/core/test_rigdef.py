@@ -85,3 +85,26 @@ def test_jaw_lips_are_checked(sample_head):
         dataclasses.replace(jaw, lips=(0, len(jaw.weights)))
     with pytest.raises(ValueError, match="non-zero 3-vector"):
         dataclasses.replace(jaw, up=(0.0, 0.0, 0.0))
+
+
+def test_the_face_curve_moves_the_eye_corner_with_its_surroundings_and_not_the_brows(sample_head):
+    """A smile (l4 alone) draws each eye's outer corner and the skin beside it inward and up alike —
+    what a tracker following the skin around the corner can see — and leaves the brows to l5."""
+    from facedrive_addon.core.drive import FaceDriver
+
+    head, rig = sample_head
+    V = head.vertices
+    e = np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"])
+    off = FaceDriver(V, rig).offsets(np.array([0.0, 0.0, 0.0, 1.0, 0.0]))
+    free = np.ones(len(V), bool)
+    free[head.groups["exclude"]] = False
+    near = lambda p: np.flatnonzero(free)[np.argmin(np.linalg.norm(V[free] - p, axis=1))]
+    for corner, brow, out in (("P9", "P13", 1.0), ("P10", "P14", -1.0)):
+        c = head.landmarks[corner]
+        d_corner = off[near(c)][[0, 2]]
+        d_beside = off[near(c + (out * 0.1 * e, 0.0, -0.03 * e))][[0, 2]]
+        assert np.linalg.norm(d_corner) > 0.02 * e
+        assert d_corner[0] * out < 0 and d_corner[1] > 0                  # inward and up
+        cos = d_corner @ d_beside / (np.linalg.norm(d_corner) * np.linalg.norm(d_beside))
+        assert cos > np.cos(np.radians(30)) and np.linalg.norm(d_beside) > 0.5 * np.linalg.norm(d_corner)
+        assert np.linalg.norm(off[near(head.landmarks[brow])]) < 1e-4 * e
