@@ -2,6 +2,8 @@
 
     blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] &
     # wait for FACEDRIVE_READY on stdout, then: import -window root docs/panel.png
+    # (Blender 4.3 under Xvfb may keep the sidebar on its Item tab: click the FaceDrive tab first,
+    #  e.g. xdotool mousemove 1308 259 click 1 on a 1600 × 1000 screen.)
 
 Installs the extension zip into the (temporary) user folder, opens the scene, runs Track & Drive and
 shows the FaceDrive tab of the 3D Viewport's sidebar. (Blender's own screen.screenshot reads back
