@@ -475,22 +475,19 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
         ab = b - a
         t = np.clip((reg.face[:, :2] - a) @ ab / (ab @ ab), -0.3, 1.0)
         brow_zone |= np.linalg.norm(reg.face[:, :2] - (a + t[:, None] * ab), axis=1) < 0.035
+    # Regions a muscle may leave alone. "eyes": the brows' muscles leave the lids and the eye corners
+    # to the eye curves and the face curve (else raising the brows reads as opening the eyes and as a
+    # smile); "brows": the eye-corner muscle leaves the brows to the brow curve.
+    zones = {None: None, "upper_lip": reg.upper_lip, "lower_lip": reg.lower_lip, "eyes": eye_zone,
+             "brows": brow_zone}
     muscles = []
     for md in definition.muscles:
         if md.curve not in CURVES:
             raise ValueError(f"muscle {md.name!r}: curve must be one of {CURVES}, got {md.curve!r}")
-        mask = base_excl.copy()
-        if md.exclude == "upper_lip":
-            mask |= reg.upper_lip
-        elif md.exclude == "lower_lip":
-            mask |= reg.lower_lip
-        elif md.exclude == "eyes":
-            # The brows' muscles leave the lids and the eye corners to the eye curves and the face
-            # curve: otherwise raising the brows reads as opening the eyes and as a smile.
-            mask |= eye_zone
-        elif md.exclude == "brows":
-            # The eye-corner muscle leaves the brows to the brow curve.
-            mask |= brow_zone
+        if md.exclude not in zones:
+            raise ValueError(f"muscle {md.name!r}: exclude must be one of "
+                             f"{[z for z in zones if z]} or None, got {md.exclude!r}")
+        mask = base_excl if zones[md.exclude] is None else base_excl | zones[md.exclude]
         excl = np.flatnonzero(mask)
         for mirrored in ((False, True) if md.bilateral else (False,)):
             name, muscle = _place(md, q, frame, mirrored, surface)

@@ -108,3 +108,15 @@ def test_the_face_curve_moves_the_eye_corner_with_its_surroundings_and_not_the_b
         cos = d_corner @ d_beside / (np.linalg.norm(d_corner) * np.linalg.norm(d_beside))
         assert cos > np.cos(np.radians(30)) and np.linalg.norm(d_beside) > 0.5 * np.linalg.norm(d_corner)
         assert np.linalg.norm(off[near(head.landmarks[brow])]) < 1e-4 * e
+
+
+def test_an_unknown_exclusion_is_named(sample_head):
+    import dataclasses
+
+    from facedrive_addon.core.rigdef import DEFAULT_DEFINITION
+
+    head, _ = sample_head
+    bad = dataclasses.replace(DEFAULT_DEFINITION.muscles[0], exclude="brow")
+    definition = dataclasses.replace(DEFAULT_DEFINITION, muscles=(bad,) + DEFAULT_DEFINITION.muscles[1:])
+    with pytest.raises(ValueError, match=r"zygomatic_major.*exclude must be one of .*'brows'.*got 'brow'"):
+        build_rig(head.vertices, head.landmarks, definition=definition, edges=head.edges())
