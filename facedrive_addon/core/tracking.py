@@ -181,6 +181,7 @@ class FaceTracker:
         self.fb_max = settings.fb_max_px * max(k, 0.5)
         self.anchor_fb = settings.anchor_fb_px * max(k, 0.5)
         self.anchor_max = settings.anchor_max_px * max(k, 0.5)
+        self.tol = 2.0 * k                  # how far a vote or a rest match may sit from the point
         self.crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03)
         self.shape = g0.shape
         self.x0 = x0
@@ -307,7 +308,7 @@ class FaceTracker:
         p0 = self.patch0[nh:]
         hok = ok[:nh]
         shift = np.median(q[:nh][hok] - cur[:nh][hok], axis=0) if hok.sum() >= 3 else np.zeros(2, np.float32)
-        tol = 2.0 * self.eye_px / 160.0
+        tol = self.tol
         # Return to rest is looked for only where a point is farther from its rest place (carried by
         # the head) than re-anchoring reaches: nearer, re-anchoring corrects it by itself.
         away = np.repeat(np.linalg.norm(self.points - self._apply(self.x0), axis=1) > self.anchor_max, K)
