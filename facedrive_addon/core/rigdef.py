@@ -148,11 +148,14 @@ A = Anchor
 DEFAULT_DEFINITION = RigDefinition(muscles=(
     # --- face muscles, driven by l4 (the paper's seven + the virtual quadratus) ---------------
     # Origins lie on the bone, `depth` behind the skin; insertions just under the skin.
+    # The zygomatic major's and the risorius' cones (30°, 35°) take in the cheek beside the mouth
+    # corner, which goes along with the corner in a smile (narrower cones slid the corner over a
+    # still cheek).
     MuscleDef("zygomatic_major", "linear", A(("P9",), (0.24, -0.32, 0), depth=0.12),
-              A(("P3",), (0.01, 0.0, 0), depth=0.03), max_contraction=0.10, zone_angle_deg=22,
+              A(("P3",), (0.01, 0.0, 0), depth=0.03), max_contraction=0.10, zone_angle_deg=30,
               r_start=0.92, r_finish=1.3, group="cheek"),
     MuscleDef("risorius", "linear", A(("P3",), (0.42, 0.03, 0), depth=0.10), A(("P3",), depth=0.03),
-              max_contraction=0.05, zone_angle_deg=20, r_start=0.92, r_finish=1.25, group="cheek"),
+              max_contraction=0.05, zone_angle_deg=35, r_start=0.92, r_finish=1.25, group="cheek"),
     MuscleDef("levator_labii_superioris", "linear", A(("P9", "P5"), (-0.10, -0.34, 0), depth=0.10),
               A(("P1", "P3"), (0.0, 0.02, 0), depth=0.02), max_contraction=0.035, zone_angle_deg=20,
               r_start=0.92, r_finish=1.2, exclude="lower_lip", group="mouth"),

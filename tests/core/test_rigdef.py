@@ -110,6 +110,34 @@ def test_the_face_curve_moves_the_eye_corner_with_its_surroundings_and_not_the_b
         assert np.linalg.norm(off[near(head.landmarks[brow])]) < 1e-4 * e
 
 
+def test_the_face_curve_moves_the_cheek_beside_the_mouth_corner_with_it(sample_head):
+    """In a smile (l4 alone) the cheek beside each mouth corner goes along with the corner, as on a
+    real face: 0.15 E out from the corner, on the skin the camera sees, at least half the corner's
+    motion and in about its direction. (Cones of 22° and 20° for the zygomatic major and the
+    risorius left 0.37 of it there and none at 0.2 E: the corner slid over a still cheek.)"""
+    from facedrive_addon.core.drive import FaceDriver
+
+    head, rig = sample_head
+    V = head.vertices
+    e = np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"])
+    off = FaceDriver(V, rig).offsets(np.array([0.0, 0.0, 0.0, 1.0, 0.0]))
+    free = np.ones(len(V), bool)
+    free[head.groups["exclude"]] = False
+
+    def seen(p):                    # the front-most skin vertex under p, the camera looking along +Y
+        c = np.flatnonzero(free & (np.hypot(V[:, 0] - p[0], V[:, 2] - p[2]) < 0.02 * e))
+        return c[np.argmin(V[c, 1])]
+
+    for corner, out in (("P3", 1.0), ("P4", -1.0)):
+        c = head.landmarks[corner]
+        d_corner = off[seen(c)][[0, 2]]
+        d_cheek = off[seen(c + (out * 0.15 * e, 0.0, 0.0))][[0, 2]]
+        assert d_corner[0] * out > 0 and d_corner[1] > 0                  # outward and up
+        cos = d_corner @ d_cheek / (np.linalg.norm(d_corner) * np.linalg.norm(d_cheek))
+        assert cos > np.cos(np.radians(20))
+        assert np.linalg.norm(d_cheek) > 0.5 * np.linalg.norm(d_corner)
+
+
 def test_an_unknown_exclusion_is_named(sample_head):
     import dataclasses
 
