@@ -48,7 +48,13 @@ def add_sample_head(collection, params: HeadParams = HeadParams(), name: str = "
 
 
 def add_studio(scene, width: int = 480, height: int = 480, distance: float = 0.6):
-    """A front camera (85 mm) and three area lights on a blue backdrop; Cycles on the CPU, few samples."""
+    """A front camera (85 mm) and three area lights on a blue backdrop; Cycles on the CPU, few samples.
+
+    The lights are small (10 cm): with few samples a large light's soft shadows leave noise, and with
+    one seed for every frame that noise stays put on the screen while the face moves under it, which
+    holds a tracker's patches back where the motion is small (the eye corners). At 30 cm the face's
+    noise was 4.0 grey levels (sd), at 10 cm 2.9, for the same look and render time.
+    """
     col = scene.collection
     cam = bpy.data.objects.new("FaceDrive camera", bpy.data.cameras.new("FaceDrive camera"))
     cam.location = (0.0, -distance, -0.005)
@@ -59,7 +65,7 @@ def add_studio(scene, width: int = 480, height: int = 480, distance: float = 0.6
     for i, (loc, energy) in enumerate((((0.3, -0.5, 0.3), 9.0), ((-0.4, -0.4, 0.1), 4.0), ((0.0, 0.4, 0.3), 4.0))):
         light = bpy.data.objects.new(f"FaceDrive light {i + 1}", bpy.data.lights.new(f"FaceDrive light {i + 1}", "AREA"))
         light.data.energy = energy
-        light.data.size = 0.3
+        light.data.size = 0.1
         light.location = loc
         from mathutils import Vector
 
