@@ -2,29 +2,30 @@
 and compare the fitted curves with the ones that drove it. Leaves the Fig. 6 strip and the curve plot
 in out/test-artifacts/ for a person to look at.
 
-Measured (250 frames, 360 × 360, Cycles 8 samples, bpy 5.0; the sample head's jaw in the "OPENING"
-mode, where lips and jaw part the mouth by l1 × the widest opening): r = 0.999, 0.997, 0.989, 0.995,
-0.998 (l1 … l5), RMSE = 0.012, 0.026, 0.050, 0.056, 0.027. With the driven landmark vertices
-projected exactly through the sample's camera (no tracker) the same curves come back with RMSE
-0.006, 0.009, 0.009, 0.010, 0.001: what remains is the tracker's.
+Measured (250 frames, 360 × 360, Cycles 8 samples, lossless H.264, bpy 5.0; the sample head's jaw
+in the "OPENING" mode, where lips and jaw part the mouth by l1 × the widest opening):
+r = 1.000, 0.995, 0.991, 0.998, 0.999 (l1 … l5), RMSE = 0.006, 0.029, 0.048, 0.038, 0.013 — the
+goal (r ≥ 0.95, RMSE ≤ 0.05) is met for all five, l3 only just. With the driven landmark vertices
+projected exactly through the sample's camera (no tracker) the curves come back with RMSE 0.006,
+0.009, 0.009, 0.010, 0.001: what remains is the tracker's.
 
-Against the goal (r ≥ 0.95, RMSE ≤ 0.05): every r is met, and RMSE for l1, l2, l5; l3 is at the
-edge (0.050). l4 is at 0.056: its eye-corner terms d'_9, d'_10 are each normalised by their own
-maximum, and the tracked eye corners follow 0.6–0.9 of their 3.4 px smile motion with a lag on the
-rise. The render's noise is one seed for every frame, so it stays put on the screen while the skin
-moves under it and holds the patches back where the motion is that small (noise-free Workbench
-renders of the same performance: the eye corners follow 0.8, l4 0.052, but the lids' blinks read
-worse, l2/l3 0.08/0.10). The renderer matters: the bundled sample, rendered by the bpy 4.2 module
-for the same performance, gives l4 0.084.
-What brought the loop here, on the sample head's side: freckles on the skin (the texture a tracker
+What is left is mostly l4's eye-corner terms d'_9, d'_10: each is normalised by its own maximum,
+and the eye corners move 3.4 px in the smile; the tracked ones follow 0.5–0.8 of it, a little late
+on the rise. The render's noise is one seed for every frame, so it stays put on the screen while the
+skin moves under it and holds the patches back where the motion is that small; how much depends on
+the noise itself: the bundled sample, the same performance rendered by the bpy 4.2 module, gives
+l4 0.064 (`make demo` prints its figures).
+What brought the loop here, on the sample's side: freckles on the skin (the texture a tracker
 follows on real skin; a smooth head leaves the patches around the mouth and eye corners reading "no
 motion"); the lateral orbicularis oculi as a sheet, which moves the eye corner and the skin around it
 alike (the earlier small sphincter moved the corner 1.8 px and left its surroundings still: l1 RMSE
 was 0.055 and l4 0.185); the zygomatic major and risorius taking the cheek beside the mouth corner
 along (l4 0.080 → 0.070); small studio lights, whose soft shadows leave less of that fixed noise
-(4.0 → 2.9 grey levels; l4 → 0.056).
+(4.0 → 2.9 grey levels; l4 → 0.056); and a lossless video: at CRF 20 the encoder left blocks whose
+change was below its threshold as they were, so the eye corners' first sub-pixel motion never reached
+the video (l4 → 0.038; 0.049 at CRF 17; PNG frames 0.040).
 The bounds below are the goal where it is met with room to spare, and the measured value with a
-margin where it is not (or only just), so that a regression fails.
+margin where it is met only just, so that a regression fails.
 """
 from __future__ import annotations
 
@@ -34,8 +35,8 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
-R_MIN = {0: 0.98, 1: 0.98, 2: 0.97, 3: 0.98, 4: 0.98}
-RMSE_MAX = {0: 0.05, 1: 0.05, 2: 0.06, 3: 0.07, 4: 0.05}
+R_MIN = {0: 0.99, 1: 0.98, 2: 0.98, 3: 0.99, 4: 0.99}
+RMSE_MAX = {0: 0.05, 1: 0.05, 2: 0.055, 3: 0.05, 4: 0.05}
 
 
 def test_closed_loop_on_a_rendered_clip(bl, tmp_path):
