@@ -78,7 +78,7 @@ def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8
     r.image_settings.file_format = "FFMPEG"
     r.ffmpeg.format = "MPEG4"
     r.ffmpeg.codec = "H264"
-    # Lossless H.264 (3.9 MB for the 250 frames): at "HIGH" quality (CRF 20) the encoder keeps the
+    # Lossless H.264 (about 4 MB for the 250 frames): at "HIGH" quality (CRF 20) the encoder keeps the
     # blocks whose change is below its threshold as they were, so the sub-pixel first motion of the
     # eye corners never reached the video (their tracks started late; closed-loop l4 RMSE 0.056 →
     # 0.038 lossless, 0.049 at CRF 17).
