@@ -5,16 +5,18 @@ in out/test-artifacts/ for a person to look at.
 Measured (250 frames, 360 × 360, Cycles 8 samples, lossless H.264, bpy 5.0; the sample head's jaw
 in the "OPENING" mode, where lips and jaw part the mouth by l1 × the widest opening):
 r = 1.000, 0.995, 0.991, 0.998, 0.999 (l1 … l5), RMSE = 0.006, 0.029, 0.048, 0.038, 0.013 — the
-goal (r ≥ 0.95, RMSE ≤ 0.05) is met for all five, l3 only just. With the driven landmark vertices
-projected exactly through the sample's camera (no tracker) the curves come back with RMSE 0.006,
-0.009, 0.009, 0.010, 0.001: what remains is the tracker's.
+goal (r ≥ 0.95, RMSE ≤ 0.05) is met for all five on this render, l3 only just. It is not met for
+l4 on every render of the same performance: with Cycles seeds 1 and 2 instead of 0, l4 RMSE is
+0.071 and 0.053 (l2 0.031 / 0.046, l3 0.048 / 0.042), and the bundled sample (bpy 4.2) gives
+0.064. With the driven landmark vertices projected exactly through the sample's camera (no
+tracker) the curves come back with RMSE 0.006, 0.009, 0.009, 0.010, 0.001: what remains is the
+tracker's.
 
 What is left is mostly l4's eye-corner terms d'_9, d'_10: each is normalised by its own maximum,
 and the eye corners move 3.4 px in the smile; the tracked ones follow 0.5–0.8 of it, a little late
 on the rise. The render's noise is one seed for every frame, so it stays put on the screen while the
 skin moves under it and holds the patches back where the motion is that small; how much depends on
-the noise itself: the bundled sample, the same performance rendered by the bpy 4.2 module, gives
-l4 0.064 (`make demo` prints its figures).
+the noise itself (the spread above; `make demo` prints the bundled sample's figures).
 What brought the loop here, on the sample's side: freckles on the skin (the texture a tracker
 follows on real skin; a smooth head leaves the patches around the mouth and eye corners reading "no
 motion"); the lateral orbicularis oculi as a sheet, which moves the eye corner and the skin around it
