@@ -88,7 +88,7 @@ def main(argv=None):
         scene.frame_set(int(f))
         fitted[i] = [head[p] for p in CURVE_PROPS]
         raw[i] = [head[p + fcurves.RAW_SUFFIX] for p in CURVE_PROPS]
-    truth_file = REPO / "sample_blends" / "sample_truth.csv"
+    truth_file = Path(args.scene).resolve().with_name("sample_truth.csv")     # the curves that drove it
     truth = np.loadtxt(truth_file, delimiter=",", skiprows=1)[:, 1:] if truth_file.exists() else None
     if truth is not None and len(truth) != len(frames):
         truth = None

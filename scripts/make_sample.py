@@ -1,6 +1,9 @@
 """Make sample_blends/: the sample head filmed while driven by a known laugh (maintainers run this).
 
-    .venv/bin/python scripts/make_sample.py [--frames 250] [--size 360]
+    .venv/bin/python scripts/make_sample.py [--frames 250] [--size 360] [--seed 0] [--out DIR]
+
+(`--seed` renders the same performance with another Cycles noise; with `--out DIR`,
+`scripts/demo.py --scene DIR/sample_head.blend --out DIR/demo` then measures the loop on it.)
 
 Writes
 - sample_blends/sample_clip.mp4   the rendered clip (H.264), the project's own footage;
@@ -25,19 +28,20 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, default=250)
     ap.add_argument("--size", type=int, default=360)
     ap.add_argument("--samples", type=int, default=8)
+    ap.add_argument("--seed", type=int, default=0, help="Cycles noise seed (one for every frame)")
     ap.add_argument("--out", default=str(OUT))
     args = ap.parse_args(argv)
     sys.path.insert(0, str(REPO / "scripts"))
     from _addon import import_addon
 
     import_addon()
-    for p in build_sample(Path(args.out), args.frames, args.size, args.samples):
+    for p in build_sample(Path(args.out), args.frames, args.size, args.samples, seed=args.seed):
         print(f"wrote {p} ({p.stat().st_size / 1e6:.1f} MB)")
     return 0
 
 
 def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8,
-                 jaw_mode: str = "OPENING") -> list[Path]:
+                 jaw_mode: str = "OPENING", seed: int = 0) -> list[Path]:
     """Render the sample clip and save the sample scene into ``out`` (the add-on must be registered
     and importable as ``facedrive``). Returns the files written.
 
@@ -60,6 +64,7 @@ def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8
     head.facedrive.jaw_mode = jaw_mode
     sample.add_studio(scene, size, size)
     scene.cycles.samples = samples
+    scene.cycles.seed = seed
     scene.render.fps = 25
     n = frames
     scene.frame_start, scene.frame_end = 1, n
