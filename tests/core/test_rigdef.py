@@ -87,17 +87,23 @@ def test_jaw_lips_are_checked(sample_head):
         dataclasses.replace(jaw, up=(0.0, 0.0, 0.0))
 
 
-def test_the_face_curve_moves_the_eye_corner_with_its_surroundings_and_not_the_brows(sample_head):
-    """A smile (l4 alone) draws each eye's outer corner and the skin beside it inward and up alike —
-    what a tracker following the skin around the corner can see — and leaves the brows to l5."""
+def _smile(sample_head):
+    """The sample head under l4 = 1 alone: (head, rest vertices, eye distance E, per-vertex offsets,
+    which vertices the rig may move)."""
     from facedrive_addon.core.drive import FaceDriver
 
     head, rig = sample_head
     V = head.vertices
-    e = np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"])
     off = FaceDriver(V, rig).offsets(np.array([0.0, 0.0, 0.0, 1.0, 0.0]))
     free = np.ones(len(V), bool)
     free[head.groups["exclude"]] = False
+    return head, V, np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"]), off, free
+
+
+def test_the_face_curve_moves_the_eye_corner_with_its_surroundings_and_not_the_brows(sample_head):
+    """A smile (l4 alone) draws each eye's outer corner and the skin beside it inward and up alike —
+    what a tracker following the skin around the corner can see — and leaves the brows to l5."""
+    head, V, e, off, free = _smile(sample_head)
     near = lambda p: np.flatnonzero(free)[np.argmin(np.linalg.norm(V[free] - p, axis=1))]
     for corner, brow, out in (("P9", "P13", 1.0), ("P10", "P14", -1.0)):
         c = head.landmarks[corner]
@@ -115,14 +121,7 @@ def test_the_face_curve_moves_the_cheek_beside_the_mouth_corner_with_it(sample_h
     real face: 0.15 E out from the corner, on the skin the camera sees, at least half the corner's
     motion and in about its direction. (Cones of 22° and 20° for the zygomatic major and the
     risorius left 0.37 of it there and none at 0.2 E: the corner slid over a still cheek.)"""
-    from facedrive_addon.core.drive import FaceDriver
-
-    head, rig = sample_head
-    V = head.vertices
-    e = np.linalg.norm(head.landmarks["P9"] - head.landmarks["P10"])
-    off = FaceDriver(V, rig).offsets(np.array([0.0, 0.0, 0.0, 1.0, 0.0]))
-    free = np.ones(len(V), bool)
-    free[head.groups["exclude"]] = False
+    head, V, e, off, free = _smile(sample_head)
 
     def seen(p):                    # the front-most skin vertex under p, the camera looking along +Y
         c = np.flatnonzero(free & (np.hypot(V[:, 0] - p[0], V[:, 2] - p[2]) < 0.02 * e))
