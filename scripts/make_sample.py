@@ -27,7 +27,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=250)
     ap.add_argument("--size", type=int, default=360)
-    ap.add_argument("--samples", type=int, default=8)
+    ap.add_argument("--samples", type=int, default=16)
     ap.add_argument("--seed", type=int, default=0, help="Cycles noise seed (one for every frame)")
     ap.add_argument("--out", default=str(OUT))
     args = ap.parse_args(argv)
@@ -40,7 +40,7 @@ def main(argv=None):
     return 0
 
 
-def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8,
+def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 16,
                  jaw_mode: str = "OPENING", seed: int = 0) -> list[Path]:
     """Render the sample clip and save the sample scene into ``out`` (the add-on must be registered
     and importable as ``facedrive``). Returns the files written.
@@ -63,6 +63,9 @@ def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 8
     head = sample.add_sample_head(scene.collection)
     head.facedrive.jaw_mode = jaw_mode
     sample.add_studio(scene, size, size)
+    # 16 samples, not 8: the noise is one seed for every frame, so it stays on the screen while the
+    # skin moves under it and holds the eye corners' 3.4 px back; at 8 samples the closed loop's l4
+    # RMSE over seeds 0, 1, 2 was 0.038, 0.071, 0.053, at 16 0.043, 0.039, 0.048 (twice the time).
     scene.cycles.samples = samples
     scene.cycles.seed = seed
     scene.render.fps = 25

@@ -2,30 +2,29 @@
 and compare the fitted curves with the ones that drove it. Leaves the Fig. 6 strip and the curve plot
 in out/test-artifacts/ for a person to look at.
 
-Measured (250 frames, 360 × 360, Cycles 8 samples, lossless H.264, bpy 5.0; the sample head's jaw
+Measured (250 frames, 360 × 360, Cycles 16 samples, lossless H.264, bpy 5.0; the sample head's jaw
 in the "OPENING" mode, where lips and jaw part the mouth by l1 × the widest opening):
-r = 1.000, 0.995, 0.991, 0.998, 0.999 (l1 … l5), RMSE = 0.006, 0.029, 0.048, 0.038, 0.013 — the
-goal (r ≥ 0.95, RMSE ≤ 0.05) is met for all five on this render, l3 only just. It is not met for
-l4 on every render of the same performance: with Cycles seeds 1 and 2 instead of 0, l4 RMSE is
-0.071 and 0.053 (l2 0.031 / 0.046, l3 0.048 / 0.042), and the bundled sample (bpy 4.2) gives
-0.064. With the driven landmark vertices projected exactly through the sample's camera (no
-tracker) the curves come back with RMSE 0.006, 0.009, 0.009, 0.010, 0.001: what remains is the
-tracker's.
+r = 1.000, 0.996, 0.993, 0.998, 0.999 (l1 … l5), RMSE = 0.010, 0.031, 0.047, 0.043, 0.014 — the
+goal (r ≥ 0.95, RMSE ≤ 0.05) is met for all five. The same performance with other noise
+(`scripts/make_sample.py --seed N --out DIR`, then `scripts/demo.py --scene DIR/sample_head.blend`):
+seed 1 RMSE 0.010, 0.027, 0.038, 0.039, 0.016; seed 2 0.010, 0.023, 0.037, 0.048, 0.014. With the
+driven landmark vertices projected exactly through the sample's camera (no tracker) the curves come
+back with RMSE 0.006, 0.009, 0.009, 0.010, 0.001: what remains is the tracker's.
 
 What is left is mostly l4's eye-corner terms d'_9, d'_10: each is normalised by its own maximum,
 and the eye corners move 3.4 px in the smile; the tracked ones follow 0.5–0.8 of it, a little late
 on the rise. The render's noise is one seed for every frame, so it stays put on the screen while the
-skin moves under it and holds the patches back where the motion is that small; how much depends on
-the noise itself (the spread above; `make demo` prints the bundled sample's figures).
+skin moves under it and holds the patches back where the motion is that small.
 What brought the loop here, on the sample's side: freckles on the skin (the texture a tracker
 follows on real skin; a smooth head leaves the patches around the mouth and eye corners reading "no
 motion"); the lateral orbicularis oculi as a sheet, which moves the eye corner and the skin around it
 alike (the earlier small sphincter moved the corner 1.8 px and left its surroundings still: l1 RMSE
 was 0.055 and l4 0.185); the zygomatic major and risorius taking the cheek beside the mouth corner
 along (l4 0.080 → 0.070); small studio lights, whose soft shadows leave less of that fixed noise
-(4.0 → 2.9 grey levels; l4 → 0.056); and a lossless video: at CRF 20 the encoder left blocks whose
+(4.0 → 2.9 grey levels; l4 → 0.056); a lossless video: at CRF 20 the encoder left blocks whose
 change was below its threshold as they were, so the eye corners' first sub-pixel motion never reached
-the video (l4 → 0.038; 0.049 at CRF 17; PNG frames 0.040).
+the video (l4 → 0.038; 0.049 at CRF 17; PNG frames 0.040); and 16 samples instead of 8: at 8 the
+result hung on the noise (l4 over seeds 0, 1, 2: 0.038, 0.071, 0.053).
 The bounds below are the goal where it is met with room to spare, and the measured value with a
 margin where it is met only just, so that a regression fails.
 """
@@ -47,7 +46,7 @@ def test_closed_loop_on_a_rendered_clip(bl, tmp_path):
     from make_sample import build_sample
     from plots import plot_curves
 
-    clip_path, truth_path, blend = build_sample(tmp_path, frames=250, size=360, samples=8)
+    clip_path, truth_path, blend = build_sample(tmp_path, frames=250, size=360, samples=16)
     truth = np.loadtxt(truth_path, delimiter=",", skiprows=1)[:, 1:]
     bl.ops.wm.open_mainfile(filepath=str(blend))
     head = bl.data.objects["FaceDrive head"]
