@@ -21,13 +21,14 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "sample_blends"
+FRAMES, SIZE, SAMPLES = 250, 360, 16     # the sample's clip: frames, pixels square, Cycles samples
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=250)
-    ap.add_argument("--size", type=int, default=360)
-    ap.add_argument("--samples", type=int, default=16)
+    ap.add_argument("--frames", type=int, default=FRAMES)
+    ap.add_argument("--size", type=int, default=SIZE)
+    ap.add_argument("--samples", type=int, default=SAMPLES)
     ap.add_argument("--seed", type=int, default=0, help="Cycles noise seed (one for every frame)")
     ap.add_argument("--out", default=str(OUT))
     args = ap.parse_args(argv)
@@ -40,7 +41,7 @@ def main(argv=None):
     return 0
 
 
-def build_sample(out: Path, frames: int = 250, size: int = 360, samples: int = 16,
+def build_sample(out: Path, frames: int = FRAMES, size: int = SIZE, samples: int = SAMPLES,
                  jaw_mode: str = "OPENING", seed: int = 0) -> list[Path]:
     """Render the sample clip and save the sample scene into ``out`` (the add-on must be registered
     and importable as ``facedrive``). Returns the files written.

@@ -46,7 +46,7 @@ def test_closed_loop_on_a_rendered_clip(bl, tmp_path):
     from make_sample import build_sample
     from plots import plot_curves
 
-    clip_path, truth_path, blend = build_sample(tmp_path, frames=250, size=360, samples=16)
+    clip_path, truth_path, blend = build_sample(tmp_path)      # the bundled sample's settings
     truth = np.loadtxt(truth_path, delimiter=",", skiprows=1)[:, 1:]
     bl.ops.wm.open_mainfile(filepath=str(blend))
     head = bl.data.objects["FaceDrive head"]
@@ -54,8 +54,8 @@ def test_closed_loop_on_a_rendered_clip(bl, tmp_path):
     assert bl.ops.facedrive.track_and_drive() == {"FINISHED"}
     scene = bl.context.scene
     props = ("fd_mouth", "fd_eye_l", "fd_eye_r", "fd_face", "fd_brow")
-    frames = np.arange(1, 251)
-    fitted, raw = np.empty((250, 5)), np.empty((250, 5))
+    frames = np.arange(1, len(truth) + 1)
+    fitted, raw = np.empty((len(frames), 5)), np.empty((len(frames), 5))
     for i, f in enumerate(frames):
         scene.frame_set(int(f))
         fitted[i] = [head[p] for p in props]
