@@ -5,7 +5,12 @@
 Accuracy on the 1000 annotated FGNet frames (720×576), every tracker initialised from the
 annotation at frame 0: median and 95th-percentile NME (mean point error / outer-eye-corner
 distance, per frame), share of point-frames lost, frames per second with decoding included.
-Lost libmv markers (disabled after a failure) count as lost and are scored at their last position.
+NME is given two ways. "All points": every point in every frame, a lost libmv marker (disabled after
+a failure) at its last position, a lost FaceDrive point at its prediction — what the acceptance
+bounds, with at most 2% lost. "Tracked points": each frame's mean over the points the tracker still
+tracks there, the measure of the issue's anchor table (libmv's rows come within 0.003 of its
+0.045/0.070 and 0.030/0.049 on it). libmv keeps mostly the easy points (it loses the mouth corners by frame 26), so
+FaceDrive is also scored on exactly the point-frames libmv LocScale still tracks.
 
 Speed: frames per second at 360×288, 720×576 and 1920×1080 (the real frames rescaled and written as
 a JPEG sequence first), FaceDrive against libmv (LocScale) on the same frames, and their ratio; each
@@ -101,9 +106,20 @@ def ours(first_file, n, init):
     return res.points, res.lost, res.seconds
 
 
+def nme(pts, gt68, keep=None):
+    """Per-frame NME; with ``keep`` (F, 15) bool, each frame's mean over its kept points only
+    (frames that keep none are left out)."""
+    e = np.linalg.norm(pts - fgnet_to_points(gt68), axis=2) / eye_distance(gt68)[:, None]
+    if keep is None:
+        return e.mean(axis=1)
+    n = keep.sum(axis=1)
+    return (np.where(keep, e, 0.0).sum(axis=1) / np.maximum(n, 1))[n > 0]
+
+
 def score(pts, lost, gt68, dt):
-    e = np.linalg.norm(pts - fgnet_to_points(gt68), axis=2).mean(axis=1) / eye_distance(gt68)
-    return [f"{np.median(e):.3f}", f"{np.percentile(e, 95):.3f}", f"{100 * lost.mean():.1f}%", f"{len(pts) / dt:.0f}"]
+    a, t = nme(pts, gt68), nme(pts, gt68, ~lost)
+    return [f"{np.median(a):.3f}", f"{np.percentile(a, 95):.3f}", f"{np.median(t):.3f}",
+            f"{np.percentile(t, 95):.3f}", f"{100 * lost.mean():.1f}%", f"{len(pts) / dt:.0f}"]
 
 
 def scaled_sequence(files, size, folder):
@@ -144,18 +160,22 @@ def main(argv=None):
     for model, label in (("Loc", "Blender libmv, Loc, 21/71 px"), ("LocScale", "Blender libmv, LocScale, 21/71 px")):
         pts, lost, dt = libmv(files[0], n, init, model)
         rows.append([label] + score(pts, lost, lm, dt))
+    libmv_kept = ~lost                      # LocScale's, the last of the loop
     pts, lost, dt = ours(files[0], n, init)
     rows.append(["FaceDrive"] + score(pts, lost, lm, dt))
-    table(rows, ["tracker", "median NME", "p95 NME", "point-frames lost", "fps (incl. decode)"])
+    table(rows, ["tracker", "median NME, all points", "p95", "median NME, tracked points", "p95",
+                 "point-frames lost", "fps (incl. decode)"])
+    same = nme(pts, lm, libmv_kept & ~lost)
+    print(f"FaceDrive on the point-frames libmv LocScale still tracks ({100 * libmv_kept.mean():.0f}% of them): "
+          f"median NME {np.median(same):.3f}, p95 {np.percentile(same, 95):.3f}")
     if args.jitter > 0:
         # The tracker's path depends on sub-pixel detail (a re-anchoring accepted or not), so one run's
         # median is one draw: the spread over slightly moved starts shows how far a figure is luck.
-        gt = fgnet_to_points(lm)
-        meds = [np.median(np.linalg.norm(pts - gt, axis=2).mean(axis=1) / eye_distance(lm))]
+        meds = [np.median(nme(pts, lm))]
         for seed in range(1, args.jitter + 1):
             x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
             p_j, _, _ = ours(files[0], n, x0)
-            meds.append(np.median(np.linalg.norm(p_j - gt, axis=2).mean(axis=1) / eye_distance(lm)))
+            meds.append(np.median(nme(p_j, lm)))
         print(f"FaceDrive median NME over {len(meds)} starts (the annotation, then moved by 0.3 px): "
               f"mean {np.mean(meds):.4f}, min {min(meds):.4f}, max {max(meds):.4f}")
 
