@@ -9,8 +9,8 @@ NME is given two ways. "All points": every point in every frame, a lost libmv ma
 a failure) at its last position, a lost FaceDrive point at its prediction — what the acceptance
 bounds, with at most 2% lost. "Tracked points": each frame's mean over the points the tracker still
 tracks there, the measure of the issue's anchor table (libmv's rows come within 0.003 of its
-0.045/0.070 and 0.030/0.049 on it). libmv keeps mostly the easy points (it loses the mouth corners by frame 26), so
-FaceDrive is also scored on exactly the point-frames libmv LocScale still tracks.
+0.045/0.070 and 0.030/0.049 on it). libmv keeps mostly the easy points (it loses the mouth corners
+by frame 26), so FaceDrive is also scored on exactly the point-frames libmv LocScale still tracks.
 
 Speed: frames per second at 360×288, 720×576 and 1920×1080 (the real frames rescaled and written as
 a JPEG sequence first), FaceDrive against libmv (LocScale) on the same frames, and their ratio; each
@@ -32,7 +32,7 @@ from facedrive_addon.core.tracking import track_clip
 from facedrive_addon.core.video import open_source
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.fixtures.fgnet import eye_distance, fgnet_to_points  # noqa: E402
+from tests.fixtures.fgnet import fgnet_to_points, nme  # noqa: E402
 
 
 def plain_lk(files, init):
@@ -104,16 +104,6 @@ def libmv(first_file, n, init, model, pattern=21, search=71):
 def ours(first_file, n, init):
     res = track_clip(open_source(first_file), init, stop=n)
     return res.points, res.lost, res.seconds
-
-
-def nme(pts, gt68, keep=None):
-    """Per-frame NME; with ``keep`` (F, 15) bool, each frame's mean over its kept points only
-    (frames that keep none are left out)."""
-    e = np.linalg.norm(pts - fgnet_to_points(gt68), axis=2) / eye_distance(gt68)[:, None]
-    if keep is None:
-        return e.mean(axis=1)
-    n = keep.sum(axis=1)
-    return (np.where(keep, e, 0.0).sum(axis=1) / np.maximum(n, 1))[n > 0]
 
 
 def score(pts, lost, gt68, dt):

@@ -21,18 +21,13 @@ from facedrive_addon.core.curves import CurveParams, compute_curves
 from facedrive_addon.core.detect import NoFaceError, detect_points
 from facedrive_addon.core.tracking import TrackingCancelled, track_clip
 from facedrive_addon.core.video import open_source
-from tests.fixtures.fgnet import eye_distance, fgnet_to_points
+from tests.fixtures.fgnet import eye_distance, fgnet_to_points, nme
 
 MEDIAN_NME_MAX = 0.040     # issue goal 0.030; see the module docstring
 P95_NME_MAX = 0.055
 LOST_MAX = 0.02
 AUTO_INIT_NME_MAX = 0.08
 CURVE_R_MIN = 0.85
-
-
-def nme(track, truth68):
-    gt = fgnet_to_points(truth68)
-    return np.linalg.norm(track - gt, axis=2).mean(axis=1) / eye_distance(truth68)
 
 
 @pytest.fixture(scope="module")
