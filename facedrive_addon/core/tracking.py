@@ -65,6 +65,11 @@ class TrackerSettings:
     fb_max_px, anchor_fb_px, anchor_max_px : float
         Forward–backward limit of frame-to-frame flow; of the neutral-frame match; and the largest
         correction the neutral-frame match may make (in working pixels at E = 160, scaled with E).
+        A wide reach undoes the drift that chained flow gathers on real footage (FGNet: median NME
+        0.033 at 3 px, 0.030 at 8 px).
+    lid_anchor_max_px : float
+        The lids' reach (smaller: in a blink the lid margin leaves its patches, and within a wide reach
+        the neutral appearance of that edge is found again on the crease above it, at rest).
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
@@ -92,7 +97,8 @@ class TrackerSettings:
     patch_shift: float = 1.5
     fb_max_px: float = 1.0
     anchor_fb_px: float = 0.5
-    anchor_max_px: float = 3.0
+    anchor_max_px: float = 8.0
+    lid_anchor_max_px: float = 5.0
     lost_below: float = 0.25
     n_helpers: int = 80
     flat_frame_std: float = 2.0
@@ -236,6 +242,11 @@ class FaceTracker:
         self._mid = (ix("P2"), j, ix("P3"), float((x0[ix("P2")] - x0[j]) @ ax / (ax @ ax)))
 
         self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
+        # How far re-anchoring may move each patch (helpers first, then the points' flocks).
+        reach = np.full(P.N_POINTS, self.anchor_max)
+        reach[self._vert] = settings.lid_anchor_max_px * max(k, 0.5)
+        self._reach_pt = reach
+        self._reach = np.concatenate([np.full(self.nh, self.anchor_max), np.repeat(reach, self.K)])
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
         self._prev = g0
         self._cur = self.patch0.copy()
@@ -311,7 +322,7 @@ class FaceTracker:
         tol = self.tol
         # Return to rest is looked for only where a point is farther from its rest place (carried by
         # the head) than re-anchoring reaches: nearer, re-anchoring corrects it by itself.
-        away = np.repeat(np.linalg.norm(self.points - self._apply(self.x0), axis=1) > self.anchor_max, K)
+        away = np.repeat(np.linalg.norm(self.points - self._apply(self.x0), axis=1) > self._reach_pt, K)
         p0r = p0[away]
         rest_guess = (self._apply(p0r.astype(np.float64)) + shift).astype(np.float32)
         src = np.vstack([self.patch0, p0r])
@@ -322,7 +333,7 @@ class FaceTracker:
         # (re-anchoring: about half the patches) or near the rest place (return to rest, checked
         # below with this frame's head; the guess here is the helpers' shift, hence the margin).
         cand = stm.copy()
-        cand[:na] &= np.linalg.norm(a - q, axis=1) < self.anchor_max
+        cand[:na] &= np.linalg.norm(a - q, axis=1) < self._reach
         cand[na:] &= np.linalg.norm(r - rest_guess, axis=1) < 2.0 * tol
         mok = np.zeros(len(src), bool)
         c = np.flatnonzero(cand)
