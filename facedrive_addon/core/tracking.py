@@ -66,10 +66,13 @@ class TrackerSettings:
         Forward–backward limit of frame-to-frame flow; of the neutral-frame match; and the largest
         correction the neutral-frame match may make (in working pixels at E = 160, scaled with E).
         A wide reach undoes the drift that chained flow gathers on real footage (FGNet: median NME
-        0.033 at 3 px, 0.030 at 8 px).
-    lid_anchor_max_px : float
-        The lids' reach (smaller: in a blink the lid margin leaves its patches, and within a wide reach
-        the neutral appearance of that edge is found again on the crease above it, at rest).
+        over eight starts 0.033 at 3 px, 0.030 at 8 px).
+    near_anchor_max_px : float
+        The reach of the lids and of the mouth and eye corners (P3, P4, P9, P10), which is smaller:
+        in a blink the lid margin leaves its patches, and within a wide reach the neutral appearance
+        of that edge is found again on the crease above it, at rest; the corners move least (the
+        eye corners a few px in a smile) and the face curve normalises each by its own maximum, so
+        a reach wider than their motion lets the neutral appearance pull them back toward rest.
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
@@ -98,7 +101,7 @@ class TrackerSettings:
     fb_max_px: float = 1.0
     anchor_fb_px: float = 0.5
     anchor_max_px: float = 8.0
-    lid_anchor_max_px: float = 5.0
+    near_anchor_max_px: float = 5.0
     lost_below: float = 0.25
     n_helpers: int = 80
     flat_frame_std: float = 2.0
@@ -244,7 +247,8 @@ class FaceTracker:
         self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
         # How far re-anchoring may move each patch (helpers first, then the points' flocks).
         reach = np.full(P.N_POINTS, self.anchor_max)
-        reach[self._vert] = settings.lid_anchor_max_px * max(k, 0.5)
+        near = [ix(c) for c in ("P5", "P6", "P7", "P8", "P3", "P4", "P9", "P10")]
+        reach[near] = settings.near_anchor_max_px * max(k, 0.5)
         self._reach_pt = reach
         self._reach = np.concatenate([np.full(self.nh, self.anchor_max), np.repeat(reach, self.K)])
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
