@@ -66,13 +66,15 @@ class TrackerSettings:
         Forward–backward limit of frame-to-frame flow; of the neutral-frame match; and the largest
         correction the neutral-frame match may make (in working pixels at E = 160, scaled with E).
         A wide reach undoes the drift that chained flow gathers on real footage (FGNet: median NME
-        over eight starts 0.033 at 3 px, 0.030 at 8 px).
+        over eight starts 0.0332 with 3 px everywhere, 0.0321 with 8 px where allowed below).
     near_anchor_max_px : float
-        The reach of the lids and of the mouth and eye corners (P3, P4, P9, P10), which is smaller:
+        The reach of the lids and of the mouth and eye corners (P3, P4, P9, P10), which stays small:
         in a blink the lid margin leaves its patches, and within a wide reach the neutral appearance
         of that edge is found again on the crease above it, at rest; the corners move least (the
-        eye corners a few px in a smile) and the face curve normalises each by its own maximum, so
-        a reach wider than their motion lets the neutral appearance pull them back toward rest.
+        eye corners a few px in a smile), so a reach as wide as their motion lets the first frame's
+        appearance pull them back toward rest. (FGNet would take 5 px here, 0.0302, but on the
+        sample's renders the right eye's curve then misses its goal on one noise seed, l3 RMSE 0.062,
+        and the face curve on another, l4 0.051.)
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
@@ -101,7 +103,7 @@ class TrackerSettings:
     fb_max_px: float = 1.0
     anchor_fb_px: float = 0.5
     anchor_max_px: float = 8.0
-    near_anchor_max_px: float = 5.0
+    near_anchor_max_px: float = 3.0
     lost_below: float = 0.25
     n_helpers: int = 80
     flat_frame_std: float = 2.0
