@@ -68,11 +68,11 @@ class TrackerSettings:
         A wide reach undoes the drift that chained flow gathers on real footage (FGNet: median NME
         over eight starts 0.0332 with 3 px everywhere, 0.0321 with 8 px where allowed below).
     near_anchor_max_px : float
-        The reach of the lids and of the mouth and eye corners (P3, P4, P9, P10), which stays small:
-        in a blink the lid margin leaves its patches, and within a wide reach the neutral appearance
-        of that edge is found again on the crease above it, at rest; the corners move least (the
-        eye corners a few px in a smile), so a reach as wide as their motion lets the first frame's
-        appearance pull them back toward rest. (FGNet would take 5 px here, 0.0302, but on the
+        The reach of the lids and of the face curve's mouth and eye corners (``points.FACE_POINTS``),
+        which stays small: in a blink the lid margin leaves its patches, and within a wide reach the
+        neutral appearance of that edge is found again on the crease above it, at rest; the corners
+        move least (the eye corners a few px in a smile), so a reach as wide as their motion lets
+        the first frame's appearance pull them back toward rest. (FGNet would take 5 px here, 0.0302, but on the
         sample's renders the right eye's curve then misses its goal on one noise seed, l3 RMSE 0.062,
         and the face curve on another, l4 0.051.)
     lost_below : float
@@ -249,8 +249,7 @@ class FaceTracker:
         self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
         # How far re-anchoring may move each patch (helpers first, then the points' flocks).
         reach = np.full(P.N_POINTS, self.anchor_max)
-        near = [ix(c) for c in ("P5", "P6", "P7", "P8", "P3", "P4", "P9", "P10")]
-        reach[near] = settings.near_anchor_max_px * max(k, 0.5)
+        reach[np.r_[self._vert, P.FACE_POINTS]] = settings.near_anchor_max_px * max(k, 0.5)
         self._reach_pt = reach
         self._reach = np.concatenate([np.full(self.nh, self.anchor_max), np.repeat(reach, self.K)])
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
