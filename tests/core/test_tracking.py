@@ -82,7 +82,7 @@ def test_automatic_initialisation_on_frame_0(fgnet):
 
     frames, lm = fgnet
     det = detect_points(cv2.imread(str(frames[0])))
-    e = np.linalg.norm(det.points - fgnet_to_points(lm)[0], axis=1).mean() / eye_distance(lm)[0]
+    e = float(nme(det.points[None], lm[:1])[0])
     assert e <= AUTO_INIT_NME_MAX, e
     assert det.confidence.shape == (15,) and np.all((det.confidence >= 0) & (det.confidence <= 1))
 
