@@ -72,9 +72,9 @@ class TrackerSettings:
         which stays small: in a blink the lid margin leaves its patches, and within a wide reach the
         neutral appearance of that edge is found again on the crease above it, at rest; the corners
         move least (the eye corners a few px in a smile), so a reach as wide as their motion lets
-        the first frame's appearance pull them back toward rest. (FGNet would take 5 px here, 0.0302, but on the
-        sample's renders the right eye's curve then misses its goal on one noise seed, l3 RMSE 0.062,
-        and the face curve on another, l4 0.051.)
+        the first frame's appearance pull them back toward rest. (FGNet would take 5 px here, 0.0302,
+        but on the sample's renders the right eye's curve then misses its goal on one noise seed,
+        l3 RMSE 0.062, and the face curve on another, l4 0.051.)
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
