@@ -66,15 +66,21 @@ class TrackerSettings:
         Forward–backward limit of frame-to-frame flow; of the neutral-frame match; and the largest
         correction the neutral-frame match may make (in working pixels at E = 160, scaled with E).
         A wide reach undoes the drift that chained flow gathers on real footage (FGNet: median NME
-        over eight starts 0.0332 with 3 px everywhere, 0.0321 with 8 px where allowed below).
-    near_anchor_max_px : float
-        The reach of the lids and of the face curve's mouth and eye corners (``points.FACE_POINTS``),
-        which stays small: in a blink the lid margin leaves its patches, and within a wide reach the
-        neutral appearance of that edge is found again on the crease above it, at rest; the corners
-        move least (the eye corners a few px in a smile), so a reach as wide as their motion lets
-        the first frame's appearance pull them back toward rest. (FGNet would take 5 px here, 0.0302,
-        but on the sample's renders the right eye's curve then misses its goal on one noise seed,
-        l3 RMSE 0.062, and the face curve on another, l4 0.051.)
+        over eight starts 0.0332 with 3 px everywhere, 0.0295 with 8 px where allowed below).
+    near_anchor_max_px, anchor_residual : float
+        The eye corners' reach stays small (3 px): they move least (a few px in a smile), and a reach
+        as wide as their motion lets the first frame's appearance pull them back toward rest (on the
+        sample's renders the face curve then misses its goal, l4 RMSE 0.050–0.052; FGNet gains
+        nothing from a wider one). The lids and the mouth corners, whose look changes with the
+        expression, take a correction beyond this reach only where the match looks as much like the
+        first frame as the rigid face does: its residual (LK's mean absolute grey difference) below
+        ``anchor_residual`` times the helpers' median in the same frame. In a blink the lid margin
+        leaves its patches, and the neutral appearance is found again, wrongly, on the skin above
+        it at rest, with a residual many times the rigid face's (ungated, the sample's right eye
+        curve held at rest through its blinks: l3 RMSE 0.24). FGNet, eight starts: 0.0321 with
+        3 px for these points, 0.0295 with the gate. The sample's curves come out as with 3 px:
+        its noise stays put on the screen, so the rigid face's residual is small and no far
+        correction passes.
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
@@ -104,6 +110,7 @@ class TrackerSettings:
     anchor_fb_px: float = 0.5
     anchor_max_px: float = 8.0
     near_anchor_max_px: float = 3.0
+    anchor_residual: float = 3.0
     lost_below: float = 0.25
     n_helpers: int = 80
     flat_frame_std: float = 2.0
@@ -249,9 +256,13 @@ class FaceTracker:
         self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
         # How far re-anchoring may move each patch (helpers first, then the points' flocks).
         reach = np.full(P.N_POINTS, self.anchor_max)
-        reach[np.r_[self._vert, P.FACE_POINTS]] = settings.near_anchor_max_px * max(k, 0.5)
+        self.near_max = settings.near_anchor_max_px * max(k, 0.5)
+        reach[[ix("P9"), ix("P10")]] = self.near_max
         self._reach_pt = reach
         self._reach = np.concatenate([np.full(self.nh, self.anchor_max), np.repeat(reach, self.K)])
+        # The patches whose far corrections must pass the residual test: the lids and mouth corners.
+        changing = np.r_[self._vert, ix("P3"), ix("P4")]
+        self._gated = (self.nh + changing[:, None] * self.K + np.arange(self.K)).ravel()
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
         self._prev = g0
         self._cur = self.patch0.copy()
@@ -260,8 +271,9 @@ class FaceTracker:
         self.points = x0.copy()
 
     # --------------------------------------------------------------------------------------------
-    def _lk(self, a, b, p, init, levels, extent=None):
-        """Pyramidal LK of points ``p`` in ``a`` to ``b``, starting at ``init``; (positions, ok).
+    def _lk(self, a, b, p, init, levels, extent=None, residual=False):
+        """Pyramidal LK of points ``p`` in ``a`` to ``b``, starting at ``init``; (positions, ok), and
+        with ``residual`` each match's mean absolute grey difference too.
 
         Only the part of the frames the points can reach is handed to OpenCV: its cost is mostly the
         image pyramid and gradients, built over whatever it is given. The crop's origin sits on the
@@ -283,9 +295,11 @@ class FaceTracker:
         if x1 - x0 < 2 * reach or y1 - y0 < 2 * reach:      # far outside the frame: nothing to crop to
             x0, y0, x1, y1 = 0, 0, w, h
         o = np.array([x0, y0], np.float32)
-        q, st, _ = cv2.calcOpticalFlowPyrLK(a[y0:y1, x0:x1], b[y0:y1, x0:x1], p - o, init - o,
-                                            winSize=self.win, maxLevel=levels, criteria=self.crit,
-                                            flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
+        q, st, err = cv2.calcOpticalFlowPyrLK(a[y0:y1, x0:x1], b[y0:y1, x0:x1], p - o, init - o,
+                                              winSize=self.win, maxLevel=levels, criteria=self.crit,
+                                              flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
+        if residual:
+            return q + o, st[:, 0] == 1, err[:, 0]
         return q + o, st[:, 0] == 1
 
     def _apply(self, pts):
@@ -331,7 +345,7 @@ class FaceTracker:
         p0r = p0[away]
         rest_guess = (self._apply(p0r.astype(np.float64)) + shift).astype(np.float32)
         src = np.vstack([self.patch0, p0r])
-        m, stm = self._lk(self.g0, g, src, np.vstack([q, rest_guess]), 1)
+        m, stm, res = self._lk(self.g0, g, src, np.vstack([q, rest_guess]), 1, residual=True)
         na = len(self.patch0)
         a, r = m[:na], m[na:]
         # The backward check only where the match could be used: near the frame-to-frame estimate
@@ -346,6 +360,13 @@ class FaceTracker:
             mb, stmb = self._lk(g, self.g0, m[c], src[c], 1, extent=(m, src))
             mok[c] = stmb & (np.linalg.norm(mb - src[c], axis=1) < self.anchor_fb)
         aok = mok[:na]
+        # A lid's or mouth corner's far correction counts only where its match looks as much like
+        # the first frame as the rigid face's do (with fewer than three helpers matched, none does).
+        hm = aok[:nh]
+        ref = np.median(res[:nh][hm]) if hm.sum() >= 3 else -np.inf
+        gi = self._gated
+        near = np.linalg.norm(a[gi] - q[gi], axis=1) < self.near_max
+        aok[gi] &= near | (res[gi] < self.s.anchor_residual * ref)
         q[aok] = a[aok]
         ok |= aok
 

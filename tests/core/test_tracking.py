@@ -3,12 +3,12 @@
 Figures (issue 3) are measured on the 1000 annotated FGNet frames, initialised from the annotation
 at frame 0. The FGNet frame-0 annotation itself is off from frame 1's by 0.028 NME (the points move
 0.003 between other consecutive frames; see test_frame0_annotation_is_inconsistent), which a tracker
-that follows the frame-0 image faithfully carries as a constant offset: the median bound below allows
-for that. Measured 0.0319 from the annotation itself (goal 0.030); over eight starts moved by
-σ = 0.3 px per point (`bench/bench_tracking.py --jitter 7`) the median ranges 0.0289–0.0379 (mean
-0.0321): the path depends on sub-pixel detail, so the bound sits above that range, where a rounding
-difference cannot flip it; and the curves are compared with neutral frame 1 (measured r: l1 0.95,
-l4 0.95).
+that follows the frame-0 image faithfully carries as a constant offset. Measured 0.0294 from the
+annotation itself (goal 0.030; p95 0.038, 0.3% lost); over eight starts moved by σ = 0.3 px per
+point (`bench/bench_tracking.py --jitter 7`) the median ranges 0.0275–0.0324 (mean 0.0295): the path
+depends on sub-pixel detail (LK's numerics moved by 1e-5 px change it too), so the median bound sits
+above that range, where another machine's rounding cannot flip it; and the curves are compared with
+neutral frame 1 (measured r: l1 0.94, l4 0.94).
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from facedrive_addon.core.tracking import TrackingCancelled, track_clip
 from facedrive_addon.core.video import open_source
 from tests.fixtures.fgnet import eye_distance, fgnet_to_points, nme
 
-MEDIAN_NME_MAX = 0.040     # issue goal 0.030; see the module docstring
+MEDIAN_NME_MAX = 0.034     # issue goal 0.030, measured 0.0294; see the module docstring
 P95_NME_MAX = 0.055
 LOST_MAX = 0.02
 AUTO_INIT_NME_MAX = 0.08
@@ -56,7 +56,7 @@ def test_fgnet_accuracy_from_the_annotation(fgnet_track, fgnet):
 
 
 def test_frame0_annotation_is_inconsistent(fgnet):
-    """Why the median bound is above 0.030: the frame-0 markup jumps against frame 1's."""
+    """The frame-0 markup jumps against frame 1's: an offset every faithful track carries."""
     _, lm = fgnet
     gt = fgnet_to_points(lm)
     ed = eye_distance(lm)
