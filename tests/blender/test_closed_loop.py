@@ -4,7 +4,7 @@ in out/test-artifacts/ for a person to look at.
 
 Measured (250 frames, 360 × 360, Cycles 16 samples, lossless H.264, bpy 5.0; the sample head's jaw
 in the "OPENING" mode, where lips and jaw part the mouth by l1 × the widest opening):
-r = 1.000, 0.996, 0.992, 0.998, 1.000 (l1 … l5), RMSE = 0.010, 0.031, 0.048, 0.042, 0.009 — the
+r = 1.000, 0.996, 0.992, 0.998, 1.000 (l1 … l5), RMSE = 0.010, 0.031, 0.049, 0.042, 0.009 — the
 goal (r ≥ 0.95, RMSE ≤ 0.05) is met for all five. The same performance with other noise
 (`scripts/make_sample.py --seed N --out DIR`, then `scripts/demo.py --scene DIR/sample_head.blend`):
 seed 1 RMSE 0.010, 0.027, 0.038, 0.039, 0.010; seed 2 0.009, 0.023, 0.037, 0.047, 0.009. With the
