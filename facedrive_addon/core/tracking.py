@@ -352,7 +352,8 @@ class FaceTracker:
         # (re-anchoring: about half the patches) or near the rest place (return to rest, checked
         # below with this frame's head; the guess here is the helpers' shift, hence the margin).
         cand = stm.copy()
-        cand[:na] &= np.linalg.norm(a - q, axis=1) < self._reach
+        moved = np.linalg.norm(a - q, axis=1)          # the correction each match would make
+        cand[:na] &= moved < self._reach
         cand[na:] &= np.linalg.norm(r - rest_guess, axis=1) < 2.0 * tol
         mok = np.zeros(len(src), bool)
         c = np.flatnonzero(cand)
@@ -365,8 +366,7 @@ class FaceTracker:
         hm = aok[:nh]
         ref = np.median(res[:nh][hm]) if hm.sum() >= 3 else -np.inf
         gi = self._gated
-        near = np.linalg.norm(a[gi] - q[gi], axis=1) < self.near_max
-        aok[gi] &= near | (res[gi] < self.s.anchor_residual * ref)
+        aok[gi] &= (moved[gi] < self.near_max) | (res[gi] < self.s.anchor_residual * ref)
         q[aok] = a[aok]
         ok |= aok
 
