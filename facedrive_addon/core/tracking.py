@@ -13,7 +13,9 @@ keeps points honest with four mechanisms, each cheap:
    started is out of this frame's vote.
 3. **Re-anchoring to the neutral appearance.** Every patch is also matched against the first (the
    initialisation) frame, starting from its frame-to-frame estimate; where that match is good and
-   close it replaces the estimate, which removes the slow drift that chained flow accumulates.
+   close it replaces the estimate, which removes the slow drift that chained flow accumulates. The
+   lids and mouth corners, whose look changes with the expression, take a far correction only where
+   the match looks as much like the first frame as the rigid face's matches do.
 4. **The face's own geometry.** A similarity transform of the whole head is followed (RANSAC on each
    frame's motion of helper features on the rigid parts of the face, composed over the clip); it
    carries the patch offsets, re-seeds failed patches and predicts lost points. The lids keep their
