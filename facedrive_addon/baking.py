@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import fcurves, handler, rig_io
+from . import fcurves, handler, owned, rig_io
 from .core.bake import bake_error_bound, bake_keys, bake_values
 from .core.linkage import FRAME_LOCAL_MODES
 
@@ -12,20 +12,30 @@ BAKE_ACTION = "FaceDrive bake"
 
 
 def remove_bake(obj) -> None:
+    """Remove the baked keys and their action (only those FaceDrive made: a user's "FD smile" stays)."""
     import bpy
 
+    owned.adopt_legacy(obj)
+    act = obj.facedrive.bake_action
     keys = obj.data.shape_keys
-    if keys is None:
-        return
-    for kb in [kb for kb in keys.key_blocks if kb.name.startswith(BAKE_PREFIX)]:
-        obj.shape_key_remove(kb)
-    keys = obj.data.shape_keys
-    if keys is not None and keys.animation_data is not None:
-        act = keys.animation_data.action
-        if act is not None and act.name.startswith(BAKE_ACTION):
+    if keys is not None:
+        keep = {obj.facedrive.drive_key, keys.reference_key.name}
+        for n in [n for n in owned.names(obj, owned.SHAPE_KEY) if n not in keep]:
+            kb = keys.key_blocks.get(n)
+            if kb is not None:
+                obj.shape_key_remove(kb)
+            owned.disown(obj, owned.SHAPE_KEY, n)
+        keys = obj.data.shape_keys
+        if keys is not None and keys.animation_data is not None and act is not None \
+                and keys.animation_data.action == act:
             keys.animation_data.action = None
-            if act.users == 0:
-                bpy.data.actions.remove(act)
+            if owned.owns(obj, owned.KEY_ANIM_DATA, ""):
+                keys.animation_data_clear()
+                owned.disown(obj, owned.KEY_ANIM_DATA)
+    obj.facedrive.bake_action = None
+    if act is not None and act.users == 0:
+        bpy.data.actions.remove(act)
+    owned.remember_key_names(obj)
 
 
 def bake(obj, scene, frame_start: int, frame_end: int) -> str:
@@ -53,21 +63,27 @@ def bake(obj, scene, frame_start: int, frame_end: int) -> str:
     rig_io.ensure_drive_key(obj)
     rest = rig_io.rest_of(obj)
     key = obj.data.shape_keys
+    made = []
     for k in keys:
-        kb = obj.shape_key_add(name=k.name, from_mix=False)
+        kb = owned.add_shape_key(obj, k.name)       # "FD jaw 01.001" where the user has one of that name
         rig_io.write_key(kb, (rest + k.offsets).astype(np.float32))
         kb.value = 0.0
+        made.append(kb.name)
     act, fcs = fcurves.new_action(f"{BAKE_ACTION}: {obj.name}", key)
-    for j, k in enumerate(keys):
-        fcurves.keyed_curve(fcs, f'key_blocks["{k.name}"].value', frames, values[:, j], "LINEAR")
+    for j, name in enumerate(made):
+        fcurves.keyed_curve(fcs, f'key_blocks["{name}"].value', frames, values[:, j], "LINEAR")
+    if key.animation_data is None:
+        owned.own(obj, owned.KEY_ANIM_DATA)
     ad = key.animation_data_create()
     ad.action = act
     if hasattr(ad, "action_slot") and hasattr(act, "slots") and len(act.slots):
         ad.action_slot = act.slots[0]
+    obj.facedrive.bake_action = act
     obj.facedrive.driving = False
-    kb = key.key_blocks.get(rig_io.DRIVE_KEY)
+    kb = rig_io.drive_key(obj)
     if kb is not None:
         kb.mute = True
+    owned.remember_key_names(obj)
     scene.frame_set(current)
     return (f"baked {len(frames)} frames of '{obj.name}' into {len(keys)} shape keys "
             f"(largest difference from the driven face {bake_error_bound(drv):.2e} object units)")

@@ -9,7 +9,13 @@ Layout on the face object (SPEC §6–7):
 - that action as a strip in the NLA track "FaceDrive fit" (the active action is evaluated on top
   of the whole NLA stack);
 - the object's active action (the animator's) blends with ADD: a key there is an offset added to
-  the fit; key 0 on both sides of an override and it changes only the frames between.
+  the fit. Blender stores a key inserted over the NLA (``keyframe_insert``, I over a property, the
+  Graph Editor's Insert Keyframe) as the offset that gives the value shown, so the animator's way
+  works as it does on any property: key the curve as it is on both sides of the frames to change
+  (an offset of 0), then set the value wanted between and key it (an offset that gives exactly that).
+
+What is made is recorded as FaceDrive's (:mod:`.owned`): the action by pointer (the NLA track is the
+one whose strip holds it), the properties by name.
 
 Works with Blender 4.4+'s layered actions (slots, channel bags) and with the older flat
 ``Action.fcurves`` of 4.2–4.3.
@@ -18,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import owned
 from .core.curves import CURVE_PROPS, CURVES
 
 FIT_TRACK = "FaceDrive fit"
@@ -78,7 +85,7 @@ def ensure_curve_props(obj) -> None:
     """The five curve properties, 0 … 1, with tooltips (values kept if already there)."""
     for name, prop in zip(CURVES, CURVE_PROPS):
         if prop not in obj.keys():
-            obj[prop] = 0.0
+            owned.set_prop(obj, prop, 0.0)
         ui = obj.id_properties_ui(prop)
         ui.update(min=0.0, max=1.0, soft_min=0.0, soft_max=1.0,
                   description=f"FaceDrive curve {name}: 0 neutral … 1 the clip's extreme")
@@ -108,11 +115,13 @@ def write_fit(obj, frames, fitted, raw, crank=None) -> object:
     for k, prop in enumerate(CURVE_PROPS):
         keyed_curve(fcurves, f'["{prop}"]', f, fitted[:, k], "LINEAR", group="FaceDrive curves")
         raw_prop = prop + RAW_SUFFIX
-        obj[raw_prop] = float(raw[0, k])
+        owned.set_prop(obj, raw_prop, float(raw[0, k]))
         keyed_curve(fcurves, f'["{raw_prop}"]', f, raw[:, k], "CONSTANT", group="FaceDrive raw samples")
     if crank is not None:
-        obj["fd_crank"] = float(crank[0])
+        owned.set_prop(obj, "fd_crank", float(crank[0]))
         keyed_curve(fcurves, '["fd_crank"]', f, crank, "LINEAR", group="FaceDrive jaw")
+    if obj.animation_data is None:
+        owned.own(obj, owned.ANIM_DATA)
     ad = obj.animation_data_create()
     track = ad.nla_tracks.new()
     track.name = FIT_TRACK
@@ -120,9 +129,12 @@ def write_fit(obj, frames, fitted, raw, crank=None) -> object:
     strip.extrapolation = "HOLD"
     strip.blend_type = "REPLACE"
     track.lock = True
-    if ad.action is None or _only_facedrive_channels(ad.action):
+    obj.facedrive.fit_action = act
+    if (ad.action is None or _only_facedrive_channels(ad.action)) and ad.action_blend_type != "ADD":
+        if not owned.names(obj, owned.BLEND_TYPE):
+            owned.own(obj, owned.BLEND_TYPE, ad.action_blend_type)
         ad.action_blend_type = "ADD"
-    obj["fd_frame_start"] = float(f[0])
+    owned.set_prop(obj, "fd_frame_start", float(f[0]))
     return act
 
 
@@ -130,30 +142,36 @@ def _only_facedrive_channels(action) -> bool:
     return all(fc.data_path.startswith('["fd_') for fc in action_fcurves(action))
 
 
-def fit_action(obj):
-    """The FaceDrive fit action of an object, or None."""
+def fit_track(obj):
+    """The NLA track whose strip holds the object's fit action, or None (deleted, or never made)."""
+    owned.adopt_legacy(obj)
+    act = obj.facedrive.fit_action
     ad = obj.animation_data
-    if ad is None:
+    if act is None or ad is None:
         return None
-    track = ad.nla_tracks.get(FIT_TRACK)
-    if track is None or not track.strips:
-        return None
-    return track.strips[0].action
+    for t in ad.nla_tracks:
+        if any(st.action == act for st in t.strips):
+            return t
+    return None
+
+
+def fit_action(obj):
+    """The FaceDrive fit action of an object while its NLA track is there, else None."""
+    return obj.facedrive.fit_action if fit_track(obj) is not None else None
 
 
 def remove_fit(obj) -> None:
-    """Remove the fit track, its action and the properties FaceDrive made."""
+    """Remove the fit track and its action (the properties go with Clear)."""
     import bpy
 
     ad = obj.animation_data
-    if ad is not None:
-        track = ad.nla_tracks.get(FIT_TRACK)
-        if track is not None:
-            acts = [s.action for s in track.strips if s.action is not None]
-            ad.nla_tracks.remove(track)
-            for a in acts:
-                if a.users == 0:
-                    bpy.data.actions.remove(a)
+    track = fit_track(obj)
+    act = obj.facedrive.fit_action
+    if track is not None:
+        ad.nla_tracks.remove(track)
+    obj.facedrive.fit_action = None
+    if act is not None and act.users == 0:
+        bpy.data.actions.remove(act)
 
 
 def fitted_series(obj, k: int) -> tuple[np.ndarray, np.ndarray]:

@@ -3,7 +3,10 @@
 A frame's deformation is a pure function of the frame: the five curve properties as animation
 evaluated them on this frame (the fit, plus any hand overrides), the per-muscle gains, and for the
 crank modes the crank angle of the frame. It is written into the object's dedicated shape key
-(:data:`.rig_io.DRIVE_KEY`); Basis and vertices are never touched.
+(:func:`.rig_io.drive_key`); Basis and vertices are never touched.
+
+An object whose fit's NLA track was deleted (and whose active action keys no curve) would stand
+still without a word: that stops driving with the reason, like any other problem.
 
 An exception while driving an object is reported once (console and the object's status), and that
 object stops driving; it never repeats on every frame.
@@ -16,7 +19,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import rig_io
+from . import fcurves, rig_io
 from .core.curves import CURVE_PROPS
 from .core.linkage import FRAME_LOCAL_MODES, crank_continuous
 
@@ -51,10 +54,13 @@ def drive_object(obj, scene, depsgraph=None) -> None:
     animation is evaluated on the render's own copies and never reaches the original object.
     """
     drv = rig_io.driver_for(obj)
-    keys = obj.data.shape_keys
-    kb = keys.key_blocks.get(rig_io.DRIVE_KEY) if keys is not None else None
+    kb = rig_io.drive_key(obj)
     if kb is None:
-        raise rig_io.RigError(f"the shape key '{rig_io.DRIVE_KEY}' of '{obj.name}' is gone; run Drive again")
+        raise rig_io.RigError(f"the shape key '{obj.facedrive.drive_key or rig_io.DRIVE_KEY}' of '{obj.name}' "
+                              "is gone; run Drive again")
+    if obj.facedrive.fit_action is not None and fcurves.fit_track(obj) is None and not _keys_curves(obj):
+        raise rig_io.RigError(f"the NLA track with the FaceDrive fit of '{obj.name}' was deleted, so its curves "
+                              "no longer change: undo the deletion, or run Track & Drive (or Fit Curves) again")
     rest = rig_io.rest_of(obj)
     buf = _buffers.get(obj.as_pointer())
     if buf is None or buf[0].shape != rest.shape:
@@ -66,6 +72,19 @@ def drive_object(obj, scene, depsgraph=None) -> None:
     np.add(rest, off, out=co)
     rig_io.write_key(kb, co)
     obj.data.update()
+
+
+def _keys_curves(obj) -> bool:
+    """Whether the object's active action animates any of the curves (a hand-made performance)."""
+    ad = obj.animation_data
+    if ad is None or ad.action is None:
+        return False
+    paths = {f'["{p}"]' for p in CURVE_PROPS}
+    return any(fc.data_path in paths for fc in fcurves.action_fcurves(ad.action))
+
+
+def forget_buffers() -> None:
+    _buffers.clear()
 
 
 def drive_scene(scene, depsgraph=None) -> None:

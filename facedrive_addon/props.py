@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty, FloatVectorProperty,
-                       IntProperty, PointerProperty, StringProperty)
+                       IntProperty, IntVectorProperty, PointerProperty, StringProperty)
 
 from .core import linkage
 from .core.curves import CurveParams
@@ -74,6 +74,24 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
     stabilise: BoolProperty(name="Stabilise", default=False,
                             description="Remove in-plane head rotation and scale (from the eye corners) so "
                                         "that head moves do not read as expression")
+    noise_floor: FloatProperty(name="Noise Floor", default=0.02, min=0.0, max=0.5, precision=3,
+                               description="A curve whose motion over the clip stays below this (in eye-corner "
+                                           "distances) is no motion and stays at 0, instead of stretching the "
+                                           "tracking noise of a still face to a full expression (0: the "
+                                           "paper's normalisation)")
+    match_clip_fps: BoolProperty(name="Match Clip Frame Rate", default=True,
+                                 description="Track & Drive sets the scene's frame rate to the clip's (Clear "
+                                             "sets it back). Off: the face still follows the clip frame by "
+                                             "frame, so it plays faster or slower than the video did")
+    max_lost: FloatProperty(name="Max Lost", default=0.5, min=0.05, max=1.0, subtype="FACTOR",
+                            description="Track & Drive stops, writing nothing, when more than this share of the "
+                                        "point-frames was lost (a face out of view, a very dark clip); above "
+                                        "a fifth it warns")
+    # What Track & Drive changed on the scene, for Clear to set back (the object that changed it).
+    range_owner: StringProperty(options={"HIDDEN"})
+    saved_range: IntVectorProperty(size=2, options={"HIDDEN"})
+    saved_fps: IntProperty(default=0, options={"HIDDEN"})
+    saved_fps_base: FloatProperty(default=0.0, options={"HIDDEN"})
 
     def fit_settings(self) -> FitSettings:
         return FitSettings(mode=self.fit_mode, degree=self.degree, window=self.window)
@@ -81,14 +99,25 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
     def curve_params(self) -> CurveParams:
         return CurveParams(alpha=self.alpha, beta=self.beta, gamma=self.gamma,
                            brow_weights=tuple(self.brow_weights), neutral=self.neutral_offset,
-                           stabilise=self.stabilise)
+                           stabilise=self.stabilise, noise_floor=self.noise_floor)
+
+
+GAIN_MAX = 10.0
+"""The largest per-muscle gain: ten times the rig's contraction already folds a face over itself."""
 
 
 class FaceDriveMuscleGain(bpy.types.PropertyGroup):
     """One muscle's gain; the name is the muscle's (``zygomatic_major.L`` …)."""
 
-    gain: FloatProperty(name="Gain", default=1.0, min=0.0, soft_max=3.0, update=_redrive,
+    gain: FloatProperty(name="Gain", default=1.0, min=0.0, max=GAIN_MAX, soft_max=3.0, update=_redrive,
                         description="Scales this muscle's contraction")
+
+
+class FaceDriveOwnedItem(bpy.types.PropertyGroup):
+    """One thing FaceDrive made on the object (see ``facedrive_addon.owned``); ``name`` names it."""
+
+    kind: StringProperty()
+    id: PointerProperty(type=bpy.types.ID)
 
 
 class FaceDriveObjectSettings(bpy.types.PropertyGroup):
@@ -109,16 +138,26 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     clip_name: StringProperty(name="Clip", default="", description="The movie clip the curves came from")
     status: StringProperty(name="Status", default="", description="What FaceDrive last did to this object")
     error: StringProperty(name="Error", default="", description="Why driving stopped, if it did")
+    details: StringProperty(name="Details", default="", description="The last result in full")
+    owned: CollectionProperty(type=FaceDriveOwnedItem, options={"HIDDEN"})
+    key_names: StringProperty(options={"HIDDEN"})
+    drive_key: StringProperty(name="Drive key", default="", options={"HIDDEN"},
+                              description="The shape key FaceDrive writes the deformation into")
+    fit_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"})
+    bake_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"})
 
 
-classes = (FaceDriveSceneSettings, FaceDriveMuscleGain, FaceDriveObjectSettings)
+classes = (FaceDriveSceneSettings, FaceDriveMuscleGain, FaceDriveOwnedItem, FaceDriveObjectSettings)
 
 
 def register():
     bpy.types.Scene.facedrive = PointerProperty(type=FaceDriveSceneSettings)
     bpy.types.Object.facedrive = PointerProperty(type=FaceDriveObjectSettings)
+    # Share of the running job done, for the panel's progress bar (−1: none running; never saved).
+    bpy.types.WindowManager.facedrive_progress = FloatProperty(default=-1.0, options={"SKIP_SAVE"})
 
 
 def unregister():
+    del bpy.types.WindowManager.facedrive_progress
     del bpy.types.Object.facedrive
     del bpy.types.Scene.facedrive

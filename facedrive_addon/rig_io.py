@@ -5,8 +5,10 @@ object space) and the settings in ``object.facedrive``. The :class:`~.core.drive
 (muscle fields, jaw and lid rotors) is rebuilt from them and the mesh's Basis when first needed in a
 session (a fraction of a second) and cached per object and mesh.
 
-The deformation goes into a dedicated shape key, :data:`DRIVE_KEY`, at value 1 relative to the
-Basis: the user's geometry (Basis, mesh vertices) is never written.
+The deformation goes into a dedicated shape key, named :data:`DRIVE_KEY` (``FaceDrive.001`` … where
+the user has a key of that name), at value 1 relative to the Basis: the user's geometry (Basis, mesh
+vertices, their own shape keys) is never written. Which key it is lives in ``object.facedrive``
+(see :mod:`.owned`), so a rename does not lose it.
 """
 from __future__ import annotations
 
@@ -14,12 +16,13 @@ import dataclasses
 
 import numpy as np
 
+from . import owned
 from .core.drive import FaceDriver
 from .core.landmarks import LANDMARK_IDS, LANDMARK_NAMES, check_landmarks
 from .core.rigdef import DEFAULT_DEFINITION, build_rig
+from .errors import FaceDriveError
 
 LANDMARKS_PROP = "facedrive_landmarks"
-CREATED_BASIS_PROP = "facedrive_created_basis"
 DRIVE_KEY = "FaceDrive"
 EXCLUDE_GROUP = "FaceDrive exclude"
 LANDMARK_EMPTY_PROP = "facedrive_landmark"
@@ -27,7 +30,7 @@ LANDMARK_EMPTY_PROP = "facedrive_landmark"
 _cache: dict = {}
 
 
-class RigError(ValueError):
+class RigError(FaceDriveError):
     """A face object that cannot carry (or has lost) its rig; the message says what to do."""
 
 
@@ -50,6 +53,12 @@ def check_face_object(obj, need_rig: bool = False) -> None:
                        " and cannot be changed here: make it local first (Object ▸ Relations ▸ Make Local)")
     if len(obj.data.vertices) < 4:
         raise RigError(f"'{obj.name}' has {len(obj.data.vertices)} vertices: not a face mesh")
+    if obj.mode == "EDIT":
+        raise RigError(f"'{obj.name}' is in Edit Mode: go back to Object Mode first (Tab), so that no edit is lost")
+    keys = obj.data.shape_keys
+    if keys is not None and not keys.use_relative:
+        raise RigError(f"the shape keys of '{obj.name}' are absolute (not relative): FaceDrive adds a relative "
+                       "key; switch them to Relative in the Shape Keys panel first")
     if need_rig and not has_rig(obj):
         raise RigError(f"'{obj.name}' has no FaceDrive rig: run Set Up Rig (or Track & Drive) first")
 
@@ -59,14 +68,36 @@ def has_rig(obj) -> bool:
 
 
 def landmarks_of(obj) -> dict:
-    raw = obj[LANDMARKS_PROP]
-    return {k: np.array(raw[k], dtype=np.float64) for k in raw.keys()}
+    """The stored landmarks ``{id: (3,) float64}``; :class:`RigError` (one sentence) if they are not
+    a dictionary of 3D positions."""
+    raw = obj.get(LANDMARKS_PROP)
+    fix = (f"remove the property '{LANDMARKS_PROP}' of '{obj.name}' (Object Properties ▸ Custom Properties), "
+           "then Add Landmarks and Set Up Rig")
+    if raw is None or not hasattr(raw, "keys"):
+        raise RigError(f"the stored landmarks of '{obj.name}' are not a set of named positions: {fix}")
+    out = {}
+    for k in raw.keys():
+        try:
+            a = np.array(raw[k], dtype=np.float64)
+        except (TypeError, ValueError):
+            raise RigError(f"the stored landmark {k} of '{obj.name}' is not a 3D position: {fix}") from None
+        if a.shape != (3,) or not np.all(np.isfinite(a)):
+            raise RigError(f"the stored landmark {k} of '{obj.name}' is not a finite 3D position: {fix}")
+        out[k] = a
+    return out
 
 
-def store_landmarks(obj, landmarks: dict) -> None:
-    """Validate (named errors) and store the landmarks on the object (object space)."""
+def store_landmarks(obj, landmarks: dict, own: bool = True) -> None:
+    """Validate (named errors) and store the landmarks on the object (object space).
+
+    ``own=False`` for landmarks that come with a mesh (the sample head's): Clear keeps those.
+    """
     q = check_landmarks(landmarks)
-    obj[LANDMARKS_PROP] = {k: [float(x) for x in v] for k, v in q.items()}
+    value = {k: [float(x) for x in v] for k, v in q.items()}
+    if own:
+        owned.set_prop(obj, LANDMARKS_PROP, value)
+    else:
+        obj[LANDMARKS_PROP] = value
 
 
 def rest_positions(obj) -> np.ndarray:
@@ -102,27 +133,45 @@ def exclude_mask(obj) -> np.ndarray | None:
     return mask
 
 
+def _gain_ok(g: float) -> bool:
+    return bool(np.isfinite(g)) and 0.0 <= g
+
+
 def _jaw_settings(obj):
     s = obj.facedrive
     return float(s.jaw_alpha), s.jaw_mode, float(s.omega)
 
 
+def _cache_key(obj, lm: dict):
+    me = obj.data
+    return (obj.as_pointer(), me.as_pointer(), len(me.vertices),
+            tuple((k, tuple(lm[k])) for k in sorted(lm.keys())))
+
+
+def build_driver(obj, landmarks: dict) -> FaceDriver:
+    """A driver for ``obj`` with these landmarks (nothing written, nothing cached): the plan of a rig."""
+    rest = rest_positions(obj)
+    try:
+        rig = build_rig(rest, check_landmarks(landmarks), DEFAULT_DEFINITION, exclude=exclude_mask(obj),
+                        edges=mesh_edges(obj.data))
+        return FaceDriver(rest, rig)
+    except ValueError as exc:
+        raise RigError(f"the rig of '{obj.name}' cannot be built: {exc}") from None
+
+
+def adopt_driver(obj, drv: FaceDriver) -> None:
+    """Cache a driver built by :func:`build_driver` for the landmarks now stored on ``obj``."""
+    _cache[obj.as_pointer()] = (_cache_key(obj, landmarks_of(obj)), drv, rest_positions(obj))
+
+
 def driver_for(obj) -> FaceDriver:
     """The cached driver of a rigged object, rebuilt when the mesh or the landmarks changed."""
-    me = obj.data
-    lm = obj[LANDMARKS_PROP]
-    key = (obj.as_pointer(), me.as_pointer(), len(me.vertices),
-           tuple(tuple(lm[k]) for k in sorted(lm.keys())))
+    lm = landmarks_of(obj)
+    key = _cache_key(obj, lm)
     entry = _cache.get(obj.as_pointer())
     if entry is None or entry[0] != key:
-        rest = rest_positions(obj)
-        try:
-            rig = build_rig(rest, landmarks_of(obj), DEFAULT_DEFINITION, exclude=exclude_mask(obj),
-                            edges=mesh_edges(me))
-        except ValueError as exc:
-            raise RigError(f"the rig of '{obj.name}' cannot be built: {exc}") from exc
-        drv = FaceDriver(rest, rig)
-        entry = (key, drv, rest)
+        drv = build_driver(obj, lm)
+        entry = (key, drv, rest_positions(obj))
         _cache[obj.as_pointer()] = entry
     drv = entry[1]
     alpha, mode, omega = _jaw_settings(obj)
@@ -164,43 +213,69 @@ def sync_gains(obj) -> None:
 
 
 def gains_of(obj, drv: FaceDriver) -> np.ndarray:
+    """Per-muscle gains (M,) from the object's settings; :class:`RigError` names a gain that is not a
+    number ≥ 0 (a NaN typed in a script), and gains above the slider's range are held at its top."""
+    from .props import GAIN_MAX
+
     g = drv.rig.default_gains().copy()
     names = drv.rig.muscle_names
     index = {n: i for i, n in enumerate(names)}
+    bad = []
     for item in obj.facedrive.gains:
         i = index.get(item.name)
         if i is not None:
+            if not _gain_ok(item.gain):
+                bad.append(item.name)
             g[i] = item.gain
-    return g
+    if bad:
+        raise RigError(f"the gain of {', '.join(bad)} on '{obj.name}' is not a number ≥ 0: set it in the "
+                       "FaceDrive ▸ Muscles panel")
+    return np.minimum(g, GAIN_MAX)
+
+
+def drive_key(obj):
+    """The shape key FaceDrive writes on this object (followed through a rename), or None."""
+    owned.adopt_legacy(obj)
+    name = obj.facedrive.drive_key
+    return owned.owned_key(obj, name) if name else None
 
 
 def ensure_drive_key(obj):
-    """The dedicated shape key the handler writes (value 1, relative to the Basis); made if missing."""
+    """The dedicated shape key the handler writes (value 1, relative to the Basis); made if missing.
+
+    A key the user named "FaceDrive" is theirs: ours is then "FaceDrive.001".
+    """
     me = obj.data
     if me.shape_keys is None:
-        obj.shape_key_add(name="Basis", from_mix=False)
-        obj[CREATED_BASIS_PROP] = True
-    kb = me.shape_keys.key_blocks.get(DRIVE_KEY)
+        owned.add_shape_key(obj, "Basis")
+    kb = drive_key(obj)
     if kb is None:
-        kb = obj.shape_key_add(name=DRIVE_KEY, from_mix=False)
+        kb = owned.add_shape_key(obj, DRIVE_KEY)
+        obj.facedrive.drive_key = kb.name
     kb.value = 1.0
     kb.slider_max = 1.0
     kb.relative_key = me.shape_keys.reference_key
+    owned.remember_key_names(obj)
     return kb
 
 
-def remove_drive_key(obj) -> None:
-    me = obj.data
-    keys = me.shape_keys
-    if keys is not None:
-        kb = keys.key_blocks.get(DRIVE_KEY)
-        if kb is not None:
-            obj.shape_key_remove(kb)
-        keys = me.shape_keys
-        if keys is not None and obj.get(CREATED_BASIS_PROP) and len(keys.key_blocks) == 1:
-            obj.shape_key_remove(keys.key_blocks[0])
-    if CREATED_BASIS_PROP in obj.keys():
-        del obj[CREATED_BASIS_PROP]
+def remove_owned_keys(obj) -> None:
+    """Remove every shape key FaceDrive made (the drive key, baked keys, a Basis FaceDrive added
+    while no key of the user's needs it)."""
+    keys = obj.data.shape_keys
+    if keys is None:
+        return
+    drive_key(obj)                                   # follow a rename first
+    mine = set(owned.names(obj, owned.SHAPE_KEY))
+    ref = keys.reference_key
+    for kb in [kb for kb in keys.key_blocks if kb.name in mine and kb != ref]:
+        obj.shape_key_remove(kb)
+    keys = obj.data.shape_keys
+    if keys is not None and len(keys.key_blocks) == 1 and keys.key_blocks[0].name in mine:
+        obj.shape_key_remove(keys.key_blocks[0])
+    owned.disown(obj, owned.SHAPE_KEY)
+    obj.facedrive.drive_key = ""
+    owned.remember_key_names(obj)
 
 
 def write_key(kb, co: np.ndarray) -> None:
@@ -218,5 +293,6 @@ def landmark_label(lid: str) -> str:
 
 
 __all__ = ["RigError", "check_face_object", "has_rig", "landmarks_of", "store_landmarks", "rest_positions",
-           "driver_for", "forget", "sync_gains", "gains_of", "ensure_drive_key", "remove_drive_key", "write_key",
+           "build_driver", "adopt_driver", "driver_for", "forget", "sync_gains", "gains_of", "drive_key",
+           "ensure_drive_key", "remove_owned_keys", "write_key",
            "DRIVE_KEY", "LANDMARKS_PROP", "EXCLUDE_GROUP", "LANDMARK_IDS", "landmark_label"]

@@ -36,7 +36,7 @@ def add_sample_head(collection, params: HeadParams = HeadParams(), name: str = "
     collection.objects.link(obj)
     vg = obj.vertex_groups.new(name=rig_io.EXCLUDE_GROUP)
     vg.add([int(i) for i in head.groups["exclude"]], 1.0, "REPLACE")
-    rig_io.store_landmarks(obj, head.landmarks)
+    rig_io.store_landmarks(obj, head.landmarks, own=False)      # they come with the mesh: Clear keeps them
     eyes = make_eyeballs(params)
     eme = mesh_io.new_mesh(name + " eyes", eyes.vertices, eyes.faces, eyes.colors)
     eme.materials.append(_vertex_colour_material(name + " eyes"))

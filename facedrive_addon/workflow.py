@@ -1,29 +1,78 @@
-"""The steps behind the operators: track a clip, fit the curves, set up the rig, drive.
+"""The steps behind the operators: track a clip, fit the curves, set up the rig, drive, clear.
 
-Each step first computes everything in memory (where it can fail: unreadable clip, no face, too few
-frames, bad landmarks) and only then writes to the file, so a failure leaves the file as it was.
+Each step is a *plan* and an *apply*. The plan reads the file and computes everything (where it can
+fail: an unreadable clip, no face, too few frames, a bad setting or landmark) and writes nothing; the
+apply only writes, inside :func:`.guard.all_or_nothing`, so that whatever fails while writing puts
+the file back as it was. Every failure is a :class:`FaceDriveError` with one sentence for the user.
 Operators, the batch command and scripts all call these; the operators only add the UI.
 """
 from __future__ import annotations
 
 import json
+import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import clip_io, fcurves, handler, rig_io
+from . import clip_io, fcurves, handler, owned, rig_io
 from .core import points as P
-from .core.curves import CURVE_PROPS, compute_curves
-from .core.detect import NoFaceError, detect_points
-from .core.drive import FaceDriver
-from .core.landmarks import LANDMARK_IDS, check_landmarks
-from .core.rigdef import DEFAULT_DEFINITION, build_rig
+from .core.curves import CURVE_PROPS, CurveParams, compute_curves
+from .core.detect import NoFaceError, check_upright, detect_points
+from .core.fitting import FitSettings
+from .core.landmarks import LANDMARK_IDS
 from .core.tracking import TrackResult, TrackerSettings, track_frames, work_reduction
 from .core.video import open_source, read_ahead
+from .errors import FaceDriveError
+from .guard import all_or_nothing
+
+StepError = FaceDriveError
+"""The name the operators and scripts have used; the same type."""
+
+WARN_LOST = 0.2
+"""Above this share of lost point-frames Track & Drive warns (above the scene's Max Lost it stops)."""
 
 
-class StepError(ValueError):
-    """A step that cannot run; the message says why and what to do."""
+# ---- settings ----------------------------------------------------------------------------------
+
+def plan_settings(scene, n_frames: int | None = None) -> tuple[CurveParams, FitSettings]:
+    """The scene's curve and fit settings, checked (and the neutral frame against the clip's length)."""
+    s = scene.facedrive
+    try:
+        params, fit = s.curve_params(), s.fit_settings()
+    except ValueError as exc:
+        raise StepError(f"the FaceDrive settings of scene '{scene.name}' are not usable: {exc}") from None
+    if n_frames is not None and not (0 <= s.neutral_offset < n_frames):
+        raise StepError(f"the neutral frame is {s.neutral_offset} frames after the clip's first, but the clip has "
+                        f"{n_frames} frames: set Neutral Frame between 0 and {n_frames - 1}")
+    return params, fit
+
+
+def resolve_path(path: str) -> str:
+    """An absolute path for a clip path a user typed; a ``//`` path needs a saved file to be relative to."""
+    import bpy
+
+    if path.startswith("//") and not bpy.data.filepath:
+        raise StepError(f"the clip path {path!r} is relative to the .blend file, and this file has not been saved: "
+                        "save it first, or give an absolute path")
+    return bpy.path.abspath(path)
+
+
+def load_clip(path: str):
+    """Load ``path`` as a movie clip (or reuse the one already loaded); returns (clip, newly loaded)."""
+    import bpy
+
+    path = resolve_path(path)
+    if not os.path.exists(path):
+        raise StepError(f"no clip at {path!r}")
+    if os.path.isdir(path):
+        raise StepError(f"{path!r} is a folder: give a movie file, or one image of a numbered sequence")
+    n_before = len(bpy.data.movieclips)
+    try:
+        clip = bpy.data.movieclips.load(path, check_existing=True)
+    except RuntimeError as exc:
+        raise StepError(f"Blender cannot open {path!r} as a movie clip: {exc}") from None
+    return clip, len(bpy.data.movieclips) > n_before
 
 
 # ---- tracking ------------------------------------------------------------------------------------
@@ -41,27 +90,37 @@ class TrackJob:
 
     def __post_init__(self):
         clip = self.clip
+        if clip.library is not None:
+            raise StepError(f"the clip '{clip.name}' is linked from {clip.library.filepath}: its tracks cannot be "
+                            "written here; make it local first")
+        if clip.filepath.startswith("//"):
+            resolve_path(clip.filepath)
         path = clip_io.clip_file(clip)
         try:
-            self.source = open_source(path)
+            self.source = open_source(path, fps=float(clip.fps) if clip.fps > 0 else None)
         except (FileNotFoundError, ValueError) as exc:
             raise StepError(f"the clip '{clip.name}' cannot be tracked: {exc}") from None
         n = min(self.source.info.n_frames - int(clip.frame_offset), int(clip.frame_duration))
         if n < 2:
-            raise StepError(f"the clip '{clip.name}' has {n} frame(s); tracking needs at least 2")
+            raise StepError(f"the clip '{clip.name}' has {max(n, 0)} frame(s) to track; tracking needs at least 2")
         self.start = int(clip.frame_offset)
         self.stop = self.start + n
+        try:
+            clip_io.clip_size(clip)
+        except ValueError as exc:
+            raise StepError(str(exc)) from None
         last_clip_frame = clip_io.clip_frame_of_index(clip, self.stop - 1)
         self.hints = clip_io.hints(clip, 1, last_clip_frame)
         init = self.hints.get(self.start, np.full((P.N_POINTS, 2), np.nan)).copy()
         self.init_notes = []
         missing = ~np.isfinite(init).all(axis=1)
+        first = self.source.frame_bgr(self.start)
+        if first is None:
+            raise StepError(f"the first frame of '{clip.name}' ({self.source.frame_name(self.start)}) cannot be decoded")
+        self.first_grey = float(first.mean())
         if missing.any():
-            img = self.source.frame_bgr(self.start)
-            if img is None:
-                raise StepError(f"the first frame of '{clip.name}' cannot be decoded")
             try:
-                det = detect_points(img, mirrored=self.mirrored, frame_label=f"the first frame of '{clip.name}'")
+                det = detect_points(first, mirrored=self.mirrored, frame_label=f"the first frame of '{clip.name}'")
             except NoFaceError as exc:
                 raise StepError(str(exc)) from None
             init[missing] = det.points[missing]
@@ -69,6 +128,11 @@ class TrackJob:
             self.auto_points = [P.POINTS[i].id for i in np.where(missing)[0]]
         else:
             self.auto_points = []
+        problem = check_upright(init, self.mirrored)
+        if problem:
+            where = "placed automatically" if self.auto_points else "on the first frame"
+            raise StepError(f"the points {where} of '{clip.name}' are not an upright face looking at the camera: "
+                            f"{problem}")
         self.init = init
         eye = float(np.linalg.norm(init[P.index_of("P9")] - init[P.index_of("P10")]))
         self.reduction = work_reduction(eye, self.settings)
@@ -80,6 +144,7 @@ class TrackJob:
         self.points = np.empty((self.total, P.N_POINTS, 2))
         self.conf = np.zeros((self.total, P.N_POINTS))
         self.lost = np.ones((self.total, P.N_POINTS), bool)
+        self.away = np.zeros(self.total, bool)
         self.bad = []
         self.done = 0
 
@@ -97,6 +162,7 @@ class TrackJob:
                 raise StepError(f"tracking '{self.clip.name}' failed: {exc}") from None
             k = self.done
             self.index[k], self.points[k], self.conf[k], self.lost[k] = i, ft.points, ft.confidence, ft.lost
+            self.away[k] = ft.face_away
             if ft.bad_frame:
                 self.bad.append(int(i))
             self.done += 1
@@ -111,24 +177,57 @@ class TrackJob:
 
     def result(self) -> TrackResult:
         k = self.done
-        return TrackResult(self.index[:k], self.points[:k], self.conf[:k], self.lost[:k], self.bad, self.reduction)
+        return TrackResult(self.index[:k], self.points[:k], self.conf[:k], self.lost[:k], self.bad, self.reduction,
+                           face_away=self.away[:k].copy())
 
-    def apply(self) -> str:
-        """Write the tracks into the clip; returns a one-line summary."""
+    def check(self, max_lost: float) -> list[str]:
+        """Refuse a track that means nothing (named reason); returns warnings for a poor one."""
         res = self.result()
+        name = self.clip.name
         if len(res.frames) < 2:
-            raise StepError(f"only {len(res.frames)} frame(s) of '{self.clip.name}' were tracked")
-        clip_io.write_tracks(self.clip, res.frames, res.points, res.lost)
-        msg = f"tracked '{self.clip.name}': {res.summary()}"
+            raise StepError(f"only {len(res.frames)} frame(s) of '{name}' could be tracked")
+        share = res.lost_share
+        dark = f" (the clip is very dark: its first frame's mean grey is {self.first_grey:.0f} of 255)" \
+            if self.first_grey < 40 else ""
+        if share > max_lost:
+            raise StepError(f"the face was lost in {100 * share:.0f}% of point-frames of '{name}'{dark}, more than "
+                            f"Max Lost ({100 * max_lost:.0f}%): nothing was written; correct markers in the Clip "
+                            "Editor, or raise Max Lost to accept the track")
+        warnings = []
+        if share > WARN_LOST:
+            warnings.append(f"{100 * share:.0f}% of point-frames lost{dark}: check the tracks in the Clip Editor")
+        if res.face_away.any():
+            warnings.append(f"a face in {100 * (1 - res.face_away.mean()):.0f}% of the clip (out of view on "
+                            f"{int(res.face_away.sum())} frames, its markers muted there)")
+        if self.bad:
+            names = ", ".join(self.source.frame_name(i) for i in self.bad[:3])
+            warnings.append(f"{len(self.bad)} unreadable or blank frame(s): {names}" + (" …" if len(self.bad) > 3 else ""))
+        return warnings
+
+    def summary(self) -> str:
+        res = self.result()
+        msg = f"tracked '{self.clip.name}': {res.summary(with_bad=False)}"
         if self.auto_points:
             msg += f"; placed automatically on the first frame: {len(self.auto_points)} point(s)"
         return msg
 
+    def apply(self) -> None:
+        """Write the tracks into the clip."""
+        res = self.result()
+        clip_io.write_tracks(self.clip, res.frames, res.points, res.lost)
 
-def track_clip(clip, mirrored=False) -> str:
-    job = TrackJob(clip, mirrored)
-    job.advance()
-    return job.apply()
+
+def track_clip(clip, scene) -> str:
+    """Track a clip and write its tracks (the whole job in one call, for scripts)."""
+    job = TrackJob(clip, scene.facedrive.mirrored)
+    try:
+        job.advance()
+    finally:
+        job.close()
+    warnings = job.check(scene.facedrive.max_lost)
+    with all_or_nothing(None, scene, clip, "Track Face"):
+        job.apply()
+    return "; ".join([job.summary()] + warnings)
 
 
 # ---- curves ------------------------------------------------------------------------------------
@@ -140,6 +239,10 @@ def curves_from_clip(clip, scene):
     if missing:
         raise StepError(f"the clip '{clip.name}' has no track for {', '.join(missing)}: track it first "
                         "(or name your tracks P1 … P14, N)")
+    try:
+        clip_io.clip_size(clip)
+    except ValueError as exc:
+        raise StepError(str(exc)) from None
     frames = [f for f in range(1, int(clip.frame_duration) + 1)]
     pts, present, _ = clip_io.read_points(clip, frames)
     have = present.any(axis=1)
@@ -154,20 +257,11 @@ def curves_from_clip(clip, scene):
 
 def curves_from_points(points, valid, scene_frames, scene):
     """The five curves of (F, 15, 2) tracked points with the scene's settings (nothing written)."""
-    s = scene.facedrive
+    params, fit = plan_settings(scene, len(points))
     try:
-        res = compute_curves(points, frames=np.asarray(scene_frames, float), valid=valid,
-                             params=s.curve_params(), fit=s.fit_settings())
+        return compute_curves(points, frames=np.asarray(scene_frames, float), valid=valid, params=params, fit=fit)
     except ValueError as exc:
         raise StepError(f"the curves cannot be computed: {exc}") from None
-    return res
-
-
-def crank_series(obj, drv: FaceDriver, res, scene) -> np.ndarray | None:
-    if obj.facedrive.jaw_mode != "CURVE" or drv.rig.jaw is None:
-        return None
-    fps = scene.render.fps / scene.render.fps_base
-    return drv.crank_series(res.frames, res.fitted[:, 0], fps)
 
 
 def refresh_crank(obj, scene) -> None:
@@ -183,17 +277,23 @@ def refresh_crank(obj, scene) -> None:
     fcurves.replace_crank(obj, frames, drv.crank_series(frames, mouth, fps))
 
 
-def apply_curves(obj, res, scene, clip_name: str = "") -> str:
+def _crank(obj, drv, res, scene):
+    if obj.facedrive.jaw_mode != "CURVE" or drv is None or drv.rig.jaw is None:
+        return None
+    fps = scene.render.fps / scene.render.fps_base
+    return drv.crank_series(res.frames, res.fitted[:, 0], fps)
+
+
+def apply_curves(obj, res, scene, clip_name: str = "", drv=None) -> str:
     """Write the fitted curves, the raw samples and the coefficients onto the face object."""
-    crank = None
-    if rig_io.has_rig(obj) and obj.facedrive.jaw_mode == "CURVE":
-        crank = crank_series(obj, rig_io.driver_for(obj), res, scene)
-    fcurves.write_fit(obj, res.frames, res.fitted, res.raw, crank)
-    obj["fd_coefficients"] = [float(x) for x in np.asarray(res.fit.coefficients).ravel()]
-    obj["fd_fit"] = json.dumps(res.fit.to_dict(), default=_plain)   # CurveFit.from_dict(json.loads(…))
+    if drv is None and rig_io.has_rig(obj):
+        drv = rig_io.driver_for(obj)
+    fcurves.write_fit(obj, res.frames, res.fitted, res.raw, _crank(obj, drv, res, scene))
+    owned.set_prop(obj, "fd_coefficients", [float(x) for x in np.asarray(res.fit.coefficients).ravel()])
+    owned.set_prop(obj, "fd_fit", json.dumps(res.fit.to_dict(), default=_plain))  # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
     msg = f"{len(res.frames)} frames fitted ({res.fit.reason})"
-    for w in res.warnings:                    # gaps bridged, degree lowered, …
+    for w in res.warnings:                    # gaps bridged, degree lowered, no motion, …
         msg += f"; {w}"
     return msg
 
@@ -207,11 +307,22 @@ def _plain(x):
 
 
 def fit_from_clip(obj, clip, scene) -> str:
+    check_face(obj)
     res = curves_from_clip(clip, scene)
-    return apply_curves(obj, res, scene, clip.name)
+    drv = rig_io.driver_for(obj) if rig_io.has_rig(obj) else None
+    with all_or_nothing(obj, scene, None, "Fit Curves"):
+        return apply_curves(obj, res, scene, clip.name, drv)
 
 
 # ---- rig ---------------------------------------------------------------------------------------
+
+def check_face(obj) -> None:
+    """A local, editable, single-user mesh object in Object Mode (else a sentence saying what to do)."""
+    rig_io.check_face_object(obj)
+    if obj.data.users > 1:
+        raise StepError(f"the mesh of '{obj.name}' is used by {obj.data.users} objects; FaceDrive writes a "
+                        "shape key into it: make it single-user first (Object ▸ Relations ▸ Make Single User)")
+
 
 def landmarks_from_empties(obj) -> dict | None:
     """Landmarks from the face's landmark empties (object space), or None if it has none."""
@@ -224,39 +335,68 @@ def landmarks_from_empties(obj) -> dict | None:
     return found or None
 
 
-def prepare_rig(obj) -> dict:
-    """Check that a rig can be built on the object (nothing written); returns its landmarks."""
-    rig_io.check_face_object(obj)
-    if obj.data.users > 1:
-        raise StepError(f"the mesh of '{obj.name}' is used by {obj.data.users} objects; FaceDrive writes a "
-                        "shape key into it: make it single-user first (Object ▸ Relations ▸ Make Single User)")
-    lm = landmarks_from_empties(obj)
+@dataclass
+class RigPlan:
+    """A rig ready to be written: its landmarks and the driver built on them (nothing written yet)."""
+
+    landmarks: dict
+    driver: object
+    new: bool
+
+
+def plan_rig(obj, rebuild: bool = False) -> RigPlan:
+    """The rig a step will use: the stored one, or one from the landmark empties (``rebuild`` prefers
+    the empties where there are any); checked and built, nothing written."""
+    check_face(obj)
+    lm = landmarks_from_empties(obj) if (rebuild or not rig_io.has_rig(obj)) else None
     if lm is None:
         if not rig_io.has_rig(obj):
             raise StepError(f"'{obj.name}' has no landmarks: add them (Add Landmarks), move them onto the face, "
                             "then Set Up Rig")
         lm = rig_io.landmarks_of(obj)
+        new = not obj.facedrive.has_rig
+    else:
+        new = True
+    from .core.landmarks import check_landmarks
+
     try:
-        q = check_landmarks(lm)
-        build_rig(rig_io.rest_positions(obj), q, DEFAULT_DEFINITION, exclude=rig_io.exclude_mask(obj),
-                  edges=rig_io.mesh_edges(obj.data))
+        lm = check_landmarks(lm)
     except ValueError as exc:
         raise StepError(f"the rig of '{obj.name}' cannot be built: {exc}") from None
-    return q
+    drv = rig_io.build_driver(obj, lm) if new else rig_io.driver_for(obj)
+    return RigPlan(lm, drv, new)
 
 
-def store_rig(obj, landmarks: dict) -> str:
-    rig_io.store_landmarks(obj, landmarks)
-    rig_io.forget(obj)
-    obj.facedrive.has_rig = True
-    rig_io.sync_gains(obj)
-    drv = rig_io.driver_for(obj)
+def apply_rig(obj, plan: RigPlan) -> str:
+    if plan.new:
+        rig_io.store_landmarks(obj, plan.landmarks)
+        rig_io.adopt_driver(obj, plan.driver)
+        obj.facedrive.has_rig = True
+        rig_io.sync_gains(obj)
+    drv = plan.driver
     return f"rig of '{obj.name}': {len(drv.rig.muscles)} muscles, jaw and both eyelids on {drv.touched.size} vertices"
 
 
-def setup_rig(obj) -> str:
+def setup_rig(obj, scene=None) -> str:
     """Build (or rebuild) the rig of a face object from its landmark empties or stored landmarks."""
-    return store_rig(obj, prepare_rig(obj))
+    import bpy
+
+    plan = plan_rig(obj, rebuild=True)
+    plan.new = True
+    with all_or_nothing(obj, scene or bpy.context.scene, None, "Set Up Rig"):
+        return apply_rig(obj, plan)
+
+
+def plan_drive(obj, drv, first_values=None) -> None:
+    """Check the gains and one frame's deformation before anything is written."""
+    gains = rig_io.gains_of(obj, drv) if len(obj.facedrive.gains) else drv.rig.default_gains()
+    values = np.zeros(5) if first_values is None else np.asarray(first_values, float)
+    try:
+        off = drv.offsets(values, gains, None if obj.facedrive.jaw_mode in ("AMPLITUDE", "OPENING") else 0.0)
+    except ValueError as exc:
+        raise StepError(f"'{obj.name}' cannot be driven: {exc}") from None
+    if not np.all(np.isfinite(off)):
+        raise StepError(f"'{obj.name}' cannot be driven: the deformation is not finite (check the muscle gains)")
 
 
 def start_driving(obj, scene) -> None:
@@ -268,28 +408,160 @@ def start_driving(obj, scene) -> None:
         raise StepError(obj.facedrive.error)
 
 
-def clear(obj) -> None:
-    """Remove everything FaceDrive added to the object; its geometry is then as before."""
-    obj.facedrive.driving = False
+def drive(obj, scene) -> str:
+    plan = plan_rig(obj)
+    plan_drive(obj, plan.driver)
+    with all_or_nothing(obj, scene, None, "Drive"):
+        apply_rig(obj, plan)
+        start_driving(obj, scene)
+    return f"driving '{obj.name}'"
+
+
+# ---- the scene ---------------------------------------------------------------------------------
+
+def fps_of(scene) -> float:
+    return scene.render.fps / scene.render.fps_base
+
+
+def plan_scene(scene, clip) -> tuple[tuple[int, float] | None, str]:
+    """The frame rate Track & Drive will give the scene (None: keep), and what to tell the user."""
+    clip_fps = float(clip.fps)
+    if not clip_fps > 0 or math.isclose(clip_fps, fps_of(scene), rel_tol=1e-4):
+        return None, ""
+    if scene.facedrive.match_clip_fps:
+        fps = max(1, int(round(clip_fps)))
+        return (fps, fps / clip_fps), (f"scene frame rate set to the clip's {clip_fps:g} fps (was "
+                                       f"{fps_of(scene):g}; Clear sets it back)")
+    ratio = fps_of(scene) / clip_fps
+    how = f"{abs(ratio - 1) * 100:.0f}% {'faster' if ratio > 1 else 'slower'}"
+    return None, (f"the clip is {clip_fps:g} fps and the scene {fps_of(scene):g} fps: the face follows the clip "
+                  f"frame by frame, so it plays {how} than the video (Match Clip Frame Rate sets the scene's)")
+
+
+def apply_scene(scene, obj, first: int, last: int, fps) -> None:
+    s = scene.facedrive
+    if not s.range_owner:
+        s.range_owner = obj.name
+        s.saved_range = (scene.frame_start, scene.frame_end)
+        s.saved_fps, s.saved_fps_base = scene.render.fps, scene.render.fps_base
+    if fps is not None:
+        scene.render.fps, scene.render.fps_base = fps
+    scene.frame_start, scene.frame_end = first, last
+
+
+def restore_scene(scene, obj) -> None:
+    s = scene.facedrive
+    if s.range_owner and s.range_owner == obj.name:
+        scene.frame_start, scene.frame_end = s.saved_range
+        if s.saved_fps > 0:
+            scene.render.fps, scene.render.fps_base = s.saved_fps, s.saved_fps_base
+        s.range_owner = ""
+
+
+# ---- Track & Drive -----------------------------------------------------------------------------
+
+class TrackAndDriveJob:
+    """Check everything, track, then compute the curves and the rig, and only then write tracks, rig,
+    curves, scene settings and the drive key, all or nothing."""
+
+    def __init__(self, context, obj, clip, loaded_clip: bool):
+        self.obj, self.clip, self.loaded_clip = obj, clip, loaded_clip
+        self.scene = context.scene
+        self.rig = plan_rig(obj)
+        plan_drive(obj, self.rig.driver)
+        plan_settings(self.scene)
+        self.fps, self.fps_note = plan_scene(self.scene, clip)
+        self.track = TrackJob(clip, mirrored=self.scene.facedrive.mirrored)
+        plan_settings(self.scene, self.track.total)
+        self.total = self.track.total
+
+    @property
+    def done(self):
+        return self.track.done
+
+    def advance(self, n=1 << 30):
+        return self.track.advance(n)
+
+    def close(self):
+        self.track.close()
+
+    def apply(self) -> tuple[str, str]:
+        """Write everything; returns (one sentence for the report, the details)."""
+        warnings = self.track.check(self.scene.facedrive.max_lost)
+        res = self.track.result()
+        clip, obj, scene = self.clip, self.obj, self.scene
+        scene_frames = clip_io.scene_frame_of_clip_frame(
+            clip, np.array([clip_io.clip_frame_of_index(clip, i) for i in res.frames]))
+        curves = curves_from_points(res.points_or_nan(), ~res.lost, scene_frames, scene)
+        plan_drive(obj, self.rig.driver, curves.fitted[0])
+        details = [self.track.summary()] + warnings
+        with all_or_nothing(obj, scene, clip, "Track & Drive"):
+            self.track.apply()
+            details.append(apply_rig(obj, self.rig))
+            details.append(apply_curves(obj, curves, scene, clip.name, self.rig.driver))
+            scene.active_clip = clip
+            apply_scene(scene, obj, int(scene_frames[0]), int(scene_frames[-1]), self.fps)
+            if self.fps_note:
+                details.append(self.fps_note)
+            scene.frame_set(int(scene_frames[0]))
+            start_driving(obj, scene)
+        short = f"Drove '{obj.name}' from {len(res.frames)} frames of '{clip.name}'"
+        notes = [w for w in warnings] + ([self.fps_note] if self.fps_note and self.fps is None else [])
+        short += f" ({notes[0]})" if notes else ""
+        detail = "; ".join(details)
+        obj.facedrive.status = short
+        obj.facedrive.details = detail
+        return short, detail
+
+    def discard(self):
+        import bpy
+
+        if self.loaded_clip and self.clip.users == 0:
+            bpy.data.movieclips.remove(self.clip)
+        self.loaded_clip = False
+
+
+# ---- Clear -------------------------------------------------------------------------------------
+
+def clear(obj, scene=None) -> str:
+    """Remove what FaceDrive made on the object (and the scene range it set); the rest stays as it is."""
+    import bpy
+
     from . import baking
 
-    baking.remove_bake(obj)
-    rig_io.remove_drive_key(obj)
-    fcurves.remove_fit(obj)
-    for key in list(obj.keys()):
-        if key.startswith("fd_") or key.startswith("facedrive_"):
-            del obj[key]
-    for child in list(obj.children):
-        if child.get(rig_io.LANDMARK_EMPTY_PROP) is not None or child.get("facedrive_overlay"):
-            import bpy
+    scene = scene or bpy.context.scene
+    owned.adopt_legacy(obj)
+    with all_or_nothing(obj, scene, None, "Clear FaceDrive"):
+        obj.facedrive.driving = False
+        baking.remove_bake(obj)
+        rig_io.remove_owned_keys(obj)
+        fcurves.remove_fit(obj)
+        for name in owned.names(obj, owned.PROP):
+            if name in obj.keys():
+                del obj[name]
+        for child in owned.ids(obj, owned.OBJECT):
+            if child.name in bpy.data.objects:
+                bpy.data.objects.remove(child)
+        for child in list(obj.children):                 # landmark empties (0.1 kept no record of them)
+            if child.get(rig_io.LANDMARK_EMPTY_PROP) is not None:
+                bpy.data.objects.remove(child)
+        ad = obj.animation_data
+        if ad is not None:
+            for prev in owned.names(obj, owned.BLEND_TYPE):
+                ad.action_blend_type = prev
+            if owned.owns(obj, owned.ANIM_DATA, "") and ad.action is None and not len(ad.nla_tracks) \
+                    and not len(ad.drivers):
+                obj.animation_data_clear()
+        restore_scene(scene, obj)
+        s = obj.facedrive
+        s.gains.clear()
+        s.owned.clear()
+        s.has_rig = False                         # landmarks that came with the mesh stay, unrigged
+        s.status = s.error = s.details = s.clip_name = s.drive_key = s.key_names = ""
+        rig_io.forget(obj)
+    return f"removed FaceDrive from '{obj.name}'"
 
-            bpy.data.objects.remove(child)
-    obj.facedrive.gains.clear()
-    obj.facedrive.has_rig = False
-    obj.facedrive.status = ""
-    obj.facedrive.error = ""
-    obj.facedrive.clip_name = ""
-    rig_io.forget(obj)
-    for prop in CURVE_PROPS:
-        if prop in obj.keys():
-            del obj[prop]
+
+__all__ = ["StepError", "TrackJob", "TrackAndDriveJob", "track_clip", "curves_from_clip", "curves_from_points",
+           "apply_curves", "fit_from_clip", "plan_rig", "apply_rig", "setup_rig", "drive", "start_driving",
+           "clear", "landmarks_from_empties", "load_clip", "plan_scene", "CURVE_PROPS"]

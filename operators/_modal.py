@@ -2,15 +2,29 @@
 
 Called from a script (``execute``) the same work runs to completion synchronously; from the button
 (``invoke``) it runs in steps on a timer so the UI stays alive. Nothing is written to the file until
-the work is finished, so cancelling leaves the file exactly as it was.
+the work is finished (then all or nothing), so cancelling leaves the file exactly as it was. Whatever
+is raised, the job is ended (its reader thread stopped, the timer and progress bar removed) and the
+user reads one sentence, never a traceback.
 """
 from __future__ import annotations
 
+import sys
 import time
 
-from ..facedrive_addon.workflow import StepError
+from ..facedrive_addon.errors import FaceDriveError
 
 STEP_SECONDS = 0.08
+
+
+def report_failure(op, exc: BaseException, what: str) -> set:
+    """Report any exception as one sentence and cancel (a FaceDriveError's message is that sentence)."""
+    if isinstance(exc, FaceDriveError):
+        msg = str(exc)
+    else:                                              # a bug: say so plainly, keep the detail in the console
+        print(f"FaceDrive: {what} failed: {exc.__class__.__name__}: {exc}", file=sys.stderr)
+        msg = f"{what} could not finish ({exc.__class__.__name__}: {exc}); nothing was changed"
+    op.report({"ERROR"}, msg[:1].upper() + msg[1:])
+    return {"CANCELLED"}
 
 
 class ModalJobMixin:
@@ -27,9 +41,9 @@ class ModalJobMixin:
             job = self.make_job(context)
             job.advance()
             msg = self.finish(context, job)
-        except StepError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+        except Exception as exc:
+            self.discard(job)
+            return report_failure(self, exc, self.bl_label)
         finally:
             if job is not None:
                 job.close()
@@ -39,15 +53,18 @@ class ModalJobMixin:
     def invoke(self, context, event):
         try:
             self._job = self.make_job(context)
-        except StepError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
         wm = context.window_manager
         wm.progress_begin(0, max(self._job.total, 1))
         self._timer = wm.event_timer_add(0.01, window=context.window)
         wm.modal_handler_add(self)
+        wm.facedrive_progress = 0.0
         self._status(context)
         return {"RUNNING_MODAL"}
+
+    def discard(self, job) -> None:
+        """Drop what making the job loaded (a clip loaded for it); called when it fails or is cancelled."""
 
     def _status(self, context, text=None):
         if context.workspace is not None:
@@ -56,19 +73,25 @@ class ModalJobMixin:
                                               " — Esc to cancel")
 
     def _end(self, context):
-        if self._job is not None:
-            self._job.close()
         wm = context.window_manager
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        if context.workspace is not None:
-            context.workspace.status_text_set(None)
+        try:
+            if self._job is not None:
+                self._job.close()
+        finally:
+            if self._timer is not None:
+                wm.event_timer_remove(self._timer)
+                self._timer = None
+            wm.progress_end()
+            wm.facedrive_progress = -1.0
+            if context.workspace is not None:
+                context.workspace.status_text_set(None)
+            for area in context.screen.areas if context.screen is not None else ():
+                area.tag_redraw()
 
     def modal(self, context, event):
         if event.type == "ESC":
             self._end(context)
+            self.discard(self._job)
             self.report({"WARNING"}, f"{self._label} cancelled; nothing was changed")
             return {"CANCELLED"}
         if event.type != "TIMER":
@@ -78,18 +101,24 @@ class ModalJobMixin:
             finished = False
             while time.perf_counter() - t0 < STEP_SECONDS and not finished:
                 finished = self._job.advance(4)
-            context.window_manager.progress_update(self._job.done)
+            wm = context.window_manager
+            wm.progress_update(self._job.done)
+            wm.facedrive_progress = self._job.done / max(self._job.total, 1)
             self._status(context)
+            for area in context.screen.areas if context.screen is not None else ():
+                if area.type in {"VIEW_3D", "CLIP_EDITOR"}:
+                    area.tag_redraw()
             if not finished:
                 return {"RUNNING_MODAL"}
             self._end(context)
             msg = self.finish(context, self._job)
-        except StepError as exc:
+        except Exception as exc:
             self._end(context)
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+            self.discard(self._job)
+            return report_failure(self, exc, self.bl_label)
         self.report({"INFO"}, msg)
         return {"FINISHED"}
 
     def cancel(self, context):
         self._end(context)
+        self.discard(self._job)

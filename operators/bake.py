@@ -4,6 +4,9 @@ from __future__ import annotations
 import bpy
 
 from ..facedrive_addon import baking, rig_io
+from ..facedrive_addon.errors import FaceDriveError
+from ..facedrive_addon.guard import all_or_nothing
+from ._modal import report_failure
 from .fit import face_poll
 
 
@@ -23,10 +26,13 @@ class FACEDRIVE_OT_bake(bpy.types.Operator):
     def execute(self, context):
         obj, scene = rig_io.active_face(context), context.scene
         try:
-            msg = baking.bake(obj, scene, scene.frame_start, scene.frame_end)
-        except (ValueError, rig_io.RigError) as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+            if scene.frame_end < scene.frame_start:
+                raise FaceDriveError(f"the scene's frame range {scene.frame_start}…{scene.frame_end} is empty: "
+                                     "set an end frame after the start")
+            with all_or_nothing(obj, scene, None, "Bake to Shape Keys"):
+                msg = baking.bake(obj, scene, scene.frame_start, scene.frame_end)
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
         obj.facedrive.status = msg
         self.report({"INFO"}, msg)
         return {"FINISHED"}

@@ -1,15 +1,17 @@
-"""Remove everything FaceDrive added to the face object."""
+"""Remove what FaceDrive added to the face object."""
 from __future__ import annotations
 
 import bpy
 
 from ..facedrive_addon import rig_io, workflow
+from ._modal import report_failure
 from .fit import face_poll
 
 
 class FACEDRIVE_OT_clear(bpy.types.Operator):
-    """Remove FaceDrive's shape key, curves, fit track, rig and landmarks from the active face; its
-    geometry is then exactly as before (the clip's tracks stay)"""
+    """Remove what FaceDrive made on the active face (its shape keys, curves, fit track, rig and landmark
+    empties) and set back the scene's frame range; your own shape keys, properties, the landmarks that
+    came with the mesh and the clip's tracks stay"""
 
     bl_idname = "facedrive.clear"
     bl_label = "Clear FaceDrive"
@@ -21,6 +23,9 @@ class FACEDRIVE_OT_clear(bpy.types.Operator):
 
     def execute(self, context):
         obj = rig_io.active_face(context)
-        workflow.clear(obj)
-        self.report({"INFO"}, f"removed FaceDrive from '{obj.name}'")
+        try:
+            msg = workflow.clear(obj, context.scene)
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
+        self.report({"INFO"}, msg)
         return {"FINISHED"}

@@ -4,7 +4,8 @@ from __future__ import annotations
 import bpy
 
 from ..facedrive_addon import rig_io
-from ..facedrive_addon.workflow import StepError, fit_from_clip
+from ..facedrive_addon.workflow import fit_from_clip
+from ._modal import report_failure
 from .track import active_clip
 
 
@@ -36,9 +37,9 @@ class FACEDRIVE_OT_fit_curves(bpy.types.Operator):
         obj = rig_io.active_face(context)
         try:
             msg = fit_from_clip(obj, active_clip(context), context.scene)
-        except (StepError, rig_io.RigError) as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        obj.facedrive.status = msg
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
+        obj.facedrive.status = msg.split(" (")[0]
+        obj.facedrive.details = msg
         self.report({"INFO"}, msg)
         return {"FINISHED"}

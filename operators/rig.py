@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import bpy
+import numpy as np
 
-from ..facedrive_addon import rig_io, workflow
+from ..facedrive_addon import owned, rig_io, workflow
 from ..facedrive_addon.core.landmarks import LANDMARK_IDS, suggest_landmarks
-from ..facedrive_addon.workflow import StepError
+from ..facedrive_addon.guard import all_or_nothing
+from ._modal import report_failure
 from .fit import face_poll
 
 
@@ -22,7 +24,10 @@ class FACEDRIVE_OT_add_sample_head(bpy.types.Operator):
 
         for o in context.selected_objects:
             o.select_set(False)
-        obj = add_sample_head(context.collection)
+        try:
+            obj = add_sample_head(context.collection)
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
         obj.location = context.scene.cursor.location
         obj.select_set(True)
         context.view_layer.objects.active = obj
@@ -49,20 +54,28 @@ class FACEDRIVE_OT_add_landmarks(bpy.types.Operator):
             return {"CANCELLED"}
         guessed = not rig_io.has_rig(obj)
         try:
-            lm = suggest_landmarks(rig_io.rest_positions(obj)) if guessed else rig_io.landmarks_of(obj)
+            rest = rig_io.rest_positions(obj)
+            lm = suggest_landmarks(rest) if guessed else rig_io.landmarks_of(obj)
         except ValueError as exc:
-            self.report({"ERROR"}, f"no landmarks can be guessed on '{obj.name}': {exc}")
+            self.report({"ERROR"}, f"No landmarks can be guessed on '{obj.name}': {exc}")
             return {"CANCELLED"}
-        size = float(max(obj.dimensions)) * 0.015 / max(max(obj.scale), 1e-9)
-        for lid in LANDMARK_IDS:
-            e = bpy.data.objects.new(rig_io.landmark_label(lid), None)
-            e.empty_display_type = "SPHERE"
-            e.empty_display_size = size
-            e[rig_io.LANDMARK_EMPTY_PROP] = lid
-            e.parent = obj
-            e.location = lm[lid]
-            for coll in obj.users_collection:
-                coll.objects.link(e)
+        # The empties are children: their size is in the mesh's own units, whatever the object's scale
+        # (a negative scale too).
+        size = float(np.ptp(rest, axis=0).max()) * 0.015 or 0.01
+        try:
+            with all_or_nothing(obj, context.scene, None, "Add Landmarks"):
+                for lid in LANDMARK_IDS:
+                    e = bpy.data.objects.new(rig_io.landmark_label(lid), None)
+                    e.empty_display_type = "SPHERE"
+                    e.empty_display_size = size
+                    e[rig_io.LANDMARK_EMPTY_PROP] = lid
+                    e.parent = obj
+                    e.location = lm[lid]
+                    for coll in obj.users_collection:
+                        coll.objects.link(e)
+                    owned.own(obj, owned.OBJECT, e.name, e)
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
         what = "guessed from the geometry: check and move them" if guessed else "from the rig"
         self.report({"INFO"}, f"added {len(LANDMARK_IDS)} landmarks on '{obj.name}' ({what})")
         return {"FINISHED"}
@@ -82,10 +95,9 @@ class FACEDRIVE_OT_setup_rig(bpy.types.Operator):
     def execute(self, context):
         obj = rig_io.active_face(context)
         try:
-            msg = workflow.setup_rig(obj)
-        except (StepError, rig_io.RigError) as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+            msg = workflow.setup_rig(obj, context.scene)
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
         obj.facedrive.status = msg
         if obj.facedrive.driving:
             from ..facedrive_addon import handler

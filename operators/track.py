@@ -3,14 +3,23 @@ from __future__ import annotations
 
 import bpy
 
-from ..facedrive_addon.workflow import TrackJob
+from ..facedrive_addon import workflow
+from ..facedrive_addon.guard import all_or_nothing
 from ._modal import ModalJobMixin
 
 
 def active_clip(context):
+    """The clip to work on: the Clip Editor's this panel is in, the scene's active clip, or the clip of
+    a Clip Editor open in the window (the user opened it there)."""
     space = getattr(context, "space_data", None)
     clip = getattr(space, "clip", None) if space is not None and space.type == "CLIP_EDITOR" else None
-    return clip or context.scene.active_clip
+    clip = clip or context.scene.active_clip
+    if clip is None:
+        screen = getattr(context, "screen", None)
+        for area in screen.areas if screen is not None else ():
+            if area.type == "CLIP_EDITOR" and area.spaces.active.clip is not None:
+                return area.spaces.active.clip
+    return clip
 
 
 class FACEDRIVE_OT_track_clip(ModalJobMixin, bpy.types.Operator):
@@ -30,7 +39,10 @@ class FACEDRIVE_OT_track_clip(ModalJobMixin, bpy.types.Operator):
         return True
 
     def make_job(self, context):
-        return TrackJob(active_clip(context), mirrored=context.scene.facedrive.mirrored)
+        return workflow.TrackJob(active_clip(context), mirrored=context.scene.facedrive.mirrored)
 
     def finish(self, context, job):
-        return job.apply()
+        warnings = job.check(context.scene.facedrive.max_lost)
+        with all_or_nothing(None, context.scene, job.clip, "Track Face"):
+            job.apply()
+        return "; ".join([job.summary()] + warnings)

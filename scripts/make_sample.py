@@ -100,7 +100,7 @@ def build_sample(out: Path, frames: int = FRAMES, size: int = SIZE, samples: int
     sorted(out.glob("sample_clip_*.mp4"))[-1].replace(clip_path)
     # The ready scene: head with landmarks, nothing tracked or driven, the clip loaded (relative path).
     workflow.clear(head)
-    rig_io.store_landmarks(head, landmarks)
+    rig_io.store_landmarks(head, landmarks, own=False)        # the sample's own: Clear keeps them
     workflow.setup_rig(head)
     clip = bpy.data.movieclips.load(str(clip_path))
     scene.active_clip = clip

@@ -30,7 +30,8 @@ from .fitting import CurveFit, FitSettings, fit_curves
 
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "CurveParams", "GapReport", "CurveResult",
-    "to_local", "bridge_gaps", "normalise", "openings", "displacements", "raw_curves", "compute_curves",
+    "to_local", "bridge_gaps", "normalise", "openings", "displacements", "raw_curves", "still_curves",
+    "compute_curves",
 ]
 
 CURVES = ("mouth", "eye_l", "eye_r", "face", "brow")
@@ -57,6 +58,11 @@ class CurveParams:
     stabilise : bool
         Remove in-plane rotation and scale per frame, using the eye outer corners (SPEC §1, our
         addition): head tilts and moves toward the camera then do not read as expression.
+    noise_floor : float
+        In units of the neutral frame's eye-corner distance E: a series (an opening's change, a
+        point's displacement) whose largest value over the clip is below this is no motion, and
+        normalises to 0 instead of being stretched to 1 (our addition: the paper's B / max B turns a
+        still face's tracking noise into a full expression). 0 is the paper's normalisation.
     """
 
     alpha: float = 1.0
@@ -65,6 +71,7 @@ class CurveParams:
     brow_weights: tuple[float, float, float, float] = (0.25, 0.25, 0.25, 0.25)
     neutral: int = 0
     stabilise: bool = False
+    noise_floor: float = 0.02
 
     def __post_init__(self):
         for name in ("alpha", "beta", "gamma"):
@@ -76,6 +83,8 @@ class CurveParams:
             raise ValueError(f"brow_weights must be 4 finite non-negative numbers with a positive sum, got {self.brow_weights!r}")
         if int(self.neutral) != self.neutral or self.neutral < 0:
             raise ValueError(f"neutral frame index must be a non-negative integer, got {self.neutral!r}")
+        if not (np.isfinite(self.noise_floor) and 0 <= self.noise_floor < 1):
+            raise ValueError(f"noise_floor must be a number in [0, 1) eye distances, got {self.noise_floor!r}")
 
 
 @dataclass
@@ -233,14 +242,17 @@ def to_local(points_px, stabilise: bool = False, neutral: int = 0) -> np.ndarray
     return local
 
 
-def normalise(series) -> np.ndarray:
+def normalise(series, floor: float = 0.0) -> np.ndarray:
     """Divide each column by its maximum over the frames (the paper's B' = B / max B).
 
-    A column whose maximum is 0 (no motion at all) normalises to zeros, not NaN.
+    A column whose maximum is 0 (no motion at all), or not above ``floor`` (a still face's noise),
+    normalises to zeros, not NaN.
 
     Parameters
     ----------
     series : (F,) or (F, K) float, non-negative
+    floor : float
+        The largest maximum that still counts as no motion (same unit as ``series``).
 
     Returns
     -------
@@ -248,8 +260,9 @@ def normalise(series) -> np.ndarray:
     """
     s = np.asarray(series, dtype=np.float64)
     m = s.max(axis=0)
-    safe = np.where(m > 0, m, 1.0)
-    return np.where(m > 0, s / safe, 0.0)
+    moves = m > max(floor, 0.0)
+    safe = np.where(moves, m, 1.0)
+    return np.where(moves, s / safe, 0.0)
 
 
 def openings(local) -> np.ndarray:
@@ -275,18 +288,34 @@ def raw_curves(points_px, params: CurveParams = CurveParams()) -> np.ndarray:
     -------
     (F, 5) float64: B'_1, B'_2, B'_3, F, brow mean.
     """
+    return _raw_curves(points_px, params)[0]
+
+
+def still_curves(points_px, params: CurveParams = CurveParams()) -> list[str]:
+    """The curves (names of :data:`CURVES`) with no motion above ``params.noise_floor``: all 0."""
+    return _raw_curves(points_px, params)[1]
+
+
+def _raw_curves(points_px, params):
     a = _check_points(points_px)
     if not (0 <= params.neutral < a.shape[0]):
         raise ValueError(f"neutral frame index {params.neutral} is outside the {a.shape[0]} analysed frames")
     local = to_local(a, params.stabilise, params.neutral)
+    i9, i10 = P.index_of("P9"), P.index_of("P10")
+    eye = float(np.linalg.norm(local[params.neutral, i9] - local[params.neutral, i10]))
+    floor = params.noise_floor * eye
     A = openings(local)
-    B = normalise(np.abs(A - A[params.neutral]))
-    d = normalise(displacements(local, params.neutral))          # d'_ij, per point
+    B_abs = np.abs(A - A[params.neutral])
+    B = normalise(B_abs, floor)
+    d_abs = displacements(local, params.neutral)
+    d = normalise(d_abs, floor)                                   # d'_ij, per point
     i3, i4, i9, i10 = P.FACE_POINTS
     face = (d[:, i3] + params.alpha * d[:, i4] + params.beta * d[:, i9] + params.gamma * d[:, i10]) / 4.0
     w = np.asarray(params.brow_weights, dtype=np.float64)
     brow = d[:, list(P.BROW_POINTS)] @ w / w.sum()
-    return np.column_stack([B, face, brow])
+    raw = np.column_stack([B, face, brow])
+    still = [CURVES[k] for k in range(N_CURVES) if not np.any(raw[:, k] > 0)]
+    return raw, still
 
 
 def compute_curves(points_px, frames=None, valid=None, params: CurveParams = CurveParams(),
@@ -317,6 +346,9 @@ def compute_curves(points_px, frames=None, valid=None, params: CurveParams = Cur
     n = a.shape[0]
     if n < 2:
         raise ValueError(f"the curves need at least 2 frames (the neutral frame and one more), got {n}")
+    if not (0 <= params.neutral < n):
+        raise ValueError(f"the neutral frame {params.neutral} is outside the {n} analysed frames "
+                         f"(0 … {n - 1})")
     f = np.arange(n, dtype=np.float64) if frames is None else np.asarray(frames, dtype=np.float64)
     if f.shape != (n,):
         raise ValueError(f"frames must have shape ({n},), got {f.shape}")
@@ -327,7 +359,10 @@ def compute_curves(points_px, frames=None, valid=None, params: CurveParams = Cur
         lost_at_neutral = [P.POINTS[i].id for i in np.flatnonzero(gaps.bridged[params.neutral])]
         if lost_at_neutral:
             warnings.append(f"neutral frame: {', '.join(lost_at_neutral)} bridged from other frames")
-    raw = raw_curves(bridged, params)
+    raw, still = _raw_curves(bridged, params)
+    if still:
+        warnings.append(f"no motion above the noise floor ({params.noise_floor:g} eye distances) on "
+                        f"{', '.join(still)}: {'that curve is' if len(still) == 1 else 'those curves are'} 0")
     result = fit_curves(f, raw, fit)
     warnings.extend(result.warnings)
     return CurveResult(frames=f, raw=raw, fitted=result.evaluate(f), fit=result, gaps=gaps, warnings=warnings)

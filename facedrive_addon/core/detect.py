@@ -14,13 +14,18 @@ below, mouth width ≈ 50 mm, the brow's tail ≈ 10 mm above the outer canthus)
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import points as P
 
-__all__ = ["Detection", "NoFaceError", "detect_points", "TEMPLATE"]
+__all__ = ["Detection", "NoFaceError", "detect_points", "check_upright", "TEMPLATE"]
+
+UPRIGHT_MAX_ROLL_DEG = 60.0
+"""The largest head roll (in the image plane) the tracker is started on; beyond, the points are taken
+as a face on its side or upside down (a rotated video)."""
 
 
 class NoFaceError(ValueError):
@@ -58,6 +63,40 @@ class Detection:
     confidence: np.ndarray
     face_box: np.ndarray
     notes: list
+
+
+def check_upright(points, mirrored: bool = False) -> str:
+    """Why fifteen points are not an upright face looking at the camera, or "" if they are one.
+
+    Parameters
+    ----------
+    points : (15, 2) float
+        Image pixels (x right, y down), :mod:`.points` order.
+    mirrored : bool
+        Mirrored (selfie) footage: the subject's left is on the image's left.
+    """
+    a = np.asarray(points, dtype=np.float64)
+    ix = P.index_of
+    eyes = 0.5 * (a[ix("P9")] + a[ix("P10")])
+    mouth = a[[ix("P1"), ix("P2"), ix("P3"), ix("P4")]].mean(axis=0)
+    down = mouth - eyes
+    length = float(np.linalg.norm(down))
+    across = a[ix("P9")] - a[ix("P10")]
+    if length < 1e-6 or float(np.linalg.norm(across)) < 1e-6:
+        return "the eyes and the mouth are at the same place"
+    roll = math.degrees(math.atan2(-down[0], down[1]))            # 0 for a face upright in the image
+    if abs(roll) > UPRIGHT_MAX_ROLL_DEG:
+        how = "upside down" if abs(roll) > 120 else "on its side"
+        return (f"the mouth is not below the eyes (the face is turned {abs(roll):.0f}° in the image: {how}); "
+                "rotate the video upright first (e.g. in the Clip Editor's Stabilization or by re-encoding)")
+    side = across[0] * down[1] - across[1] * down[0]
+    if (side > 0) == mirrored:
+        return ("the subject's left points are on the wrong side: switch Mirrored Video "
+                f"({'off' if mirrored else 'on'}), or swap the left and right markers")
+    t = float((a[ix("N")] - eyes) @ down) / (length * length)
+    if not 0.1 < t < 0.95:
+        return "the nose tip is not between the eyes and the mouth"
+    return ""
 
 
 def _cascade(name):

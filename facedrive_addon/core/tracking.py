@@ -161,12 +161,15 @@ class FrameTrack:
         Points not to be trusted in this frame.
     bad_frame : bool
         The frame failed to decode or carried no image; every point is lost.
+    face_away : bool
+        No face in view (it left the frame, or the points sit on what is not it): every point is lost.
     """
 
     points: np.ndarray
     confidence: np.ndarray
     lost: np.ndarray
     bad_frame: bool = False
+    face_away: bool = False
 
 
 class FaceTracker:
@@ -496,6 +499,8 @@ class TrackResult:
         The decode reduction used (1 = full size).
     seconds : float
         Wall time, decode included.
+    face_away : (F,) bool, optional
+        Frames with no face in view.
     """
 
     frames: np.ndarray
@@ -505,6 +510,7 @@ class TrackResult:
     bad_frames: list = field(default_factory=list)
     reduction: int = 1
     seconds: float = 0.0
+    face_away: np.ndarray | None = None
 
     def points_or_nan(self) -> np.ndarray:
         """``points`` with NaN where lost: what :func:`.curves.compute_curves` bridges."""
@@ -516,10 +522,10 @@ class TrackResult:
     def lost_share(self) -> float:
         return float(self.lost.mean()) if self.lost.size else 0.0
 
-    def summary(self) -> str:
+    def summary(self, with_bad: bool = True) -> str:
         f = len(self.frames)
         s = f"{f} frames, {100 * self.lost_share:.1f}% of point-frames lost"
-        if self.bad_frames:
+        if self.bad_frames and with_bad:
             s += f", {len(self.bad_frames)} unreadable/blank frame(s) (first: {self.bad_frames[0]})"
         if self.seconds > 0:
             s += f", {f / self.seconds:.0f} fps"

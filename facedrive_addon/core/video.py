@@ -4,6 +4,16 @@ Whatever a Blender MovieClip can be is accepted: a movie file (.mp4, .avi, .webm
 a printf-style sequence pattern (``shot_%04d.png``), or the path of one image of a numbered
 sequence (``shot_0001.png``; its siblings with the same prefix, digit count and suffix follow).
 
+Frame k (0-based) is the image Blender shows for that frame of a MovieClip opened on the same path:
+
+- an image sequence starts at the file it was opened on (``shot_0010.png``: frame 0 is file 10, not
+  the lowest-numbered file of the folder) and runs over consecutive numbers up to the first missing
+  one, as Blender counts it;
+- a movie is decoded from its start, in order, never by seeking (OpenCV's seek lands frames late on
+  MPEG program streams); frame k is the last decoded image whose timestamp is at or before k / fps
+  from the first one, which is what Blender shows on a variable-frame-rate file too (several frames
+  then show the same image).
+
 Frames are decoded lazily and handed out as 8-bit grey images; nothing is kept, so memory does not
 grow with the clip's length. A frame that fails to decode in the middle of a clip is reported as
 ``None`` (the caller flags it and goes on), never as an exception.
@@ -42,6 +52,8 @@ class ClipInfo:
         Frames per second (0 for image sequences, which carry none).
     kind : str
         ``"movie"`` or ``"sequence"``.
+    first_number : int
+        For a sequence, the number in the name of frame 0's file (0 for movies).
     """
 
     path: str
@@ -50,6 +62,7 @@ class ClipInfo:
     n_frames: int
     fps: float
     kind: str
+    first_number: int = 0
 
 
 class VideoSource:
@@ -62,9 +75,15 @@ class VideoSource:
         self.info = info
         self._files = files
 
-    def frames(self, start: int = 0, stop: int | None = None, reduce: int = 1
+    def frame_name(self, index: int) -> str:
+        """How to name frame ``index`` to a person: the image's file name, or "frame k of <movie>"."""
+        if self._files is not None and 0 <= index < len(self._files):
+            return os.path.basename(self._files[index])
+        return f"frame {index + 1} of {os.path.basename(self.info.path)}"
+
+    def frames(self, start: int = 0, stop: int | None = None, reduce: int = 1, colour: bool = False
                ) -> Iterator[tuple[int, np.ndarray | None]]:
-        """Yield ``(index, grey)`` for ``start <= index < stop``.
+        """Yield ``(index, image)`` for ``start <= index < stop``.
 
         Parameters
         ----------
@@ -73,11 +92,13 @@ class VideoSource:
         reduce : {1, 2, 4, 8}
             Decode at 1/reduce of the full size (JPEG sequences decode that way directly, which is
             much faster; other sources are resized).
+        colour : bool
+            BGR (H, W, 3) images instead of grey ones.
 
         Yields
         ------
         index : int
-        grey : (H, W) uint8 or None
+        image : (H, W) or (H, W, 3) uint8, or None
             None where the frame could not be decoded.
         """
         import cv2
@@ -88,63 +109,100 @@ class VideoSource:
         stop = n if stop is None else min(int(stop), n)
         start = max(int(start), 0)
         if self._files is not None:
-            flag = {1: cv2.IMREAD_GRAYSCALE, 2: cv2.IMREAD_REDUCED_GRAYSCALE_2,
-                    4: cv2.IMREAD_REDUCED_GRAYSCALE_4, 8: cv2.IMREAD_REDUCED_GRAYSCALE_8}[reduce]
+            grey_flag = {1: cv2.IMREAD_GRAYSCALE, 2: cv2.IMREAD_REDUCED_GRAYSCALE_2,
+                         4: cv2.IMREAD_REDUCED_GRAYSCALE_4, 8: cv2.IMREAD_REDUCED_GRAYSCALE_8}[reduce]
+            colour_flag = {1: cv2.IMREAD_COLOR, 2: cv2.IMREAD_REDUCED_COLOR_2,
+                           4: cv2.IMREAD_REDUCED_COLOR_4, 8: cv2.IMREAD_REDUCED_COLOR_8}[reduce]
             for i in range(start, stop):
-                img = cv2.imread(self._files[i], flag)
+                img = cv2.imread(self._files[i], colour_flag if colour else grey_flag)
                 if img is not None and img.dtype != np.uint8:     # 16-bit PNG, EXR
-                    img = _to_uint8(img)
+                    img = _to_uint8(img, colour)
                 yield i, img
             return
+        size = (self.info.width // reduce, self.info.height // reduce)
+        for i, img in self._movie_frames(start, stop):
+            if img is not None:
+                if not colour and img.ndim == 3:
+                    img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+                if reduce != 1:
+                    img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+            yield i, img
+
+    def _movie_frames(self, start: int, stop: int) -> Iterator[tuple[int, np.ndarray | None]]:
+        """BGR frames ``start … stop − 1`` of a movie, decoded in order from the file's start.
+
+        Frame k is the last image whose timestamp is at most k / fps after the first image's (a
+        constant-rate file: image k). Timestamps that do not increase (a container without them)
+        fall back to counting images. An image that fails to decode is None for the frames it covers.
+        """
+        import cv2
+
+        fps = self.info.fps if self.info.fps > 0 else 25.0
+        tol_ms = 1e-3 * 1000.0 / fps                     # float noise in the timestamps, not a frame
         cap = cv2.VideoCapture(self.info.path)
         try:
-            if start:
-                cap.set(cv2.CAP_PROP_POS_FRAMES, start)
-            size = (self.info.width // reduce, self.info.height // reduce)
-            for i in range(start, stop):
-                ok, img = cap.read()
-                if not ok:
-                    # A frame that fails mid-clip: try to step over it once; past the real end, stop.
-                    if not cap.grab():
-                        return
-                    yield i, None
-                    continue
-                grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY) if img.ndim == 3 else img
-                if reduce != 1:
-                    grey = cv2.resize(grey, size, interpolation=cv2.INTER_AREA)
-                yield i, grey
+            shown = None                 # the image on screen at the current time, and its timestamp
+            shown_ms = None
+            pending = None               # the next decoded image (timestamp, image), not yet shown
+            count = 0
+            t0 = None
+            ended = False
+            last_ms = -np.inf
+            for i in range(0, stop):
+                t_ms = 1000.0 * i / fps
+                while not ended:
+                    if pending is None:
+                        ok = cap.grab()
+                        if not ok:
+                            ended = True
+                            break
+                        ok, img = cap.retrieve()
+                        ms = float(cap.get(cv2.CAP_PROP_POS_MSEC))
+                        if t0 is None:
+                            t0 = ms
+                        rel = ms - t0
+                        if not np.isfinite(rel) or rel <= last_ms:
+                            rel = last_ms + 1000.0 / fps if count else 0.0
+                        last_ms = rel
+                        count += 1
+                        pending = (rel, img if ok else None)
+                    if pending[0] <= t_ms + tol_ms:
+                        shown_ms, shown = pending
+                        pending = None
+                        continue
+                    break
+                if ended and pending is None and (shown_ms is None or t_ms > shown_ms + 1500.0 / fps):
+                    return                                   # past the last image: the clip is over
+                if i >= start:
+                    yield i, shown
         finally:
             cap.release()
 
     def frame_bgr(self, index: int) -> np.ndarray | None:
         """One frame in colour (H, W, 3) uint8 BGR, or None if it cannot be decoded (for initialisation)."""
-        import cv2
-
-        if self._files is not None:
-            img = cv2.imread(self._files[index], cv2.IMREAD_COLOR)
-            return None if img is None else (img if img.dtype == np.uint8 else _to_uint8(img))
-        cap = cv2.VideoCapture(self.info.path)
-        try:
-            if index:
-                cap.set(cv2.CAP_PROP_POS_FRAMES, index)
-            ok, img = cap.read()
-            return img if ok else None
-        finally:
-            cap.release()
+        for _, img in self.frames(index, index + 1, colour=True):
+            return img
+        return None
 
 
-def _to_uint8(img: np.ndarray) -> np.ndarray:
+def _to_uint8(img: np.ndarray, colour: bool = False) -> np.ndarray:
     import cv2
 
-    if img.ndim == 3:
+    if img.ndim == 3 and not colour:
         img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
     if img.dtype == np.uint16:
         return (img >> 8).astype(np.uint8)
     return np.clip(np.nan_to_num(img.astype(np.float32)) * 255.0, 0, 255).astype(np.uint8)
 
 
-def _sequence_files(path: str) -> list[str] | None:
-    """The numbered files of an image sequence given by a pattern or one member; None if not one."""
+def _sequence_files(path: str) -> tuple[list[str], int] | None:
+    """The files of an image sequence given by a pattern or one member, and the first one's number;
+    None if the path is not an image sequence.
+
+    Given one member (``shot_0010.png``), the sequence starts there and runs over consecutive numbers
+    up to the first missing file, as a Blender MovieClip opened on that file does; given a pattern, it
+    starts at the lowest number present.
+    """
     p = Path(path)
     if "%" in p.name:                                   # printf pattern, e.g. frame_%04d.png
         m = re.search(r"%0?(\d*)d", p.name)
@@ -155,21 +213,30 @@ def _sequence_files(path: str) -> list[str] | None:
     elif p.suffix.lower() in IMAGE_SUFFIXES:
         m = _DIGITS.match(p.name)
         if not m:
-            return [str(p)] if p.is_file() else []      # a single still image
+            return ([str(p)] if p.is_file() else []), 0      # a single still image
         prefix, digits, suffix = m.groups()
-        rx = re.compile(re.escape(prefix) + r"(\d{%d})" % len(digits) + re.escape(suffix) + "$")
+        first = int(digits)
+        files = []
+        while True:
+            f = p.parent / f"{prefix}{first + len(files):0{len(digits)}d}{suffix}"
+            if not f.is_file():
+                return files, first
+            files.append(str(f))
     else:
         return None
     folder = p.parent if str(p.parent) else Path(".")
     if not folder.is_dir():
-        return []
+        return [], 0
     found = sorted((int(mm.group(1)), str(folder / name)) for name in os.listdir(folder)
                    if (mm := rx.match(name)))
-    return [f for _, f in found]
+    return [f for _, f in found], (found[0][0] if found else 0)
 
 
-def open_source(path: str | os.PathLike) -> VideoSource:
+def open_source(path: str | os.PathLike, fps: float | None = None) -> VideoSource:
     """Open a movie file or an image sequence for streaming.
+
+    ``fps`` (a movie's frame rate as the caller counts frames, e.g. Blender's ``MovieClip.fps``)
+    overrides the rate the container reports; it sets which image each frame shows.
 
     Raises
     ------
@@ -182,14 +249,15 @@ def open_source(path: str | os.PathLike) -> VideoSource:
     import cv2
 
     path = os.fspath(path)
-    files = _sequence_files(path)
-    if files is not None:
+    seq = _sequence_files(path)
+    if seq is not None:
+        files, number = seq
         if not files:
             raise FileNotFoundError(f"no image sequence found at {path!r}")
         first = cv2.imread(files[0], cv2.IMREAD_UNCHANGED)
         if first is None:
             raise ValueError(f"cannot read the image {files[0]!r}: not an image OpenCV can decode")
-        info = ClipInfo(path, int(first.shape[1]), int(first.shape[0]), len(files), 0.0, "sequence")
+        info = ClipInfo(path, int(first.shape[1]), int(first.shape[0]), len(files), 0.0, "sequence", number)
         src = VideoSource(info, files)
     else:
         if not os.path.isfile(path):
@@ -200,7 +268,7 @@ def open_source(path: str | os.PathLike) -> VideoSource:
             if not ok:
                 raise ValueError(f"cannot read the movie {path!r}: OpenCV/FFmpeg cannot decode it")
             n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
-            fps = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
+            fps = float(fps) if fps and fps > 0 else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
             if n <= 0:                                     # some containers do not say: count
                 n = 1
                 while cap.grab():

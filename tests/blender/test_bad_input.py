@@ -111,7 +111,7 @@ def test_tracks_with_gaps_are_bridged(bl, head, grid_clip):
     for f in range(20, 31):
         t.markers.delete_frame(f)
     assert bl.ops.facedrive.fit_curves() == {"FINISHED"}
-    assert "P5 " in head.facedrive.status and "(longest gap 11)" in head.facedrive.status
+    assert "P5 " in head.facedrive.details and "(longest gap 11)" in head.facedrive.details
     bl.context.scene.frame_set(25)
     assert np.isfinite(head["fd_eye_l"])
 

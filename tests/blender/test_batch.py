@@ -50,4 +50,4 @@ def test_batch_error_exits_non_zero_with_the_message(tmp_path):
         bpy.ops.facedrive.track_and_drive(clip_path="/nowhere/take3.mp4")
         """, tmp_path)
     assert r.returncode != 0
-    assert "no clip at '/nowhere/take3.mp4'" in r.stderr
+    assert "No clip at '/nowhere/take3.mp4'" in r.stderr

@@ -102,7 +102,8 @@ def test_rest_shape_is_never_written(bl, head, grid_clip, tmp_path, addon):
     assert bl.ops.facedrive.clear() == {"FINISHED"}
     assert obj.data.shape_keys is None
     assert np.array_equal(vertex_co(obj.data), before)
-    assert not any(k.startswith("fd_") or k.startswith("facedrive_") for k in obj.keys())
+    # What FaceDrive made is gone; the landmarks that came with the sample head stay with it.
+    assert [k for k in obj.keys() if k.startswith(("fd_", "facedrive_"))] == ["facedrive_landmarks"]
 
 
 def test_save_and_reload_drives_the_same(bl, head, grid_clip, tmp_path):

@@ -113,7 +113,7 @@ def test_bad_input_names_the_problem():
     pts[3, 2, 0] = np.inf
     with pytest.raises(ValueError, match="infinite"):
         compute_curves(pts)
-    with pytest.raises(ValueError, match="neutral frame index 12"):
+    with pytest.raises(ValueError, match="neutral frame 12 is outside"):
         compute_curves(neutral_face(10), params=CurveParams(neutral=12))
     with pytest.raises(ValueError, match="brow_weights"):
         CurveParams(brow_weights=(0, 0, 0, 0))
