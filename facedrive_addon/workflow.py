@@ -139,7 +139,7 @@ class TrackJob:
         self.total = self.stop - self.start
         # The next frames decode in a background thread while this one is tracked (see close()).
         self._gen = track_frames(read_ahead(self.source.frames(self.start, self.stop, reduce=self.reduction)),
-                                 init, 1.0 / self.reduction, self.hints, self.settings)
+                                 init, 1.0 / self.reduction, self.hints, self.settings, self.mirrored)
         self.index = np.empty(self.total, int)
         self.points = np.empty((self.total, P.N_POINTS, 2))
         self.conf = np.zeros((self.total, P.N_POINTS))

@@ -101,6 +101,15 @@ class TrackerSettings:
     lower_lip_shift : float
         The lower lip's grid shift (it sits farther down, on the lip–chin edge, so that an opening
         mouth does not pass under its patches).
+    away_lost : float
+        The face is taken as out of view from the first frame in which this share of the points is
+        lost (left the image, or no patch agrees), and every point is lost (muted) until it is found
+        again. Chosen on FGNet frames 0–999, where the face is always in view and at most 0.27 of the
+        points are lost in any frame (0.27 too on the held-out frames 2000–3999).
+    refind_share : float
+        While away, the face is looked for afresh (the detector of :mod:`.detect`) every
+        ``redetect_every`` frames; a face found there is taken back where at least this share of the
+        neutral frame's patches match into the frame around it (the tracked face, not another).
     """
 
     work_eye_px: float = 160.0
@@ -119,6 +128,9 @@ class TrackerSettings:
     lower_lip_shift: float = 3.0
     lid_shift: float = 0.5
     rest_share: float = 0.67
+    away_lost: float = 0.5
+    refind_share: float = 0.15
+    redetect_every: int = 5
     brow_shift: float = 1.25
     eye_corner_shift: float = 1.5
 
@@ -163,6 +175,9 @@ class FrameTrack:
         The frame failed to decode or carried no image; every point is lost.
     face_away : bool
         No face in view (it left the frame, or the points sit on what is not it): every point is lost.
+    anchored : float
+        Share of the points' patches that found the neutral frame's appearance again in this frame (the
+        face's look: near 0 where the patches sit on something else).
     """
 
     points: np.ndarray
@@ -170,6 +185,7 @@ class FrameTrack:
     lost: np.ndarray
     bad_frame: bool = False
     face_away: bool = False
+    anchored: float = 1.0
 
 
 class FaceTracker:
@@ -323,6 +339,45 @@ class FaceTracker:
         sub = self._cur[self.nh:].reshape(P.N_POINTS, self.K, 2)
         sub[have] = (h[have][:, None, :] + self.offsets[have] @ A.T).astype(np.float32)
 
+    def reacquire(self, frame: np.ndarray, found) -> bool:
+        """Start again from a face found afresh on ``frame`` (working pixels), e.g. after it was out of
+        view; True if the face there is the tracked one.
+
+        The head's similarity is fitted from the neutral points to ``found``, then refined by matching
+        every patch of the neutral frame into this one (wide search, forward–backward checked) and
+        refitting with RANSAC; the face is taken back only where at least ``back_above`` of the
+        patches match (``refind_share``). Flow then continues from this frame.
+        """
+        cv2 = self._cv2
+        x = _check_points(found, "found points")
+        g = _grey(frame)
+        if g.shape != self.shape:
+            return False
+        D, _ = cv2.estimateAffinePartial2D(self.x0.astype(np.float32), x.astype(np.float32), method=cv2.LMEDS)
+        if D is None or not np.all(np.isfinite(D)):
+            return False
+        guess = (self.patch0.astype(np.float64) @ D[:, :2].T + D[:, 2]).astype(np.float32)
+        m, st = self._lk(self.g0, g, self.patch0, guess, self.s.levels)
+        mb, stb = self._lk(g, self.g0, m, self.patch0, self.s.levels)
+        ok = st & stb & (np.linalg.norm(mb - self.patch0, axis=1) < self.anchor_fb)
+        if ok[self.nh:].mean() < self.s.refind_share or ok.sum() < 3:
+            return False
+        R, inl = cv2.estimateAffinePartial2D(self.patch0[ok], m[ok], method=cv2.RANSAC,
+                                             ransacReprojThreshold=self.tol)
+        if R is None or not np.all(np.isfinite(R)):
+            return False
+        self._M = R.astype(np.float64)
+        A = self._M[:, :2]
+        est = self._apply(self.x0)
+        sub = (est[:, None, :] + self.offsets @ A.T).reshape(-1, 2)
+        cur = np.vstack([self._apply(self.patch0[:self.nh].astype(np.float64)), sub])
+        cur[ok] = m[ok]
+        self.points = est
+        self._u = self.x0.copy()
+        self._cur = cur.astype(np.float32)
+        self._prev = g
+        return True
+
     def step(self, frame: np.ndarray | None) -> FrameTrack:
         """Track into the next frame (grey, working size; None for a frame that failed to decode)."""
         n = P.N_POINTS
@@ -444,7 +499,7 @@ class FaceTracker:
         self._cur = q.astype(np.float32)
         self._prev = g
         self.points = est
-        return FrameTrack(est.copy(), conf, lost)
+        return FrameTrack(est.copy(), conf, lost, anchored=float(aok[nh:].mean()))
 
 
 def _flat(img: np.ndarray, below: float) -> bool:
@@ -533,8 +588,8 @@ class TrackResult:
 
 
 def track_frames(frames: Iterable[tuple[int, np.ndarray | None]], init_points, scale: float = 1.0,
-                 hints: dict | None = None, settings: TrackerSettings = TrackerSettings()
-                 ) -> Iterator[tuple[int, FrameTrack]]:
+                 hints: dict | None = None, settings: TrackerSettings = TrackerSettings(),
+                 mirrored: bool = False) -> Iterator[tuple[int, FrameTrack]]:
     """Track through a stream of ``(index, grey)`` frames; the first frame is the initialisation frame.
 
     Parameters
@@ -547,6 +602,8 @@ def track_frames(frames: Iterable[tuple[int, np.ndarray | None]], init_points, s
         Working pixels per full-size pixel (1 / the decode reduction).
     hints : dict int → (15, 2), optional
         Hand-placed positions (full-size pixels, NaN where none) that are truth on their frames.
+    mirrored : bool
+        Mirrored (selfie) footage, for finding the face again after it was out of view.
 
     Yields
     ------
@@ -558,14 +615,25 @@ def track_frames(frames: Iterable[tuple[int, np.ndarray | None]], init_points, s
     hints = hints or {}
     it = iter(frames)
     try:
-        yield from _track(it, init_points, scale, hints, settings)
+        yield from _track(it, init_points, scale, hints, settings, mirrored)
     finally:
         close = getattr(it, "close", None)        # e.g. stop a read-ahead thread
         if close is not None:
             close()
 
 
-def _track(it, init_points, scale, hints, settings):
+def _find_again(img, mirrored: bool):
+    """Points of a face found afresh on ``img`` (working pixels), or None."""
+    from .detect import NoFaceError, check_upright, detect_points
+
+    try:
+        det = detect_points(img, mirrored=mirrored)
+    except NoFaceError:
+        return None
+    return None if check_upright(det.points, mirrored) else det.points
+
+
+def _track(it, init_points, scale, hints, settings, mirrored=False):
     try:
         i0, first = next(it)
     except StopIteration:
@@ -577,8 +645,25 @@ def _track(it, init_points, scale, hints, settings):
     if i0 in hints:
         tracker.hint(np.asarray(hints[i0], dtype=np.float64) * scale)
     yield i0, FrameTrack(tracker.points / scale, np.ones(P.N_POINTS), np.zeros(P.N_POINTS, bool))
+    away = False
+    since = 0
+    n = P.N_POINTS
     for i, img in it:
         ft = tracker.step(img)
+        if not ft.bad_frame:
+            if away:
+                since += 1
+                if since % settings.redetect_every == 0:
+                    found = _find_again(img, mirrored)
+                    if found is not None and tracker.reacquire(img, found):
+                        ft = FrameTrack(tracker.points.copy(), np.full(n, 0.5), np.zeros(n, bool))
+                        away = False
+            elif ft.lost.mean() >= settings.away_lost:
+                away, since = True, 0
+        if away:
+            ft.lost[:] = True
+            ft.confidence[:] = 0.0
+            ft.face_away = True
         if i in hints:
             h = np.asarray(hints[i], dtype=np.float64)
             tracker.hint(h * scale)
@@ -586,6 +671,8 @@ def _track(it, init_points, scale, hints, settings):
             ft.points[have] = h[have] * scale
             ft.confidence[have] = 1.0
             ft.lost[have] = False
+            if have.all():                      # the user placed the whole face here: it is in view
+                away = ft.face_away = False
         ft.points = ft.points / scale
         yield i, ft
 
@@ -612,13 +699,14 @@ def track_clip(source, init_points, start: int = 0, stop: int | None = None, hin
     pts = np.full((total, P.N_POINTS, 2), np.nan)
     conf = np.zeros((total, P.N_POINTS))
     lost = np.ones((total, P.N_POINTS), bool)
+    away = np.zeros(total, bool)
     bad = []
     t0 = time.perf_counter()
     k = 0
     stream = track_frames(read_ahead(source.frames(start, stop, reduce=r)), x0, 1.0 / r, hints, settings)
     try:
         for k, (i, ft) in enumerate(stream):
-            frames[k], pts[k], conf[k], lost[k] = i, ft.points, ft.confidence, ft.lost
+            frames[k], pts[k], conf[k], lost[k], away[k] = i, ft.points, ft.confidence, ft.lost, ft.face_away
             if ft.bad_frame:
                 bad.append(int(i))
             if progress is not None:
@@ -628,4 +716,4 @@ def track_clip(source, init_points, start: int = 0, stop: int | None = None, hin
     finally:
         stream.close()
     k += 1
-    return TrackResult(frames[:k], pts[:k], conf[:k], lost[:k], bad, r, time.perf_counter() - t0)
+    return TrackResult(frames[:k], pts[:k], conf[:k], lost[:k], bad, r, time.perf_counter() - t0, away[:k])
