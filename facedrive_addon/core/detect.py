@@ -99,6 +99,45 @@ def check_upright(points, mirrored: bool = False) -> str:
     return ""
 
 
+def _face_and_eyes(eq):
+    """The largest frontal face in an equalised grey image and the eyes found in it:
+    ``((x, y, w, h), eyes on the image's left, eyes on its right)``, or None without a face."""
+    h_img, w_img = eq.shape
+    min_face = max(24, min(h_img, w_img) // 10)
+    faces = _cascade("haarcascade_frontalface_alt2.xml").detectMultiScale(eq, 1.1, 4, minSize=(min_face,) * 2)
+    if len(faces) == 0:
+        faces = _cascade("haarcascade_frontalface_default.xml").detectMultiScale(eq, 1.1, 5,
+                                                                                 minSize=(min_face,) * 2)
+    if len(faces) == 0:
+        return None
+    x, y, w, h = max(faces, key=lambda f: f[2] * f[3])          # the largest face
+    roi = eq[y + h // 6: y + h // 2 + h // 10, x: x + w]
+    eye_cascade = _cascade("haarcascade_eye.xml")
+    left_img = right_img = []
+    for neighbours in (3, 1):                 # strict first; a weaker vote only where that finds no pair
+        eyes = eye_cascade.detectMultiScale(roi, 1.05, neighbours, minSize=(w // 10,) * 2,
+                                            maxSize=(w // 3,) * 2)
+        centres = [(x + ex + ew / 2, y + h // 6 + ey + eh / 2, ew) for ex, ey, ew, eh in eyes]
+        left_img = [c for c in centres if c[0] < x + w / 2]
+        right_img = [c for c in centres if c[0] >= x + w / 2]
+        if left_img and right_img:
+            break
+    return (x, y, w, h), left_img, right_img
+
+
+def _turned(eq) -> str:
+    """How the image would have to be turned for a face with both eyes to show ("" if no turn does):
+    a video filmed upside down or on its side."""
+    import cv2
+
+    for code, how in ((cv2.ROTATE_180, "upside down"), (cv2.ROTATE_90_CLOCKWISE, "turned 90° to the left"),
+                      (cv2.ROTATE_90_COUNTERCLOCKWISE, "turned 90° to the right")):
+        f = _face_and_eyes(cv2.rotate(eq, code))
+        if f is not None and f[1] and f[2]:
+            return how
+    return ""
+
+
 def _cascade(name):
     import cv2
 
@@ -135,27 +174,17 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
         raise NoFaceError(f"no face in {frame_label}: the image is blank")
     eq = cv2.equalizeHist(grey)
     h_img, w_img = grey.shape
-    min_face = max(24, min(h_img, w_img) // 10)
-    faces = _cascade("haarcascade_frontalface_alt2.xml").detectMultiScale(eq, 1.1, 4, minSize=(min_face,) * 2)
-    if len(faces) == 0:
-        faces = _cascade("haarcascade_frontalface_default.xml").detectMultiScale(eq, 1.1, 5,
-                                                                                 minSize=(min_face,) * 2)
-    if len(faces) == 0:
+    found = _face_and_eyes(eq)
+    if found is None or not (found[1] and found[2]):
+        turned = _turned(eq)
+        if turned:
+            raise NoFaceError(f"the face in {frame_label} is {turned}: FaceDrive tracks an upright face; rotate "
+                              "the video first (e.g. re-encode it rotated, or rotate the images)")
+    if found is None:
         raise NoFaceError(f"no face found in {frame_label}: FaceDrive needs a frontal face looking at the "
                           "camera; place the points by hand in the Clip Editor (tracks P1 … P14, N)")
-    x, y, w, h = max(faces, key=lambda f: f[2] * f[3])          # the largest face
+    (x, y, w, h), left_img, right_img = found
     notes = []
-    # Eyes in the upper part of the face box.
-    roi = eq[y + h // 6: y + h // 2 + h // 10, x: x + w]
-    eye_cascade = _cascade("haarcascade_eye.xml")
-    for neighbours in (3, 1):                 # strict first; a weaker vote only where that finds no pair
-        eyes = eye_cascade.detectMultiScale(roi, 1.05, neighbours, minSize=(w // 10,) * 2,
-                                            maxSize=(w // 3,) * 2)
-        centres = [(x + ex + ew / 2, y + h // 6 + ey + eh / 2, ew) for ex, ey, ew, eh in eyes]
-        left_img = [c for c in centres if c[0] < x + w / 2]
-        right_img = [c for c in centres if c[0] >= x + w / 2]
-        if left_img and right_img:
-            break
     base_conf = 0.5
     if left_img and right_img:
         a = max(left_img, key=lambda c: c[2])
