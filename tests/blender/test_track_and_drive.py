@@ -68,7 +68,7 @@ def test_retracking_keeps_hand_placed_markers(bl, head, grid_clip):
 
 def test_deformation_is_a_pure_function_of_the_frame(bl, head, grid_clip):
     scene = drive_grid(bl, head, grid_clip)
-    kb = head.data.shape_keys.key_blocks["FaceDrive"]
+    kb = head.data.shape_keys.key_blocks[head.facedrive.drive_key]
     for f in range(1, 41):
         scene.frame_set(f)
     played = key_co(kb).copy()
@@ -121,34 +121,38 @@ def test_save_and_reload_drives_the_same(bl, head, grid_clip, tmp_path):
     np.testing.assert_allclose(got, want, atol=1e-7)
 
 
-def test_hand_override_changes_only_the_frames_it_covers(bl, head, grid_clip):
-    from bpy_extras import anim_utils
-
+def test_hand_override_the_animators_way_changes_only_the_frames_it_covers(bl, head, grid_clip):
+    """The README's recipe, done as an animator does it: I over the property (``keyframe_insert``) and
+    the Graph Editor's Insert Keyframe, each at the value shown; then a new value keyed between."""
     scene = drive_grid(bl, head, grid_clip)
-    kb = head.data.shape_keys.key_blocks["FaceDrive"]
-    base = {}
-    for f in range(20, 61, 2):
+    kb = head.data.shape_keys.key_blocks[head.facedrive.drive_key]
+    base, mouth = {}, {}
+    for f in range(1, 76):
         scene.frame_set(f)
-        base[f] = key_co(kb).copy()
-    # The documented way: key an offset in the active action (blend ADD), 0 on both sides.
-    ad = head.animation_data
-    assert ad.action_blend_type == "ADD"
-    act = bl.data.actions.new("my overrides")
-    ad.action = act
-    if hasattr(act, "slots"):
-        slot = act.slots.new(id_type="OBJECT", name=head.name)
-        ad.action_slot = slot
-        fcs = anim_utils.action_ensure_channelbag_for_slot(act, slot).fcurves
-    else:
-        fcs = act.fcurves
-    fc = fcs.new('["fd_mouth"]')
-    for f, v in ((30, 0.0), (40, 0.4), (50, 0.0)):
-        fc.keyframe_points.insert(f, v)
+        base[f], mouth[f] = key_co(kb).copy(), head["fd_mouth"]
+    assert head.animation_data.action_blend_type == "ADD"
+    scene.frame_set(30)
+    head.keyframe_insert('["fd_mouth"]', frame=30)                 # I over fd_mouth, as it is
+    window = bl.context.window_manager.windows[0]
+    area = window.screen.areas[0]
+    area.type = "GRAPH_EDITOR"
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    head.select_set(True)
+    scene.frame_set(50)
+    with bl.context.temp_override(window=window, area=area, region=region):
+        assert bl.ops.graph.keyframe_insert(type="ALL") == {"FINISHED"}    # the Graph Editor's Insert Keyframe
+    scene.frame_set(40)
+    head["fd_mouth"] = 0.4                                          # the value wanted there, keyed
+    head.keyframe_insert('["fd_mouth"]', frame=40)
     changed = []
-    for f in range(20, 61, 2):
+    for f in range(1, 76):
         scene.frame_set(f)
         if not np.array_equal(key_co(kb), base[f]):
             changed.append(f)
+        if f <= 30 or f >= 50:
+            assert head["fd_mouth"] == pytest.approx(mouth[f], abs=1e-6), f
+    scene.frame_set(40)
+    assert head["fd_mouth"] == pytest.approx(0.4, abs=1e-6)
     assert changed and min(changed) > 30 and max(changed) < 50 and 40 in changed
 
 
