@@ -188,9 +188,12 @@ class FileGuard:
         if self.clip_state is None or self.clip.as_pointer() not in self.ids["movieclips"]:
             return
         tracks = self.clip.tracking.tracks
-        for t in [t for t in tracks if t.as_pointer() not in self.clip_state]:
-            tracks.remove(t)
+        new = [t for t in tracks if t.as_pointer() not in self.clip_state]
+        if new:
+            _delete_tracks(self.bpy, self.clip, new)
         for t in tracks:
+            if t.as_pointer() not in self.clip_state:
+                continue
             frames, co, mute, keyed = self.clip_state[t.as_pointer()]
             n = len(t.markers)
             now = np.empty(n, np.int32)
@@ -214,16 +217,46 @@ class FileGuard:
                 coll.remove(i)
 
 
+def _delete_tracks(bpy, clip, tracks) -> None:
+    """Delete tracks (the API has no remove: Blender's own Delete Track, in a Clip Editor of a window)."""
+    wm = bpy.context.window_manager
+    window = wm.windows[0] if wm is not None and len(wm.windows) else None
+    if window is None:
+        raise RuntimeError(f"{len(tracks)} new track(s) of '{clip.name}' could not be deleted (no window)")
+    area = window.screen.areas[0]
+    old_type = area.type
+    old_clip = None
+    try:
+        area.type = "CLIP_EDITOR"
+        space = area.spaces.active
+        old_clip = space.clip
+        space.clip = clip
+        doomed = {t.as_pointer() for t in tracks}
+        selected = {t.as_pointer(): t.select for t in clip.tracking.tracks}
+        for t in clip.tracking.tracks:
+            t.select = t.as_pointer() in doomed
+        region = next(r for r in area.regions if r.type == "WINDOW")
+        with bpy.context.temp_override(window=window, area=area, region=region, space_data=space,
+                                       edit_movieclip=clip):
+            bpy.ops.clip.delete_track(confirm=False)
+        for t in clip.tracking.tracks:
+            t.select = selected.get(t.as_pointer(), False)
+    finally:
+        if area.type == "CLIP_EDITOR":
+            area.spaces.active.clip = old_clip
+        area.type = old_type
+
+
 @contextmanager
 def all_or_nothing(obj, scene, clip=None, what: str = "FaceDrive"):
     """Run the block's writes; on any exception put the file back as it was and raise a
-    :class:`FaceDriveError` with one sentence (a FaceDriveError's own message is kept)."""
+    :class:`FaceDriveError` with one sentence saying so."""
     guard = FileGuard(obj, scene, clip)
     try:
         yield guard
-    except FaceDriveError:
+    except FaceDriveError as exc:
         guard.restore()
-        raise
+        raise FaceDriveError(f"{exc}; the file is as it was before") from None
     except Exception as exc:
         guard.restore()
         print(f"FaceDrive: {what} failed: {exc.__class__.__name__}: {exc}", file=sys.stderr)

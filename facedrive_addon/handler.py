@@ -107,7 +107,7 @@ def drive_scene(scene, depsgraph=None) -> None:
                 meshes[obj.data.as_pointer()] = obj.name
                 drive_object(obj, scene, depsgraph)
             except Exception as exc:                   # reported once, then this object stops
-                msg = str(exc) or exc.__class__.__name__
+                msg = str(exc) if isinstance(exc, rig_io.RigError) else f"{exc.__class__.__name__}: {exc}"
                 print(f"FaceDrive: stopped driving '{obj.name}': {msg}", file=sys.stderr)
                 s.error = msg
                 s.status = "stopped: " + msg

@@ -405,7 +405,7 @@ def start_driving(obj, scene) -> None:
     obj.facedrive.driving = True
     handler.drive_scene(scene)
     if not obj.facedrive.driving:
-        raise StepError(obj.facedrive.error)
+        raise StepError(f"'{obj.name}' could not be driven ({obj.facedrive.error})")
 
 
 def drive(obj, scene) -> str:
@@ -514,11 +514,18 @@ class TrackAndDriveJob:
         return short, detail
 
     def discard(self):
-        import bpy
-
-        if self.loaded_clip and self.clip.users == 0:
-            bpy.data.movieclips.remove(self.clip)
+        """Remove the clip this job loaded, where nothing in the file uses it (after a failure or Esc)."""
+        if self.loaded_clip:
+            discard_clip(self.clip)
         self.loaded_clip = False
+
+
+def discard_clip(clip) -> None:
+    """Remove a clip FaceDrive loaded for a job that did not finish, unless something uses it now."""
+    import bpy
+
+    if clip.name in bpy.data.movieclips and not bpy.data.user_map(subset=[clip]).get(clip):
+        bpy.data.movieclips.remove(clip)
 
 
 # ---- Clear -------------------------------------------------------------------------------------

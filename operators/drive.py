@@ -41,8 +41,8 @@ class FACEDRIVE_OT_track_and_drive(ModalJobMixin, bpy.types.Operator):
         try:
             return workflow.TrackAndDriveJob(context, obj, clip, loaded)
         except Exception:
-            if loaded and clip.users == 0:
-                bpy.data.movieclips.remove(clip)
+            if loaded:
+                workflow.discard_clip(clip)
             raise
 
     def finish(self, context, job):

@@ -1,123 +1,693 @@
-"""Bad input gets a clear message and a cancelled operator, and nothing in the file changes."""
+"""Bad input and faults: one clear sentence, and the file exactly as it was.
+
+Every case is a row of the README's table (``scripts/bad_input_table.py`` writes it from
+:data:`CASES` and :data:`KEPT`; ``tests/core/test_readme_table.py`` fails when the README's copy is
+stale). A *refusal* (:data:`CASES`) runs the action on a prepared file, expects the operator to
+cancel with exactly the sentence in the table, and compares the whole file before and after
+(:func:`file_state`: every object's properties, FaceDrive settings, shape keys and their data,
+animation data, transform and vertices; every action, clip, track and marker; the scene's range,
+rate, frame and clip). A *kept* row (:data:`KEPT`) is a test of its own below, for what FaceDrive
+must handle rather than refuse (the user's own data, frames out of step, still faces …).
+
+This module imports bpy only inside functions, so that the table can be read without Blender.
+"""
 from __future__ import annotations
+
+import hashlib
+import math
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pytest
 
-
-def fingerprint(bl, obj):
-    """What an operator must leave alone when it fails."""
-    keys = obj.data.shape_keys
-    return (sorted(obj.keys()), None if keys is None else len(keys.key_blocks), obj.animation_data is not None,
-            len(bl.data.movieclips), len(bl.data.actions), obj.facedrive.driving)
+# ---- the table -------------------------------------------------------------------------------
 
 
-def raises(bl, op, match, **kw):
-    with pytest.raises(RuntimeError, match="(?i)" + match):
-        op(**kw)
+@dataclass
+class Case:
+    id: str
+    input: str               # what the user brought or did
+    action: str              # the operator (or event) it meets
+    sees: str                # the sentence, exactly ({tmp}: the test's folder)
+    make: Callable = field(repr=False, default=None)     # (ctx) -> the action to run
 
 
-def test_no_active_object(bl):
-    raises(bl, bl.ops.facedrive.track_and_drive, "no active object")
+CASES: list[Case] = []
+KEPT: list[tuple[str, str, str]] = []          # (input, what the user sees, what stays as it was)
 
 
-def test_not_a_mesh(bl):
-    e = bl.data.objects.new("Empty", None)
-    bl.context.scene.collection.objects.link(e)
-    bl.context.view_layer.objects.active = e
-    raises(bl, bl.ops.facedrive.track_and_drive, "not a mesh")
+def refusal(input: str, action: str, sees: str):
+    def deco(fn):
+        CASES.append(Case(fn.__name__, input, action, sees, fn))
+        return fn
+    return deco
 
 
-def test_linked_object(bl, tmp_path):
-    bl.ops.mesh.primitive_uv_sphere_add()
-    lib = tmp_path / "lib.blend"
-    bl.ops.wm.save_as_mainfile(filepath=str(lib))
+def kept(input: str, sees: str, stays: str):
+    def deco(fn):
+        KEPT.append((input, sees, stays))
+        return fn
+    return deco
+
+
+# ---- helpers ---------------------------------------------------------------------------------
+
+class Ctx:
+    def __init__(self, bl, tmp: Path, shared: Path, monkeypatch=None):
+        self.bl, self.tmp, self.shared, self.monkeypatch = bl, tmp, shared, monkeypatch
+        self.grid = str(shared / "grid_corpus" / "bbaf2n.mpg")
+        self.fgnet = shared / "fgnet_talking_face_dev" / "frames"
+
+    def head(self):
+        self.bl.ops.facedrive.add_sample_head()
+        return self.bl.context.active_object
+
+    def mesh(self, add="primitive_uv_sphere_add"):
+        getattr(self.bl.ops.mesh, add)()
+        return self.bl.context.active_object
+
+    def driven(self):
+        head = self.head()
+        assert self.bl.ops.facedrive.track_and_drive(clip_path=self.grid) == {"FINISHED"}
+        return head
+
+    def avi(self, name, images, fps=25):
+        import cv2
+
+        images = list(images)
+        h, w = images[0].shape[:2]
+        path = self.tmp / name
+        out = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), fps, (w, h))
+        for img in images:
+            out.write(img if img.ndim == 3 else cv2.cvtColor(img, cv2.COLOR_GRAY2BGR))
+        out.release()
+        return str(path)
+
+    def grid_frames(self, n=75):
+        import cv2
+
+        cap = cv2.VideoCapture(self.grid)
+        out = []
+        while len(out) < n:
+            ok, img = cap.read()
+            if not ok:
+                break
+            out.append(img)
+        return out
+
+    def clip(self, path):
+        clip = self.bl.data.movieclips.load(path)
+        self.bl.context.scene.active_clip = clip
+        return clip
+
+    def track_and_drive(self, **kw):
+        return lambda: self.bl.ops.facedrive.track_and_drive(**kw)
+
+
+def _digest(a) -> str:
+    return hashlib.sha1(np.ascontiguousarray(a).tobytes()).hexdigest()
+
+
+def _props(idblock) -> dict:
+    out = {}
+    for k in idblock.keys():
+        v = idblock[k]
+        v = v.to_dict() if hasattr(v, "to_dict") else v.to_list() if hasattr(v, "to_list") else v
+        out[k] = repr(v)
+    return out
+
+
+def _rna(group) -> dict:
+    import bpy
+
+    out = {}
+    for p in group.bl_rna.properties:
+        k = p.identifier
+        if k == "rna_type":
+            continue
+        v = getattr(group, k)
+        if p.type == "COLLECTION":
+            out[k] = [_rna(i) for i in v]
+        elif p.type == "POINTER":
+            out[k] = v.name if isinstance(v, bpy.types.ID) else None if v is None else _rna(v)
+        elif getattr(p, "is_array", False):
+            out[k] = tuple(v)
+        else:
+            out[k] = "nan" if isinstance(v, float) and math.isnan(v) else v
+    return out
+
+
+def delete_track(bl, clip, name: str) -> None:
+    """Delete a track as the Clip Editor's Delete Track does (the Python API has no remove)."""
+    window = bl.context.window_manager.windows[0]
+    area = window.screen.areas[0]
+    area.type = "CLIP_EDITOR"
+    area.spaces.active.clip = clip
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    for t in clip.tracking.tracks:
+        t.select = t.name == name
+    with bl.context.temp_override(window=window, area=area, region=region, space_data=area.spaces.active,
+                                  edit_movieclip=clip):
+        assert bl.ops.clip.delete_track(confirm=False) == {"FINISHED"}
+
+
+def file_state(bl) -> dict:
+    """Everything FaceDrive could touch in the open file, comparable with ==."""
+    state = {"actions": sorted((a.name, a.users) for a in bl.data.actions),
+             "clips": {}, "objects": {}, "meshes": sorted(m.name for m in bl.data.meshes)}
+    for c in bl.data.movieclips:
+        tracks = {}
+        for t in c.tracking.tracks:
+            n = len(t.markers)
+            fr, co = np.empty(n, np.int32), np.empty(2 * n, np.float32)
+            mute, keyed = np.empty(n, bool), np.empty(n, bool)
+            for name, arr in (("frame", fr), ("co", co), ("mute", mute), ("is_keyed", keyed)):
+                t.markers.foreach_get(name, arr)
+            tracks[t.name] = (_digest(fr), _digest(co), _digest(mute), _digest(keyed))
+        state["clips"][c.name] = (c.filepath, c.frame_start, c.frame_offset, tracks)
+    for o in bl.data.objects:
+        s = {"props": _props(o), "matrix": repr([list(r) for r in o.matrix_world]), "parent": o.parent and o.parent.name}
+        if getattr(o, "facedrive", None) is not None:
+            s["facedrive"] = _rna(o.facedrive)
+        ad = o.animation_data
+        s["anim"] = None if ad is None else (ad.action and ad.action.name, ad.action_blend_type,
+                                             [(t.name, [st.name for st in t.strips]) for t in ad.nla_tracks])
+        if o.type == "MESH":
+            me = o.data
+            co = np.empty(3 * len(me.vertices), np.float32)
+            me.vertices.foreach_get("co", co)
+            s["vertices"] = _digest(co)
+            keys = me.shape_keys
+            if keys is not None:
+                blocks = []
+                for kb in keys.key_blocks:
+                    kco = np.empty(3 * len(kb.data), np.float32)
+                    kb.data.foreach_get("co", kco)
+                    blocks.append((kb.name, kb.value, kb.mute, _digest(kco)))
+                kad = keys.animation_data
+                s["keys"] = (blocks, kad and kad.action and kad.action.name)
+        state["objects"][o.name] = s
+    sc = bl.context.scene
+    state["scene"] = (sc.frame_start, sc.frame_end, sc.frame_current, sc.render.fps, sc.render.fps_base,
+                      sc.active_clip and sc.active_clip.name, _rna(sc.facedrive))
+    return state
+
+
+def sentence_of(exc: RuntimeError) -> str:
+    """The sentence an operator reported (an ERROR report, or the poll message)."""
+    text = str(exc).strip()
+    if ".poll() " in text:
+        return text.split(".poll() ", 1)[1].strip()
+    return text.split("Error: ", 1)[1].strip() if "Error: " in text else text
+
+
+# ---- refusals --------------------------------------------------------------------------------
+
+@refusal("Nothing selected", "Track & Drive", "No active object: select the face mesh")
+def no_active_object(ctx):
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("An empty (not a mesh) is active", "Track & Drive", "'Empty' is a empty, not a mesh: select the face mesh")
+def not_a_mesh(ctx):
+    e = ctx.bl.data.objects.new("Empty", None)
+    ctx.bl.context.scene.collection.objects.link(e)
+    ctx.bl.context.view_layer.objects.active = e
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("A head linked from another .blend", "Track & Drive",
+         "'Sphere' is linked from {tmp}/lib.blend and cannot be changed here: make it local first "
+         "(Object ▸ Relations ▸ Make Local)")
+def linked_object(ctx):
+    bl = ctx.bl
+    ctx.mesh()
+    bl.ops.wm.save_as_mainfile(filepath=str(ctx.tmp / "lib.blend"))
     bl.ops.wm.read_factory_settings(use_empty=True)
-    with bl.data.libraries.load(str(lib), link=True) as (src, dst):
+    with bl.data.libraries.load(str(ctx.tmp / "lib.blend"), link=True) as (src, dst):
         dst.objects = ["Sphere"]
     obj = dst.objects[0]
     bl.context.scene.collection.objects.link(obj)
     bl.context.view_layer.objects.active = obj
-    raises(bl, bl.ops.facedrive.track_and_drive, "linked")
+    return ctx.track_and_drive(clip_path=ctx.grid)
 
 
-def test_no_clip(bl, head):
-    before = fingerprint(bl, head)
-    raises(bl, bl.ops.facedrive.track_and_drive, "no movie clip")
-    assert fingerprint(bl, head) == before
+@refusal("The head is in Edit Mode", "Track & Drive",
+         "'FaceDrive head' is in Edit Mode: go back to Object Mode first (Tab), so that no edit is lost")
+def edit_mode(ctx):
+    ctx.head()
+    ctx.bl.ops.object.mode_set(mode="EDIT")
+    return ctx.track_and_drive(clip_path=ctx.grid)
 
 
-def test_missing_and_unreadable_clip(bl, head, tmp_path):
-    before = fingerprint(bl, head)
-    raises(bl, bl.ops.facedrive.track_and_drive, "no clip at", clip_path=str(tmp_path / "gone.mp4"))
-    junk = tmp_path / "junk.mp4"
-    junk.write_bytes(b"not a movie at all" * 200)
-    raises(bl, bl.ops.facedrive.track_and_drive, "cannot", clip_path=str(junk))
-    assert fingerprint(bl, head) == before
+@refusal("A mesh of one triangle", "Track & Drive", "'Tri' has 3 vertices: not a face mesh")
+def too_few_vertices(ctx):
+    bl = ctx.bl
+    me = bl.data.meshes.new("Tri")
+    me.from_pydata([(0, 0, 0), (1, 0, 0), (0, 0, 1)], [], [(0, 1, 2)])
+    o = bl.data.objects.new("Tri", me)
+    bl.context.scene.collection.objects.link(o)
+    bl.context.view_layer.objects.active = o
+    return ctx.track_and_drive(clip_path=ctx.grid)
 
 
-def test_one_frame_clip(bl, head, tmp_path, fgnet):
-    import shutil
+@refusal("Two objects share the head's mesh", "Track & Drive",
+         "The mesh of 'FaceDrive head' is used by 2 objects; FaceDrive writes a shape key into it: make it "
+         "single-user first (Object ▸ Relations ▸ Make Single User)")
+def shared_mesh(ctx):
+    head = ctx.head()
+    twin = head.copy()
+    ctx.bl.context.scene.collection.objects.link(twin)
+    return ctx.track_and_drive(clip_path=ctx.grid)
 
-    frames, _ = fgnet
-    one = tmp_path / "still.jpg"
-    shutil.copy(frames[0], one)
-    before = fingerprint(bl, head)
-    raises(bl, bl.ops.facedrive.track_and_drive, "frame", clip_path=str(one))
-    assert fingerprint(bl, head) == before
+
+@refusal("The head's shape keys are absolute, not relative", "Track & Drive",
+         "The shape keys of 'FaceDrive head' are absolute (not relative): FaceDrive adds a relative key; switch "
+         "them to Relative in the Shape Keys panel first")
+def absolute_shape_keys(ctx):
+    head = ctx.head()
+    head.shape_key_add(name="Basis")
+    head.shape_key_add(name="Key 1")
+    head.data.shape_keys.use_relative = False
+    return ctx.track_and_drive(clip_path=ctx.grid)
 
 
-def test_clip_without_a_face(bl, head, tmp_path):
+@refusal("No clip loaded, none given", "Track & Drive",
+         "No movie clip: open one in the Clip Editor, set the scene's active clip, or pass clip_path")
+def no_clip(ctx):
+    ctx.head()
+    return ctx.track_and_drive()
+
+
+@refusal("A clip path to nothing", "Track & Drive", "No clip at '{tmp}/gone.mp4'")
+def missing_clip(ctx):
+    ctx.head()
+    return ctx.track_and_drive(clip_path=str(ctx.tmp / "gone.mp4"))
+
+
+@refusal("A .mp4 that is not a movie", "Track & Drive",
+         "The clip 'junk.mp4' cannot be tracked: cannot read the movie '{tmp}/junk.mp4': OpenCV/FFmpeg cannot "
+         "decode it")
+def unreadable_clip(ctx):
+    ctx.head()
+    (ctx.tmp / "junk.mp4").write_bytes(b"not a movie at all" * 200)
+    return ctx.track_and_drive(clip_path=str(ctx.tmp / "junk.mp4"))
+
+
+@refusal("A folder as the clip path", "Track & Drive",
+         "'{tmp}' is a folder: give a movie file, or one image of a numbered sequence")
+def folder_as_clip(ctx):
+    ctx.head()
+    return ctx.track_and_drive(clip_path=str(ctx.tmp))
+
+
+@refusal("`//take.avi` in a file never saved", "Track & Drive",
+         "The clip path '//take.avi' is relative to the .blend file, and this file has not been saved: save it "
+         "first, or give an absolute path")
+def relative_path_unsaved(ctx):
+    ctx.head()
+    return ctx.track_and_drive(clip_path="//take.avi")
+
+
+@refusal("A single still image", "Track & Drive",
+         "The clip 'still.jpg' cannot be tracked: '{tmp}/still.jpg' holds 1 frame(s); tracking needs at least 2 "
+         "(the neutral frame and one more)")
+def one_frame(ctx):
+    ctx.head()
+    shutil.copy(ctx.fgnet / "franck_00000.jpg", ctx.tmp / "still.jpg")
+    return ctx.track_and_drive(clip_path=str(ctx.tmp / "still.jpg"))
+
+
+@refusal("A video of noise, no face", "Track & Drive",
+         "No face found in the first frame of 'grey.avi': FaceDrive needs a frontal face looking at the camera; "
+         "place the points by hand in the Clip Editor (tracks P1 … P14, N)")
+def no_face(ctx):
+    ctx.head()
+    rng = np.random.default_rng(0)
+    return ctx.track_and_drive(clip_path=ctx.avi("grey.avi", [rng.integers(90, 110, (240, 320, 3), dtype=np.uint8)
+                                                              for _ in range(10)]))
+
+
+@refusal("A black video", "Track & Drive", "No face in the first frame of 'black.avi': the image is blank")
+def black_video(ctx):
+    ctx.head()
+    return ctx.track_and_drive(clip_path=ctx.avi("black.avi", [np.zeros((240, 320, 3), np.uint8)] * 10))
+
+
+@refusal("A video filmed upside down", "Track & Drive",
+         "The face in the first frame of 'upside_down.avi' is upside down: FaceDrive tracks an upright face; rotate "
+         "the video first (e.g. re-encode it rotated, or rotate the images)")
+def upside_down(ctx):
     import cv2
 
-    path = tmp_path / "grey.avi"
-    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 25, (320, 240))
-    rng = np.random.default_rng(0)
-    for _ in range(10):
-        w.write(rng.integers(90, 110, (240, 320, 3), dtype=np.uint8))
-    w.release()
-    before = fingerprint(bl, head)
-    raises(bl, bl.ops.facedrive.track_and_drive, "no face", clip_path=str(path))
-    assert fingerprint(bl, head) == before
+    ctx.head()
+    return ctx.track_and_drive(clip_path=ctx.avi("upside_down.avi", [cv2.rotate(f, cv2.ROTATE_180)
+                                                                      for f in ctx.grid_frames(20)]))
 
 
-def test_mesh_without_landmarks(bl, grid_clip):
-    bl.ops.mesh.primitive_uv_sphere_add()
-    obj = bl.context.active_object
-    before = fingerprint(bl, obj)
-    raises(bl, bl.ops.facedrive.track_and_drive, "no landmarks", clip_path=str(grid_clip))
-    assert fingerprint(bl, obj) == before
-    assert bl.ops.facedrive.add_landmarks() == {"FINISHED"}        # the way out: place them
-    assert sum(1 for c in obj.children if c.get("facedrive_landmark")) == 18
+@refusal("A video turned on its side", "Track & Drive",
+         "The face in the first frame of 'sideways.avi' is turned 90° to the right: FaceDrive tracks an upright "
+         "face; rotate the video first (e.g. re-encode it rotated, or rotate the images)")
+def sideways(ctx):
+    import cv2
+
+    ctx.head()
+    return ctx.track_and_drive(clip_path=ctx.avi("sideways.avi", [cv2.rotate(f, cv2.ROTATE_90_CLOCKWISE)
+                                                                   for f in ctx.grid_frames(20)]))
 
 
-def test_two_faces_sharing_one_mesh(bl, head, grid_clip):
-    twin = head.copy()                                              # same mesh data
-    bl.context.scene.collection.objects.link(twin)
-    raises(bl, bl.ops.facedrive.track_and_drive, "used by 2 objects", clip_path=str(grid_clip))
+def _markers(ctx, clip, pts):
+    from facedrive.facedrive_addon.core import points as P
+
+    w, h = clip.size
+    for p in P.POINTS:
+        t = clip.tracking.tracks.new(name=P.track_name(p), frame=1)
+        t.markers.find_frame(1).co = (pts[p.index][0] / w, 1 - pts[p.index][1] / h)
 
 
-def test_face_deleted_while_driving(bl, head, grid_clip):
-    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
-    bl.data.objects.remove(head)
-    for f in (5, 6, 7):
-        bl.context.scene.frame_set(f)                              # no error, nothing to drive
+def _fgnet_points(ctx):
+    from tests.fixtures.fgnet import fgnet_to_points
+
+    lm = np.load(ctx.shared / "fgnet_talking_face_dev" / "landmarks68_frames0000-0999.npy")
+    return fgnet_to_points(lm[:1])[0]
 
 
-def test_tracks_with_gaps_are_bridged(bl, head, grid_clip):
-    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
-    clip = bl.context.scene.active_clip
-    t = next(t for t in clip.tracking.tracks if t.name.startswith("P5 "))
-    for f in range(20, 31):
-        t.markers.delete_frame(f)
-    assert bl.ops.facedrive.fit_curves() == {"FINISHED"}
-    assert "P5 " in head.facedrive.details and "(longest gap 11)" in head.facedrive.details
-    bl.context.scene.frame_set(25)
-    assert np.isfinite(head["fd_eye_l"])
+def _fgnet_clip(ctx, n=10):
+    for i in range(n):
+        shutil.copy(ctx.fgnet / f"franck_{i:05d}.jpg", ctx.tmp / f"f_{i:04d}.jpg")
+    return ctx.clip(str(ctx.tmp / "f_0000.jpg"))
 
 
-def test_poll_messages_say_why(bl):
-    from facedrive.operators import FACEDRIVE_OT_fit_curves, FACEDRIVE_OT_track_clip
+@refusal("Hand-placed first-frame markers with the mouth above the eyes", "Track & Drive",
+         "The points on the first frame of 'f_0000.jpg' are not an upright face looking at the camera: the mouth "
+         "is not below the eyes (the face is turned 175° in the image: upside down); rotate the video upright "
+         "first (e.g. in the Clip Editor's Stabilization or by re-encoding)")
+def markers_upside_down(ctx):
+    ctx.head()
+    clip = _fgnet_clip(ctx)
+    pts = _fgnet_points(ctx)
+    pts[:, 1] = 2 * pts[:, 1].mean() - pts[:, 1]
+    pts[:, 0] = 2 * pts[:, 0].mean() - pts[:, 0]
+    _markers(ctx, clip, pts)
+    return ctx.track_and_drive()
 
-    assert not FACEDRIVE_OT_track_clip.poll(bl.context)
-    assert not FACEDRIVE_OT_fit_curves.poll(bl.context)
+
+@refusal("First-frame markers of a mirrored (selfie) video, Mirrored Video off", "Track & Drive",
+         "The points on the first frame of 'f_0000.jpg' are not an upright face looking at the camera: the "
+         "subject's left points are on the wrong side: switch Mirrored Video (on), or swap the left and right "
+         "markers")
+def markers_mirrored(ctx):
+    from facedrive.facedrive_addon.core import points as P
+
+    ctx.head()
+    clip = _fgnet_clip(ctx)
+    pts = _fgnet_points(ctx)[list(P.mirror_permutation())]
+    _markers(ctx, clip, pts)
+    return ctx.track_and_drive()
+
+
+@refusal("Eye corners placed 3 px apart", "Track & Drive",
+         "Tracking 'f_0000.jpg' failed: the eye corners P9 and P10 are 3.0 px apart: too close to track a face "
+         "(place them on the outer eye corners)")
+def eyes_too_close(ctx):
+    from facedrive.facedrive_addon.core import points as P
+
+    ctx.head()
+    clip = _fgnet_clip(ctx)
+    pts = _fgnet_points(ctx)
+    mid = 0.5 * (pts[P.index_of("P9")] + pts[P.index_of("P10")])
+    pts[P.index_of("P9")] = mid + (1.5, 0)
+    pts[P.index_of("P10")] = mid - (1.5, 0)
+    _markers(ctx, clip, pts)
+    return ctx.track_and_drive()
+
+
+@refusal("A face out of view for most of the clip", "Track & Drive",
+         "The face was lost in 80% of point-frames of 'away.avi', more than Max Lost (50%): nothing was written; "
+         "correct markers in the Clip Editor, or raise Max Lost to accept the track")
+def face_mostly_away(ctx):
+    frames = ctx.grid_frames(75)
+    rng = np.random.default_rng(2)
+    bg = rng.integers(60, 200, frames[0].shape, dtype=np.uint8)
+    ctx.head()
+    return ctx.track_and_drive(clip_path=ctx.avi("away.avi", frames[:15] + [bg] * 60))
+
+
+@refusal("A very dark clip", "Track & Drive",
+         "The face was lost in 97% of point-frames of 'dark.avi' (the clip is very dark: its first frame's mean "
+         "grey is 7 of 255), more than Max Lost (50%): nothing was written; correct markers in the Clip Editor, "
+         "or raise Max Lost to accept the track")
+def dark_clip(ctx):
+    ctx.head()
+    dark = [(f.astype(np.float32) * 0.06).astype(np.uint8) for f in ctx.grid_frames(75)]
+    return ctx.track_and_drive(clip_path=ctx.avi("dark.avi", dark))
+
+
+@refusal("A mesh with no landmarks (a sphere)", "Track & Drive",
+         "'Sphere' has no landmarks: add them (Add Landmarks), move them onto the face, then Set Up Rig")
+def no_landmarks(ctx):
+    ctx.mesh()
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("Stored landmarks that are a string", "Track & Drive",
+         "The stored landmarks of 'FaceDrive head' are not a set of named positions: remove the property "
+         "'facedrive_landmarks' of 'FaceDrive head' (Object Properties ▸ Custom Properties), then Add Landmarks "
+         "and Set Up Rig")
+def landmarks_string(ctx):
+    head = ctx.head()
+    head["facedrive_landmarks"] = "oops"
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("A stored landmark with a NaN", "Set Up Rig",
+         "The stored landmark P3 of 'FaceDrive head' is not a finite 3D position: remove the property "
+         "'facedrive_landmarks' of 'FaceDrive head' (Object Properties ▸ Custom Properties), then Add Landmarks "
+         "and Set Up Rig")
+def landmark_nan(ctx):
+    head = ctx.head()
+    lm = head["facedrive_landmarks"].to_dict()
+    lm["P3"] = [float("nan"), 0.0, 0.0]
+    head["facedrive_landmarks"] = lm
+    return lambda: ctx.bl.ops.facedrive.setup_rig()
+
+
+@refusal("A stored landmark of two numbers", "Set Up Rig",
+         "The stored landmark N of 'FaceDrive head' is not a finite 3D position: remove the property "
+         "'facedrive_landmarks' of 'FaceDrive head' (Object Properties ▸ Custom Properties), then Add Landmarks "
+         "and Set Up Rig")
+def landmark_short(ctx):
+    head = ctx.head()
+    lm = head["facedrive_landmarks"].to_dict()
+    lm["N"] = [0.0, 1.0]
+    head["facedrive_landmarks"] = lm
+    return lambda: ctx.bl.ops.facedrive.setup_rig()
+
+
+@refusal("Stored landmarks without the jaw pivot", "Track & Drive",
+         "The rig of 'FaceDrive head' cannot be built: missing landmarks: JAW (jaw pivot)")
+def landmark_missing(ctx):
+    head = ctx.head()
+    lm = head["facedrive_landmarks"].to_dict()
+    del lm["JAW"]
+    head["facedrive_landmarks"] = lm
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("Landmark empties with left and right swapped", "Set Up Rig",
+         "The rig of 'FaceDrive head' cannot be built: impossible landmark positions: the nose tip is not in "
+         "front of the eye corners: left and right may be swapped")
+def landmarks_swapped(ctx):
+    head = ctx.head()
+    assert ctx.bl.ops.facedrive.add_landmarks() == {"FINISHED"}
+    for c in head.children:
+        c.location.x = -c.location.x
+    ctx.bl.context.view_layer.update()
+    return lambda: ctx.bl.ops.facedrive.setup_rig()
+
+
+@refusal("A muscle gain of NaN (set from a script)", "Track & Drive",
+         "The gain of zygomatic_major.L on 'FaceDrive head' is not a number ≥ 0: set it in the FaceDrive ▸ "
+         "Muscles panel")
+def nan_gain(ctx):
+    head = ctx.head()
+    assert ctx.bl.ops.facedrive.setup_rig() == {"FINISHED"}
+    head.facedrive.gains["zygomatic_major.L"].gain = float("nan")
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("A muscle gain of NaN, then Drive", "Drive",
+         "The gain of risorius.R on 'FaceDrive head' is not a number ≥ 0: set it in the FaceDrive ▸ Muscles panel")
+def nan_gain_drive(ctx):
+    head = ctx.head()
+    assert ctx.bl.ops.facedrive.setup_rig() == {"FINISHED"}
+    head.facedrive.gains["risorius.R"].gain = float("nan")
+    return lambda: ctx.bl.ops.facedrive.drive()
+
+
+@refusal("Neutral frame 500 in a 75-frame clip", "Track & Drive",
+         "The neutral frame is 500 frames after the clip's first, but the clip has 75 frames: set Neutral Frame "
+         "between 0 and 74")
+def neutral_beyond(ctx):
+    ctx.head()
+    ctx.bl.context.scene.facedrive.neutral_offset = 500
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("Brow weights all 0", "Track & Drive",
+         "The FaceDrive settings of scene 'Scene' are not usable: brow_weights must be 4 finite non-negative "
+         "numbers with a positive sum, got (0.0, 0.0, 0.0, 0.0)")
+def brow_weights_zero(ctx):
+    ctx.head()
+    ctx.bl.context.scene.facedrive.brow_weights = (0, 0, 0, 0)
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("Fit Curves on a clip with no tracks", "Fit Curves",
+         "The clip 'bbaf2n.mpg' has no track for P1, P2, P3, P4, P5, P6, P7, P8, P9, P10, P11, P12, P13, P14, N: "
+         "track it first (or name your tracks P1 … P14, N)")
+def fit_no_tracks(ctx):
+    ctx.head()
+    ctx.clip(ctx.grid)
+    return lambda: ctx.bl.ops.facedrive.fit_curves()
+
+
+@refusal("Fit Curves with the track P5 deleted", "Fit Curves",
+         "The clip 'bbaf2n.mpg' has no track for P5: track it first (or name your tracks P1 … P14, N)")
+def fit_missing_track(ctx):
+    ctx.head()
+    clip = ctx.clip(ctx.grid)
+    assert ctx.bl.ops.facedrive.track_clip() == {"FINISHED"}
+    delete_track(ctx.bl, clip, next(t.name for t in clip.tracking.tracks if t.name.startswith("P5 ")))
+    return lambda: ctx.bl.ops.facedrive.fit_curves()
+
+
+@refusal("Fit Curves with every marker muted", "Fit Curves",
+         "The clip 'bbaf2n.mpg' has point markers on 0 frame(s); the curves need at least 2")
+def fit_all_muted(ctx):
+    ctx.head()
+    clip = ctx.clip(ctx.grid)
+    assert ctx.bl.ops.facedrive.track_clip() == {"FINISHED"}
+    for t in clip.tracking.tracks:
+        for m in t.markers:
+            m.mute = True
+    return lambda: ctx.bl.ops.facedrive.fit_curves()
+
+
+@refusal("A track whose markers are all muted (P7)", "Fit Curves",
+         "The curves cannot be computed: no trusted position in any frame for P7 (lower eyelid L): place or "
+         "correct these points")
+def fit_point_never_found(ctx):
+    ctx.head()
+    clip = ctx.clip(ctx.grid)
+    assert ctx.bl.ops.facedrive.track_clip() == {"FINISHED"}
+    for m in next(t for t in clip.tracking.tracks if t.name.startswith("P7 ")).markers:
+        m.mute = True
+    return lambda: ctx.bl.ops.facedrive.fit_curves()
+
+
+@refusal("Set Up Rig on a mesh with no landmarks", "Set Up Rig",
+         "'Sphere' has no landmarks: add them (Add Landmarks), move them onto the face, then Set Up Rig")
+def rig_no_landmarks(ctx):
+    ctx.mesh()
+    return lambda: ctx.bl.ops.facedrive.setup_rig()
+
+
+@refusal("Landmark empties with the mouth above the eyes", "Set Up Rig",
+         "The rig of 'FaceDrive head' cannot be built: impossible landmark positions: the nose tip is not in "
+         "front of the eye corners: left and right may be swapped")
+def rig_upside_down(ctx):
+    head = ctx.head()
+    assert ctx.bl.ops.facedrive.add_landmarks() == {"FINISHED"}
+    for c in head.children:
+        c.location.z = -c.location.z
+    ctx.bl.context.view_layer.update()
+    return lambda: ctx.bl.ops.facedrive.setup_rig()
+
+
+@refusal("Add Landmarks on a flat plane", "Add Landmarks",
+         "No landmarks can be guessed on 'Plane': the mesh is flat: no head to place landmarks on")
+def landmarks_on_plane(ctx):
+    ctx.mesh("primitive_plane_add")
+    return lambda: ctx.bl.ops.facedrive.add_landmarks()
+
+
+@refusal("A head with a NaN vertex", "Track & Drive",
+         "The rig of 'FaceDrive head' cannot be built: rest positions contain NaN or infinite coordinates (1 "
+         "vertices)")
+def nan_vertex(ctx):
+    head = ctx.head()
+    head.data.vertices[100].co = (float("nan"), 0.0, 0.0)
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("A fault while writing the curves (after the tracks, the rig and the action were written)",
+         "Track & Drive",
+         "Track & Drive could not finish (OSError: disk full); the file is as it was before")
+def fault_in_write_fit(ctx):
+    from facedrive.facedrive_addon import fcurves
+
+    ctx.head()
+    real, calls = fcurves.keyed_curve, []
+
+    def failing(*a, **kw):
+        calls.append(1)
+        if len(calls) == 7:
+            raise OSError("disk full")
+        return real(*a, **kw)
+
+    ctx.monkeypatch.setattr(fcurves, "keyed_curve", failing)
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("A fault on the first driven frame (after everything else was written)", "Track & Drive",
+         "'FaceDrive head' could not be driven (MemoryError: out of memory); the file is as it was before")
+def fault_in_first_frame(ctx):
+    from facedrive.facedrive_addon import handler
+
+    ctx.head()
+
+    def failing(*a, **kw):
+        raise MemoryError("out of memory")
+
+    ctx.monkeypatch.setattr(handler.rig_io, "write_key", failing)
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
+@refusal("Track Face with nothing to track", "Track Face",
+         "No movie clip: open one in the Clip Editor or set the scene's active clip")
+def track_no_clip(ctx):
+    return lambda: ctx.bl.ops.facedrive.track_clip()
+
+
+@refusal("Fit Curves with no clip", "Fit Curves",
+         "No movie clip: open one in the Clip Editor or set the scene's active clip")
+def fit_no_clip(ctx):
+    ctx.head()
+    return lambda: ctx.bl.ops.facedrive.fit_curves()
+
+
+@refusal("Bake on a mesh without a rig", "Bake to Shape Keys",
+         "'Sphere' has no FaceDrive rig: run Set Up Rig (or Track & Drive) first")
+def bake_no_rig(ctx):
+    ctx.mesh()
+    return lambda: ctx.bl.ops.facedrive.bake()
+
+
+@pytest.mark.shared_data
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_refusal(bl, tmp_path, shared_data, case, monkeypatch):
+    ctx = Ctx(bl, tmp_path, shared_data, monkeypatch)
+    action = case.make(ctx)
+    before = file_state(bl)
+    with pytest.raises(RuntimeError) as err:
+        action()
+    assert sentence_of(err.value) == case.sees.format(tmp=tmp_path)
+    assert file_state(bl) == before
+
+
+def test_the_table_has_forty_refusals():
+    assert len(CASES) >= 40 and len({c.id for c in CASES}) == len(CASES)
