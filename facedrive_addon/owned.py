@@ -133,13 +133,12 @@ def adopt_legacy(obj) -> None:
     track = ad.nla_tracks.get("FaceDrive fit") if ad is not None else None
     keys = obj.data.shape_keys
     kb = keys.key_blocks.get("FaceDrive") if keys is not None else None
-    if track is None and kb is None:
-        return
+    if track is None or not track.strips or track.strips[0].action is None:
+        return                        # no 0.1 fit: a key of the user's may be called "FaceDrive" too
     for p in _LEGACY_PROPS:
         if p in obj.keys():
             own(obj, PROP, p)
-    if track is not None and track.strips and track.strips[0].action is not None:
-        obj.facedrive.fit_action = track.strips[0].action
+    obj.facedrive.fit_action = track.strips[0].action
     if kb is not None:
         own(obj, SHAPE_KEY, kb.name)
         obj.facedrive.drive_key = kb.name

@@ -47,7 +47,8 @@ def check_face_object(obj, need_rig: bool = False) -> None:
     if obj is None:
         raise RigError("no active object: select the face mesh")
     if obj.type != "MESH":
-        raise RigError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh: select the face mesh")
+        kind = obj.type.lower().replace("_", " ")
+        raise RigError(f"'{obj.name}' is {'an' if kind[0] in 'aeiou' else 'a'} {kind}, not a mesh: select the face mesh")
     if obj.library is not None or obj.data.library is not None:
         raise RigError(f"'{obj.name}' is linked from {obj.library.filepath if obj.library else obj.data.library.filepath}"
                        " and cannot be changed here: make it local first (Object ▸ Relations ▸ Make Local)")

@@ -211,7 +211,7 @@ def no_active_object(ctx):
     return ctx.track_and_drive(clip_path=ctx.grid)
 
 
-@refusal("An empty (not a mesh) is active", "Track & Drive", "'Empty' is a empty, not a mesh: select the face mesh")
+@refusal("An empty (not a mesh) is active", "Track & Drive", "'Empty' is an empty, not a mesh: select the face mesh")
 def not_a_mesh(ctx):
     e = ctx.bl.data.objects.new("Empty", None)
     ctx.bl.context.scene.collection.objects.link(e)
@@ -691,3 +691,216 @@ def test_refusal(bl, tmp_path, shared_data, case, monkeypatch):
 
 def test_the_table_has_forty_refusals():
     assert len(CASES) >= 40 and len({c.id for c in CASES}) == len(CASES)
+
+
+# ---- kept: what FaceDrive handles instead of refusing -------------------------------------------
+
+def _key_co(kb):
+    co = np.empty(3 * len(kb.data), np.float32)
+    kb.data.foreach_get("co", co)
+    return co.reshape(-1, 3)
+
+
+@kept("The user's own shape key `FD smile`, a key named `FaceDrive`, properties `fd_notes` and "
+      "`facedrive_version_i_used`",
+      "Track & Drive writes into its own key `FaceDrive.001`; Clear removes only what FaceDrive made",
+      "the user's keys (data and values) and properties")
+def test_clear_keeps_the_users_own_data(bl, head, grid_clip):
+    head.shape_key_add(name="Basis", from_mix=False)
+    smile = head.shape_key_add(name="FD smile", from_mix=False)
+    mine = head.shape_key_add(name="FaceDrive", from_mix=False)
+    co = _key_co(smile)
+    co[:, 2] += 0.002
+    smile.data.foreach_set("co", co.ravel())
+    smile.value, mine.value = 0.4, 0.2
+    head["fd_notes"] = "mine"
+    head["facedrive_version_i_used"] = "0.1"
+    want = {k.name: (_key_co(k).copy(), k.value) for k in head.data.shape_keys.key_blocks}
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    assert head.facedrive.drive_key == "FaceDrive.001"
+    bl.context.scene.frame_set(30)
+    keys = head.data.shape_keys.key_blocks
+    for name, (co, value) in want.items():
+        assert np.array_equal(_key_co(keys[name]), co) and keys[name].value == pytest.approx(value), name
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    keys = head.data.shape_keys.key_blocks
+    assert [k.name for k in keys] == ["Basis", "FD smile", "FaceDrive"]
+    for name, (co, value) in want.items():
+        assert np.array_equal(_key_co(keys[name]), co) and keys[name].value == pytest.approx(value), name
+    assert head["fd_notes"] == "mine" and head["facedrive_version_i_used"] == "0.1"
+    assert not any(k in head.keys() for k in ("fd_mouth", "fd_fit", "fd_coefficients", "fd_mouth_raw"))
+
+
+@kept("The `FaceDrive` shape key renamed by the user", "Driving goes on in the renamed key; Clear removes it",
+      "no second key is made")
+def test_a_renamed_drive_key_is_followed(bl, head, grid_clip):
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    scene = bl.context.scene
+    head.data.shape_keys.key_blocks["FaceDrive"].name = "my face drive"
+    scene.frame_set(40)
+    assert head.facedrive.driving and head.facedrive.drive_key == "my face drive"
+    assert bl.ops.facedrive.drive() == {"FINISHED"}
+    assert [k.name for k in head.data.shape_keys.key_blocks] == ["Basis", "my face drive"]
+    before = _key_co(head.data.shape_keys.key_blocks["my face drive"]).copy()
+    scene.frame_set(10)
+    assert not np.array_equal(_key_co(head.data.shape_keys.key_blocks["my face drive"]), before)
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    assert head.data.shape_keys is None
+
+
+@kept("Add Sample Head → Track & Drive → Clear → Track & Drive", "the same rig twice",
+      "the landmarks that came with the sample head")
+def test_clear_keeps_landmarks_that_came_with_the_mesh(bl, head, grid_clip):
+    from facedrive.facedrive_addon import rig_io
+
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    first = rig_io.driver_for(head).touched.size
+    lm = head["facedrive_landmarks"].to_dict()
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    assert head["facedrive_landmarks"].to_dict() == lm
+    assert bl.ops.facedrive.track_and_drive() == {"FINISHED"}
+    assert rig_io.driver_for(head).touched.size == first and len(head.facedrive.gains) > 0
+
+
+@kept("A 25 fps clip in a 24 fps (or 60 fps) scene",
+      "Track & Drive sets the scene to 25 fps and says so (Match Clip Frame Rate off: it says how much faster "
+      "or slower the face plays); Clear sets the rate and the frame range back", "the scene's rate and range")
+def test_a_clip_at_another_frame_rate(bl, head, grid_clip):
+    scene = bl.context.scene
+    scene.render.fps, scene.frame_start, scene.frame_end = 24, 5, 300
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    assert (scene.render.fps, scene.render.fps_base) == (25, 1.0)
+    assert "scene frame rate set to the clip's 25 fps (was 24" in head.facedrive.details
+    assert (scene.frame_start, scene.frame_end) == (1, 75)
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    assert (scene.render.fps, scene.frame_start, scene.frame_end) == (24, 5, 300)
+    scene.render.fps = 60
+    scene.facedrive.match_clip_fps = False
+    assert bl.ops.facedrive.track_and_drive() == {"FINISHED"}
+    assert scene.render.fps == 60
+    assert "the clip is 25 fps and the scene 60 fps" in head.facedrive.status
+    assert "plays 140% faster than the video" in head.facedrive.status
+
+
+@kept("40 identical frames; 75 copies of one frame with pixel noise",
+      "every curve stays 0, and the report says no curve moved above the noise floor", "—")
+def test_a_still_face_gives_still_curves(bl, head, tmp_path, shared_data):
+    import cv2
+
+    frame = cv2.imread(str(shared_data / "fgnet_talking_face_dev" / "frames" / "franck_00000.jpg"))
+    rng = np.random.default_rng(3)
+    ctx = Ctx(bl, tmp_path, shared_data)
+    for name, frames in (("same.avi", [frame] * 40),
+                         ("noisy.avi", [np.clip(frame + rng.normal(0, 2.0, frame.shape), 0, 255).astype(np.uint8)
+                                        for _ in range(75)])):
+        assert bl.ops.facedrive.track_and_drive(clip_path=ctx.avi(name, frames)) == {"FINISHED"}, name
+        scene = bl.context.scene
+        top = 0.0
+        for f in range(scene.frame_start, scene.frame_end + 1):
+            scene.frame_set(f)
+            top = max(top, *(head[p] for p in ("fd_mouth", "fd_eye_l", "fd_eye_r", "fd_face", "fd_brow")))
+        assert top <= 0.05, (name, top)
+        assert "no motion above the noise floor" in head.facedrive.details, name
+        assert bl.ops.facedrive.clear() == {"FINISHED"}
+
+
+@kept("A face that pans out of the frame and comes back",
+      "its markers are muted while it is away and it is tracked again when it returns; the report says how "
+      "much of the clip has a face", "—")
+def test_a_face_that_leaves_and_returns(bl, head, tmp_path, shared_data):
+    ctx = Ctx(bl, tmp_path, shared_data)
+    frames = ctx.grid_frames(75)
+    h, w = frames[0].shape[:2]
+    rng = np.random.default_rng(4)
+    bg = rng.integers(60, 200, frames[0].shape, dtype=np.uint8)
+    clip_frames = []
+    for i, f in enumerate(frames):
+        s = int(w * min(1.0, max(0.0, (i - 15) / 10, 0.0)) if i < 35 else w * max(0.0, (50 - i) / 10))
+        c = bg.copy()
+        if s < w:
+            c[:, s:] = f[:, :w - s]
+        clip_frames.append(c)
+    assert bl.ops.facedrive.track_and_drive(clip_path=ctx.avi("pan.avi", clip_frames)) == {"FINISHED"}
+    clip = bl.context.scene.active_clip
+    n9 = next(t for t in clip.tracking.tracks if t.name.startswith("P9 "))
+    assert all(n9.markers.find_frame(f, exact=True).mute for f in range(27, 38))       # the face is away
+    assert not any(n9.markers.find_frame(f, exact=True).mute for f in range(60, 76))   # and back
+    assert "a face in" in head.facedrive.details and "out of view on" in head.facedrive.details
+
+
+@kept("A muscle gain of 1e9 typed in a script", "held at the top of the range (10)", "—")
+def test_a_huge_gain_is_held(bl, head, grid_clip):
+    assert bl.ops.facedrive.setup_rig() == {"FINISHED"}
+    head.facedrive.gains["zygomatic_major.L"].gain = 1e9
+    assert head.facedrive.gains["zygomatic_major.L"].gain == 10.0
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    kb = head.data.shape_keys.key_blocks[head.facedrive.drive_key]
+    basis = _key_co(head.data.shape_keys.key_blocks["Basis"])
+    scene = bl.context.scene
+    for f in range(1, 76, 4):
+        scene.frame_set(f)
+        assert np.abs(_key_co(kb) - basis).max() < 0.2                    # the head is 0.25 m tall
+
+
+@kept("A head with scale (−1, −1, −1)", "Add Landmarks draws empties 1.5% of the head's size", "—")
+def test_landmark_empties_under_a_negative_scale(bl, head):
+    head.scale = (-1, -1, -1)
+    assert bl.ops.facedrive.add_landmarks() == {"FINISHED"}
+    sizes = {c.empty_display_size for c in head.children if c.get("facedrive_landmark")}
+    height = max(head.dimensions)
+    assert len(sizes) == 1 and 0.005 * height < sizes.pop() < 0.03 * height
+
+
+@kept("A zero-byte image in the middle of a sequence", "the report names the file (f_0005.jpg)", "—")
+def test_a_broken_frame_is_named_by_its_file(bl, head, tmp_path, shared_data):
+    src = shared_data / "fgnet_talking_face_dev" / "frames"
+    for i in range(1, 21):
+        shutil.copy(src / f"franck_{i - 1:05d}.jpg", tmp_path / f"f_{i:04d}.jpg")
+    (tmp_path / "f_0005.jpg").write_bytes(b"")
+    clip = bl.data.movieclips.load(str(tmp_path / "f_0001.jpg"))
+    bl.context.scene.active_clip = clip
+    _markers(Ctx(bl, tmp_path, shared_data), clip, _fgnet_points(Ctx(bl, tmp_path, shared_data)))
+    assert bl.ops.facedrive.track_and_drive() == {"FINISHED"}
+    assert "1 unreadable or blank frame(s): f_0005.jpg" in head.facedrive.details
+
+
+@kept("The NLA track of the fit deleted while driving", "driving stops with the reason, once", "—")
+def test_a_deleted_fit_track_stops_driving_with_the_reason(bl, head, grid_clip, capfd):
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    ad = head.animation_data
+    ad.nla_tracks.remove(ad.nla_tracks["FaceDrive fit"])
+    for f in (10, 11, 12):
+        bl.context.scene.frame_set(f)
+    assert not head.facedrive.driving
+    assert "the NLA track with the FaceDrive fit of 'FaceDrive head' was deleted" in head.facedrive.error
+    assert capfd.readouterr().err.count("FaceDrive: stopped driving") == 1
+
+
+@kept("The face object deleted while driving", "nothing to drive; no error", "—")
+def test_face_deleted_while_driving(bl, head, grid_clip):
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    bl.data.objects.remove(head)
+    for f in (5, 6, 7):
+        bl.context.scene.frame_set(f)
+
+
+@kept("Markers of P5 deleted on frames 20–30 in the Clip Editor", "Fit Curves bridges the gap and says so "
+      "(P5 … longest gap 11)", "—")
+def test_tracks_with_gaps_are_bridged(bl, head, grid_clip):
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    clip = bl.context.scene.active_clip
+    t = next(t for t in clip.tracking.tracks if t.name.startswith("P5 "))
+    for f in range(20, 31):
+        t.markers.delete_frame(f)
+    assert bl.ops.facedrive.fit_curves() == {"FINISHED"}
+    assert "P5 " in head.facedrive.details and "(longest gap 11)" in head.facedrive.details
+    bl.context.scene.frame_set(25)
+    assert np.isfinite(head["fd_eye_l"])
+
+
+kept("An image sequence opened at `f_0010.png`; a variable-frame-rate .mkv; an .mpg with start frame 101 and "
+     "offset 10; an .mp4 with an offset", "the frame tracked is the frame Blender shows for that clip frame "
+     "(checked against Blender's own decode: tests/blender/test_frames_in_step.py)", "—")(None)
+kept("`keyframe_insert` / the Graph Editor's Insert Keyframe on `fd_mouth`, as the README says",
+     "only the keyed stretch changes, to exactly the keyed value "
+     "(tests/blender/test_track_and_drive.py)", "the fit outside it")(None)
