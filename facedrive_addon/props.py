@@ -139,6 +139,8 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     status: StringProperty(name="Status", default="", description="What FaceDrive last did to this object")
     error: StringProperty(name="Error", default="", description="Why driving stopped, if it did")
     details: StringProperty(name="Details", default="", description="The last result in full")
+    show_details: BoolProperty(name="Details", default=False, options={"SKIP_SAVE"},
+                               description="Show the last result in full")
     owned: CollectionProperty(type=FaceDriveOwnedItem, options={"HIDDEN"})
     key_names: StringProperty(options={"HIDDEN"})
     drive_key: StringProperty(name="Drive key", default="", options={"HIDDEN"},

@@ -12,18 +12,34 @@ def _state(layout, label, ok, detail=""):
     row.label(text=f"{label}: {detail}" if detail else label, icon="CHECKMARK" if ok else "RADIOBUT_OFF")
 
 
+def _wrapped(layout, text: str, width: int = 48, icon="NONE"):
+    """A long text as several labels, broken at words (a panel label cuts what does not fit)."""
+    import textwrap
+
+    for part in text.split("; "):
+        for i, line in enumerate(textwrap.wrap(part, width) or [""]):
+            layout.label(text=line, icon=icon if i == 0 else "BLANK1")
+
+
 def draw_panel(layout, context):
+    from ..operators.track import active_clip
+
     scene = context.scene
     s = scene.facedrive
     obj = rig_io.active_face(context)
-    space = getattr(context, "space_data", None)
-    clip = getattr(space, "clip", None) if space is not None and space.type == "CLIP_EDITOR" else None
-    clip = clip or scene.active_clip
+    clip = active_clip(context)
 
     col = layout.column(align=True)
     col.prop(scene, "active_clip", text="Clip")
+    if clip is not None and scene.active_clip is None:
+        col.label(text=f"Using '{clip.name}' (open in the Clip Editor)", icon="CLIP")
     face_ok = obj is not None and obj.type == "MESH"
     col.label(text=f"Face: {obj.name}" if face_ok else "Face: select a mesh", icon="MESH_MONKEY" if face_ok else "ERROR")
+    if clip is not None and clip.fps > 0:
+        scene_fps = scene.render.fps / scene.render.fps_base
+        if abs(clip.fps - scene_fps) > 1e-3 * clip.fps:
+            note = "Track & Drive will match it" if s.match_clip_fps else "the face will not play at the video's speed"
+            col.label(text=f"Clip {clip.fps:g} fps, scene {scene_fps:g} fps: {note}", icon="TIME")
 
     box = layout.box()
     tracks = clip_io.point_tracks(clip) if clip is not None else {}
@@ -37,14 +53,22 @@ def draw_panel(layout, context):
     if face_ok and obj.facedrive.error:
         box.label(text=obj.facedrive.error, icon="ERROR")
 
-    row = layout.row()
-    row.scale_y = 1.6
-    row.operator("facedrive.track_and_drive", icon="TRACKING")
+    progress = context.window_manager.facedrive_progress
+    if progress >= 0.0 and hasattr(layout, "progress"):                 # UILayout.progress: Blender 4.0+
+        layout.progress(factor=progress, type="BAR", text=f"Tracking {100 * progress:.0f}% — Esc to cancel")
+    else:
+        row = layout.row()
+        row.scale_y = 1.6
+        row.operator("facedrive.track_and_drive", icon="TRACKING")
 
     col = layout.column(align=True)
     col.prop(s, "neutral_offset")
     col.prop(s, "mirrored")
     col.prop(s, "stabilise")
+    col.prop(s, "match_clip_fps")
+    row = col.row(align=True)
+    row.prop(s, "noise_floor")
+    row.prop(s, "max_lost")
     col.prop(s, "fit_mode")
     sub = col.row(align=True)
     sub.prop(s, "degree")
@@ -76,7 +100,15 @@ def draw_panel(layout, context):
     row.operator("facedrive.bake", icon="SHAPEKEY_DATA")
     col.operator("facedrive.clear", icon="TRASH")
     if face_ok and obj.facedrive.status:
-        layout.label(text=obj.facedrive.status[:80], icon="INFO")
+        st = obj.facedrive
+        box = layout.box()
+        warn = "(" in st.status
+        _wrapped(box, st.status, icon="ERROR" if warn else "INFO")
+        if st.details and st.details != st.status:
+            box.prop(st, "show_details", text="Details", icon="TRIA_DOWN" if st.show_details else "TRIA_RIGHT",
+                     emboss=False)
+            if st.show_details:
+                _wrapped(box.column(align=True), st.details)
 
 
 class _TrackDrive:
