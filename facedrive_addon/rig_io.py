@@ -12,8 +12,6 @@ vertices, their own shape keys) is never written. Which key it is lives in ``obj
 """
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from . import owned
@@ -175,10 +173,7 @@ def driver_for(obj) -> FaceDriver:
         entry = (key, drv, rest_positions(obj))
         _cache[obj.as_pointer()] = entry
     drv = entry[1]
-    alpha, mode, omega = _jaw_settings(obj)
-    jaw = drv.rig.jaw
-    if jaw is not None and (jaw.alpha, jaw.mode, jaw.omega) != (alpha, mode, omega):
-        drv.rig = dataclasses.replace(drv.rig, jaw=dataclasses.replace(jaw, alpha=alpha, mode=mode, omega=omega))
+    drv.set_jaw(*_jaw_settings(obj))
     return drv
 
 

@@ -52,7 +52,20 @@ class FaceDriver:
             (lid, Rotor(p, lid.centre, lid.axis, lid.upper_weights), Rotor(p, lid.centre, lid.axis, lid.lower_weights))
             for lid in rig.eyelids)
         self._layout()
+        self._rest = p
         self._opening = self._opening_model(p)
+
+    def set_jaw(self, alpha: float, mode: str, omega: float) -> None:
+        """Change the jaw's α, mode and ω: the one place they change, so that everything made from
+        them (the ``"OPENING"`` table of openings over β ∈ [0, 2α]) follows."""
+        import dataclasses
+
+        jaw = self.rig.jaw
+        if jaw is None or (jaw.alpha, jaw.mode, jaw.omega) == (alpha, mode, omega):
+            return
+        self.rig = dataclasses.replace(self.rig, jaw=dataclasses.replace(jaw, alpha=alpha, mode=mode, omega=omega))
+        if alpha != jaw.alpha:
+            self._opening = self._opening_model(self._rest)
 
     def _opening_model(self, p):
         """For ``"OPENING"``: how the muscles and the jaw open the mouth between the lip middles.

@@ -140,3 +140,17 @@ def test_opening_mode_opens_the_mouth_as_wide_as_the_curve_says(sample_head):
     # A rig without lip vertices opens the jaw in proportion to l1.
     plain = FaceDriver(head.vertices, dataclasses.replace(rig, jaw=dataclasses.replace(rig.jaw, lips=None, up=None)))
     assert plain.jaw_angle([0.5, 0, 0, 1, 0]) == pytest.approx(rig.jaw.alpha, abs=1e-4)
+
+
+def test_changing_jaw_alpha_changes_the_widest_opening(sample_head):
+    """Issue 17: in "OPENING" mode the widest opening is 2α for the α set now, not the rig's first α."""
+    import dataclasses
+
+    from facedrive_addon.core.drive import FaceDriver
+
+    head, rig = sample_head
+    drv = FaceDriver(head.vertices, dataclasses.replace(rig, jaw=dataclasses.replace(rig.jaw, mode="OPENING")))
+    for alpha in (0.3, 0.12):
+        drv.set_jaw(alpha, "OPENING", drv.rig.jaw.omega)
+        beta = drv.jaw_angle([1.0, 0, 0, 0, 0], np.zeros(len(rig.muscles)))
+        assert beta == pytest.approx(2 * alpha, abs=1e-9), alpha
