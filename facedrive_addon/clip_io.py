@@ -69,19 +69,37 @@ def read_points(clip, clip_frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         Markers a user placed (keyed, not muted).
     """
     w, h = clip_size(clip)
-    frames = list(clip_frames)
+    frames = np.asarray(list(clip_frames), dtype=np.int64)
     pts = np.full((len(frames), P.N_POINTS, 2), np.nan)
     keyed = np.zeros((len(frames), P.N_POINTS), bool)
-    tracks = point_tracks(clip)
-    for pid, t in tracks.items():
+    for pid, t in point_tracks(clip).items():
         i = P.index_of(pid)
-        for k, f in enumerate(frames):
-            m = t.markers.find_frame(int(f), exact=True)
-            if m is None or m.mute:
-                continue
-            pts[k, i] = _to_px(m.co, w, h)
-            keyed[k, i] = m.is_keyed
+        m_frame, m_co, m_mute, m_keyed = markers_of(t)
+        k = np.searchsorted(frames, m_frame) if np.all(np.diff(frames) > 0) else None
+        if k is None:                                   # frames not sorted: look each one up
+            where = {int(f): j for j, f in enumerate(frames)}
+            k = np.array([where.get(int(f), -1) for f in m_frame], dtype=np.int64)
+            hit = k >= 0
+        else:
+            hit = (k < len(frames)) & (frames[np.minimum(k, len(frames) - 1)] == m_frame)
+        use = hit & ~m_mute
+        rows = k[use]
+        pts[rows, i, 0] = m_co[use, 0] * w
+        pts[rows, i, 1] = (1.0 - m_co[use, 1]) * h
+        keyed[rows, i] = m_keyed[use]
     return pts, np.isfinite(pts).all(axis=2), keyed
+
+
+def markers_of(track) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A track's markers in bulk: frames (M,) int, normalised co (M, 2), mute (M,), is_keyed (M,)."""
+    n = len(track.markers)
+    frame, co = np.empty(n, np.int32), np.empty(2 * n, np.float32)
+    mute, keyed = np.empty(n, bool), np.empty(n, bool)
+    track.markers.foreach_get("frame", frame)
+    track.markers.foreach_get("co", co)
+    track.markers.foreach_get("mute", mute)
+    track.markers.foreach_get("is_keyed", keyed)
+    return frame.astype(np.int64), co.reshape(-1, 2).astype(np.float64), mute, keyed
 
 
 def hints(clip, first_frame: int, last_frame: int) -> dict:
@@ -90,10 +108,10 @@ def hints(clip, first_frame: int, last_frame: int) -> dict:
     out = {}
     for pid, t in point_tracks(clip).items():
         i = P.index_of(pid)
-        for m in t.markers:
-            if m.is_keyed and not m.mute and first_frame <= m.frame <= last_frame:
-                idx = index_of_clip_frame(clip, m.frame)
-                out.setdefault(idx, np.full((P.N_POINTS, 2), np.nan))[i] = _to_px(m.co, w, h)
+        frame, co, mute, keyed = markers_of(t)
+        for j in np.flatnonzero(keyed & ~mute & (frame >= first_frame) & (frame <= last_frame)):
+            idx = index_of_clip_frame(clip, int(frame[j]))
+            out.setdefault(idx, np.full((P.N_POINTS, 2), np.nan))[i] = _to_px(co[j], w, h)
     return out
 
 

@@ -59,10 +59,11 @@ class CurveParams:
         Remove in-plane rotation and scale per frame, using the eye outer corners (SPEC §1, our
         addition): head tilts and moves toward the camera then do not read as expression.
     noise_floor : float
-        In units of the neutral frame's eye-corner distance E: a series (an opening's change, a
-        point's displacement) whose largest value over the clip is below this is no motion, and
-        normalises to 0 instead of being stretched to 1 (our addition: the paper's B / max B turns a
-        still face's tracking noise into a full expression). 0 is the paper's normalisation.
+        In units of the neutral frame's eye-corner distance E: a curve none of whose parts (its
+        opening's change; for l4 and l5 each of its points' displacement) moves beyond this over the
+        clip is no motion, and is 0 instead of being stretched to 1 (our addition: the paper's
+        B / max B turns a still face's tracking noise into a full expression). Where any part moves
+        more, the curve is the paper's. 0 is the paper's normalisation.
     """
 
     alpha: float = 1.0
@@ -306,15 +307,21 @@ def _raw_curves(points_px, params):
     floor = params.noise_floor * eye
     A = openings(local)
     B_abs = np.abs(A - A[params.neutral])
-    B = normalise(B_abs, floor)
     d_abs = displacements(local, params.neutral)
-    d = normalise(d_abs, floor)                                   # d'_ij, per point
+    B = normalise(B_abs)
+    d = normalise(d_abs)                                          # d'_ij, per point (the paper's)
     i3, i4, i9, i10 = P.FACE_POINTS
     face = (d[:, i3] + params.alpha * d[:, i4] + params.beta * d[:, i9] + params.gamma * d[:, i10]) / 4.0
     w = np.asarray(params.brow_weights, dtype=np.float64)
     brow = d[:, list(P.BROW_POINTS)] @ w / w.sum()
     raw = np.column_stack([B, face, brow])
-    still = [CURVES[k] for k in range(N_CURVES) if not np.any(raw[:, k] > 0)]
+    # A curve is still when none of what it is made of moves beyond the floor: its points are then
+    # noise, which the per-point normalisation would stretch to a full expression. Where any of them
+    # moves, each is normalised as the paper does (an eye corner's small share of a smile stays).
+    motion = np.r_[B_abs.max(axis=0), d_abs[:, list(P.FACE_POINTS)].max(), d_abs[:, list(P.BROW_POINTS)].max()]
+    still_mask = motion <= floor
+    raw[:, still_mask] = 0.0
+    still = [CURVES[k] for k in range(N_CURVES) if still_mask[k] or not np.any(raw[:, k] > 0)]
     return raw, still
 
 

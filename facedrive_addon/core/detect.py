@@ -290,7 +290,9 @@ def _profile(grey, a, b, n, width_px):
 def _darkest_along(grey, a, b, d):
     """Where the segment a → b crosses the darkest band (a brow), or None if there is no clear band."""
     vals, line = _profile(grey, a, b, 40, 0.15 * d)
-    vals = np.convolve(vals, np.ones(3) / 3, mode="same")
+    from scipy.ndimage import uniform_filter1d
+
+    vals = uniform_filter1d(vals, 3, mode="nearest")
     k = int(np.argmin(vals[2:-2])) + 2
     if vals.max() - vals[k] < 12.0:                  # no band darker than its surroundings
         return None

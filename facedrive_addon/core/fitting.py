@@ -250,17 +250,15 @@ def _to_unit(x: np.ndarray, span: tuple[float, float]) -> np.ndarray:
 
 
 def _legendre_fit(x, y, w, span, degree, warnings) -> np.ndarray:
-    """Weighted least squares in the Legendre basis over ``span`` mapped to [−1, 1]; (degree+1, C)."""
-    V = legendre.legvander(_to_unit(x, span), degree)
-    sw = np.sqrt(w)[:, None]
-    A = V * sw
-    # Column scaling (as numpy's legfit does) keeps the normal equations balanced.
-    scale = np.sqrt((A * A).sum(axis=0))
-    scale[scale == 0] = 1.0
-    coef, _, rank, _ = np.linalg.lstsq(A / scale, y * sw, rcond=None)
+    """Weighted least squares in the Legendre basis over ``span`` mapped to [−1, 1]; (degree+1, C).
+
+    numpy's ``legfit`` weights residuals by ``w`` (so ``√weights`` gives weighted least squares) and
+    scales its columns; ``full=True`` returns the rank instead of warning.
+    """
+    coef, (_, rank, _, _) = legendre.legfit(_to_unit(x, span), y, degree, w=np.sqrt(w), full=True)
     if rank < degree + 1:
         warnings.append(f"the degree-{degree} fit is rank deficient (rank {rank}): too few distinct weighted samples")
-    return coef / scale[:, None]
+    return np.asarray(coef).reshape(degree + 1, -1)
 
 
 def _legendre_eval(x: np.ndarray, span, coef: np.ndarray) -> np.ndarray:

@@ -161,13 +161,16 @@ def suggest_landmarks(rest) -> dict[str, np.ndarray]:
     e = 0.64 * width                               # outer eye corners ≈ 0.64 × face width at the nose
     d = e / 1.43                                   # between the eye centres
     eye_z = nose[2] + TEMPLATE["N"][1] * d
+    from scipy.spatial import cKDTree
+
     out = {}
     front = v[:, 1] < np.median(v[:, 1])
+    pool = v[front] if front.any() else v
+    tree = cKDTree(pool[:, [0, 2]])
 
     def on_surface(x, z):
-        pool = v[front] if front.any() else v
-        k = np.argsort((pool[:, 0] - x) ** 2 + (pool[:, 2] - z) ** 2)[:8]
-        near = pool[k]
+        _, k = tree.query([x, z], k=min(8, len(pool)))
+        near = pool[np.atleast_1d(k)]
         return np.array([x, near[:, 1].min(), z])
 
     for pid, (tx, ty) in TEMPLATE.items():
