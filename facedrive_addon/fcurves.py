@@ -143,8 +143,9 @@ def _only_facedrive_channels(action) -> bool:
 
 
 def fit_track(obj):
-    """The NLA track whose strip holds the object's fit action, or None (deleted, or never made)."""
-    owned.adopt_legacy(obj)
+    """The NLA track whose strip holds the object's fit action, or None (deleted, or never made).
+
+    Reads only (the panel calls it while drawing, where nothing may be written)."""
     act = obj.facedrive.fit_action
     ad = obj.animation_data
     if act is None or ad is None:

@@ -130,6 +130,14 @@ def on_load(_filepath=None):
     """After a file load or undo the objects are new: drop the caches and show the current frame."""
     rig_io.forget()
     _buffers.clear()
+    from . import owned
+
+    for obj in bpy.data.objects:                     # a file made by FaceDrive 0.1: adopt what it made
+        if obj.type == "MESH" and obj.library is None and getattr(obj, "facedrive", None) is not None:
+            try:
+                owned.adopt_legacy(obj)
+            except Exception as exc:                 # never stop a file from loading
+                print(f"FaceDrive: could not read what FaceDrive made on '{obj.name}': {exc}", file=sys.stderr)
     for scene in bpy.data.scenes:
         drive_scene(scene)
 

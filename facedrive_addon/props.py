@@ -45,7 +45,11 @@ def _jaw_changed(self, context):
     from . import workflow
 
     obj = self.id_data
-    workflow.refresh_crank(obj, context.scene)
+    try:
+        workflow.refresh_crank(obj, context.scene)
+    except Exception as exc:                            # said in the panel, never a traceback
+        obj.facedrive.error = f"the jaw could not be updated: {exc}"
+        return
     _redrive(self, context)
 
 
