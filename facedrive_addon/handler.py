@@ -63,13 +63,12 @@ def drive_object(obj, scene, depsgraph=None) -> None:
                               "no longer change: undo the deletion, or run Track & Drive (or Fit Curves) again")
     rest = rig_io.rest_of(obj)
     buf = _buffers.get(obj.as_pointer())
-    if buf is None or buf[0].shape != rest.shape:
-        buf = (np.empty_like(rest), np.empty_like(rest))
+    if buf is None or buf[0] is not drv:
+        buf = (drv, rest.copy())                  # the rest pose, overwritten each frame where things move
         _buffers[obj.as_pointer()] = buf
-    off, co = buf
+    co = buf[1]
     src = obj.evaluated_get(depsgraph) if depsgraph is not None else obj
-    drv.offsets(curve_values(src), rig_io.gains_of(obj, drv), crank_for(obj, scene, drv, src), out=off)
-    np.add(rest, off, out=co)
+    drv.positions(co, curve_values(src), rig_io.gains_of(obj, drv), crank_for(obj, scene, drv, src))
     rig_io.write_key(kb, co)
     obj.data.update()
 

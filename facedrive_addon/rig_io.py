@@ -136,15 +136,39 @@ def _gain_ok(g: float) -> bool:
     return bool(np.isfinite(g)) and 0.0 <= g
 
 
+_gain_order: dict = {}
+
+
+def _same_order(obj, drv) -> bool:
+    """Whether the object's gains list the rig's muscles in the rig's order (what sync_gains makes);
+    remembered per object and driver (sync_gains runs with every new driver), so the names are
+    compared once, not every frame."""
+    key = (id(drv), obj.as_pointer(), len(obj.facedrive.gains))
+    same = _gain_order.get(key)
+    if same is None:
+        same = tuple(i.name for i in obj.facedrive.gains) == drv.rig.muscle_names
+        if len(_gain_order) > 256:
+            _gain_order.clear()
+        _gain_order[key] = same
+    return same
+
+
 def _jaw_settings(obj):
     s = obj.facedrive
     return float(s.jaw_alpha), s.jaw_mode, float(s.omega)
 
 
-def _cache_key(obj, lm: dict):
+def _cache_key(obj, lm=None):
+    """What the cached driver depends on. Read in bulk from the stored landmarks each frame (they are
+    checked only when the driver is rebuilt); anything unreadable gives a key no cache entry has."""
     me = obj.data
-    return (obj.as_pointer(), me.as_pointer(), len(me.vertices),
-            tuple((k, tuple(lm[k])) for k in sorted(lm.keys())))
+    raw = obj.get(LANDMARKS_PROP) if lm is None else lm
+    try:
+        items = (raw.to_dict() if hasattr(raw, "to_dict") else dict(raw)).items()
+        marks = tuple(sorted((k, tuple(float(x) for x in v)) for k, v in items))
+    except (TypeError, ValueError, AttributeError):
+        marks = None
+    return (obj.as_pointer(), me.as_pointer(), len(me.vertices), marks)
 
 
 def build_driver(obj, landmarks: dict) -> FaceDriver:
@@ -160,16 +184,16 @@ def build_driver(obj, landmarks: dict) -> FaceDriver:
 
 def adopt_driver(obj, drv: FaceDriver) -> None:
     """Cache a driver built by :func:`build_driver` for the landmarks now stored on ``obj``."""
-    _cache[obj.as_pointer()] = (_cache_key(obj, landmarks_of(obj)), drv, rest_positions(obj))
+    landmarks_of(obj)
+    _cache[obj.as_pointer()] = (_cache_key(obj), drv, rest_positions(obj))
 
 
 def driver_for(obj) -> FaceDriver:
     """The cached driver of a rigged object, rebuilt when the mesh or the landmarks changed."""
-    lm = landmarks_of(obj)
-    key = _cache_key(obj, lm)
+    key = _cache_key(obj)
     entry = _cache.get(obj.as_pointer())
-    if entry is None or entry[0] != key:
-        drv = build_driver(obj, lm)
+    if entry is None or entry[0] != key or key[3] is None:
+        drv = build_driver(obj, landmarks_of(obj))
         entry = (key, drv, rest_positions(obj))
         _cache[obj.as_pointer()] = entry
     drv = entry[1]
@@ -197,6 +221,7 @@ def forget(obj=None) -> None:
 
 def sync_gains(obj) -> None:
     """Make ``obj.facedrive.gains`` list the rig's muscles (keeping gains the user set)."""
+    _gain_order.clear()
     drv = driver_for(obj)
     names = drv.rig.muscle_names
     gains = obj.facedrive.gains
@@ -214,16 +239,20 @@ def gains_of(obj, drv: FaceDriver) -> np.ndarray:
     from .props import GAIN_MAX
 
     g = drv.rig.default_gains().copy()
-    names = drv.rig.muscle_names
-    index = {n: i for i, n in enumerate(names)}
-    bad = []
-    for item in obj.facedrive.gains:
-        i = index.get(item.name)
-        if i is not None:
-            if not _gain_ok(item.gain):
-                bad.append(item.name)
-            g[i] = item.gain
-    if bad:
+    items = obj.facedrive.gains
+    n = len(items)
+    values = np.empty(n, np.float32)
+    items.foreach_get("gain", values)                       # one bulk read per frame
+    names = None if n == len(g) and _same_order(obj, drv) else tuple(item.name for item in items)
+    if names is None:
+        g[:] = values
+    else:
+        index = {m: i for i, m in enumerate(drv.rig.muscle_names)}
+        for m, v in zip(names, values):
+            if m in index:
+                g[index[m]] = v
+    if not np.all(np.isfinite(g) & (g >= 0)):
+        bad = [m for m, v in zip(drv.rig.muscle_names, g) if not _gain_ok(v)]
         raise RigError(f"the gain of {', '.join(bad)} on '{obj.name}' is not a number ≥ 0: set it in the "
                        "FaceDrive ▸ Muscles panel")
     return np.minimum(g, GAIN_MAX)

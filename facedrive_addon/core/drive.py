@@ -53,6 +53,7 @@ class FaceDriver:
             for lid in rig.eyelids)
         self._layout()
         self._rest = p
+        self._rest_touched = p.astype(np.float32).reshape(-1)[self._flat]
         self._opening = self._opening_model(p)
 
     def set_jaw(self, alpha: float, mode: str, omega: float) -> None:
@@ -206,16 +207,22 @@ class FaceDriver:
         -------
         (N, 3) float32, object space: deformed = rest + offsets.
         """
-        c = self.check_curves(curves)
-        dl = self.contractions(c, gains).astype(np.float32)
         if out is None:
             out = np.zeros((self.n_vertices, 3), dtype=np.float32)
         else:
             if out.shape != (self.n_vertices, 3) or out.dtype != np.float32 or not out.flags.c_contiguous:
                 raise ValueError(f"out must be a C-contiguous float32 ({self.n_vertices}, 3) array, got {out.dtype} {out.shape}")
             out.fill(0.0)
-        if self.touched.size == 0:
-            return out
+        if self.touched.size:
+            out.reshape(-1)[self._flat] = self.touched_offsets(curves, gains, crank)
+        return out
+
+    def touched_offsets(self, curves, gains=None, crank=None) -> np.ndarray:
+        """The offsets of :attr:`touched` only: (3·T,) float32, vertex ``touched[k]`` at 3k … 3k+2
+        (every other vertex does not move). The per-frame handler writes these over the rest pose.
+        """
+        c = self.check_curves(curves)
+        dl = self.contractions(c, gains).astype(np.float32)
         buf = self._matrix @ dl                                  # (3·T,) muscles, compact
         if self.jaw is not None and self._n_jaw:
             beta = self._beta(c, dl, crank)
@@ -226,8 +233,18 @@ class FaceDriver:
             if closing > 0.0:
                 buf[fu] += upper.local_offsets(closing * lid.upper_angle).ravel()
                 buf[fl] += lower.local_offsets(-closing * lid.lower_angle).ravel()
-        out.reshape(-1)[self._flat] = buf
-        return out
+        return buf
+
+    def positions(self, co: np.ndarray, curves, gains=None, crank=None) -> np.ndarray:
+        """Deformed positions written into ``co`` (N, 3) float32, which must hold the rest pose
+        everywhere but at :attr:`touched` (fill it with the rest pose once): only the touched
+        vertices are written, so a frame costs the muscles' size, not the mesh's.
+        """
+        if self.touched.size:
+            buf = self.touched_offsets(curves, gains, crank)
+            buf += self._rest_touched
+            co.reshape(-1)[self._flat] = buf
+        return co
 
 
 def frame_offsets(rest, rig: Rig, curves, gains=None, crank=None) -> np.ndarray:

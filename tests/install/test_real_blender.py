@@ -56,4 +56,4 @@ def test_install_and_batch_in_blender_4_3(real_blender, linux_zip):
                        "--python-expr \"import bpy; bpy.context.view_layer.objects.active = "
                        "bpy.data.objects['FaceDrive head']; bpy.ops.facedrive.track_and_drive(clip_path='/no/such.mp4')\"")
     assert bad.returncode != 0
-    assert "no clip at" in bad.stdout + bad.stderr
+    assert "No clip at '/no/such.mp4'" in bad.stdout + bad.stderr
