@@ -12,6 +12,14 @@ def _state(layout, label, ok, detail=""):
     row.label(text=f"{label}: {detail}" if detail else label, icon="CHECKMARK" if ok else "RADIOBUT_OFF")
 
 
+def _chars(context) -> int:
+    """About how many characters of label text fit across the panel's region."""
+    region = getattr(context, "region", None)
+    scale = context.preferences.system.ui_scale if getattr(context, "preferences", None) else 1.0
+    width = region.width if region is not None else 300
+    return max(16, int(width / (6.5 * scale)) - 6)
+
+
 def _wrapped(layout, text: str, width: int = 48, icon="NONE"):
     """A long text as several labels, broken at words (a panel label cuts what does not fit)."""
     import textwrap
@@ -66,9 +74,8 @@ def draw_panel(layout, context):
     col.prop(s, "mirrored")
     col.prop(s, "stabilise")
     col.prop(s, "match_clip_fps")
-    row = col.row(align=True)
-    row.prop(s, "noise_floor")
-    row.prop(s, "max_lost")
+    col.prop(s, "noise_floor")
+    col.prop(s, "max_lost")
     col.prop(s, "fit_mode")
     sub = col.row(align=True)
     sub.prop(s, "degree")
@@ -103,12 +110,12 @@ def draw_panel(layout, context):
         st = obj.facedrive
         box = layout.box()
         warn = "(" in st.status
-        _wrapped(box, st.status, icon="ERROR" if warn else "INFO")
+        _wrapped(box, st.status, _chars(context), icon="ERROR" if warn else "INFO")
         if st.details and st.details != st.status:
             box.prop(st, "show_details", text="Details", icon="TRIA_DOWN" if st.show_details else "TRIA_RIGHT",
                      emboss=False)
             if st.show_details:
-                _wrapped(box.column(align=True), st.details)
+                _wrapped(box.column(align=True), st.details, _chars(context))
 
 
 class _TrackDrive:

@@ -51,6 +51,7 @@ def start():
         with bpy.context.temp_override(window=win, view_layer=bpy.context.scene.view_layers[0]):
             print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
         head.facedrive.show_muscles = True
+        head.facedrive.show_details = True
         bpy.context.scene.frame_set(130)
     bpy.app.timers.register(shoot, first_interval=2.0)
     return None
