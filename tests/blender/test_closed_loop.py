@@ -25,8 +25,8 @@ along (l4 0.080 → 0.070); small studio lights, whose soft shadows leave less o
 change was below its threshold as they were, so the eye corners' first sub-pixel motion never reached
 the video (l4 → 0.038; 0.049 at CRF 17; PNG frames 0.040); and 16 samples instead of 8: at 8 the
 result hung on the noise (l4 over seeds 0, 1, 2: 0.038, 0.071, 0.053).
-The bounds below are the goal where it is met with room to spare, and the measured value with a
-margin where it is met only just, so that a regression fails.
+The RMSE bounds are the goal (0.05); the correlation bounds are stricter than the goal (0.95), near
+what is met, so that a regression fails.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
 R_MIN = {0: 0.99, 1: 0.98, 2: 0.98, 3: 0.99, 4: 0.99}
-RMSE_MAX = {0: 0.05, 1: 0.05, 2: 0.055, 3: 0.05, 4: 0.05}
+RMSE_MAX = {0: 0.05, 1: 0.05, 2: 0.05, 3: 0.05, 4: 0.05}
 
 
 def test_closed_loop_on_a_rendered_clip(bl, tmp_path):

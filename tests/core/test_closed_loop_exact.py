@@ -49,5 +49,7 @@ def test_the_driving_curves_come_back_from_the_driven_mesh(sample_head):
 def test_the_default_jaw_shapes_the_mouth_curve(sample_head):
     fitted, truth = _measured(sample_head, "AMPLITUDE")
     rmse = np.sqrt(np.mean((fitted - truth) ** 2, axis=0))
-    assert rmse[0] == pytest.approx(0.06, abs=0.02)      # the linkage's S-curve, plus the smile's lips
+    # The linkage's S-curve damps small openings (and the smile parts the lips): the mouth curve comes
+    # back shaped, not as it went in (cf. "OPENING" above), but no further off than this.
+    assert 0.02 < rmse[0] <= 0.06, rmse
     assert np.all(rmse[1:] <= 0.02), rmse

@@ -30,10 +30,19 @@ def test_pure_and_independent_of_frame_order(driver):
     assert forward[0].shape == (head_vertices, 3) and forward[0].dtype == np.float32
 
 
-def test_one_call_function_matches_the_driver(sample_head, driver):
+def test_the_frame_is_the_sum_of_each_muscles_own_field(sample_head, driver):
+    """Computed independently of the driver's sparse operator and layout: each muscle's eq. (1) field
+    on the rest pose, times gain × largest contraction × its curve, summed (no jaw or lids moving)."""
     head, rig = sample_head
-    c = np.array([0.3, 0.1, 0.0, 0.7, 0.2])
-    np.testing.assert_array_equal(frame_offsets(head.vertices, rig, c), driver.offsets(c))
+    c = np.array([0.0, 0.0, 0.0, 0.7, 0.2])
+    want = np.zeros((len(head.vertices), 3))
+    for m in rig.muscles:
+        field = m.muscle.unit_field(head.vertices)
+        if m.exclude is not None:
+            field[m.exclude] = 0.0
+        want += m.gain * m.max_contraction * c[m.curve] * field
+    np.testing.assert_allclose(driver.offsets(c), want, atol=1e-7)
+    np.testing.assert_allclose(frame_offsets(head.vertices, rig, c), want, atol=1e-7)
 
 
 def test_mouth_curve_opens_the_jaw_and_parts_the_lips(sample_head, driver):
@@ -85,7 +94,7 @@ def test_muscles_are_mirror_images(sample_head):
             for attr in ("origin", "insertion", "centre"):
                 if hasattr(m, attr):
                     a, b = np.array(getattr(m, attr)), np.array(getattr(r, attr))
-                    np.testing.assert_allclose(a * (-1, 1, 1), b, atol=2e-3, err_msg=f"{name}.{attr}")
+                    np.testing.assert_allclose(a * (-1, 1, 1), b, atol=1e-12, err_msg=f"{name}.{attr}")
 
 
 def test_gains_scale_the_muscles(sample_head, driver):

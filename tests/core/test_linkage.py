@@ -10,8 +10,9 @@ ALPHA = math.radians(12.0)
 
 
 @pytest.mark.parametrize("theta2_deg, beta_deg, tol", [
-    (0.0, 0.0, 1e-9), (30.0, 1.47, 0.01), (90.0, 9.94, 0.01), (180.0, 23.0, 0.05), (360.0, 0.0, 1e-9)])
+    (0.0, 0.0, 1e-9), (30.0, 1.5, 0.05), (90.0, 9.9, 0.05), (180.0, 23.0, 0.5), (360.0, 0.0, 1e-9)])
 def test_spec_check_values(theta2_deg, beta_deg, tol):
+    """SPEC §4's check values (α = 12°: β ≈ 1.5°, 9.9°, 23°), to the half of their last printed digit."""
     assert math.degrees(jaw_angle(math.radians(theta2_deg), ALPHA)) == pytest.approx(beta_deg, abs=tol)
 
 

@@ -41,8 +41,8 @@ def test_same_definition_fits_a_scaled_rotated_copy(sample_head):
     rig2 = build_rig(move(head.vertices), lm2, exclude=excl, edges=head.edges())
     for m1, m2 in zip(rig.muscles, rig2.muscles):
         if hasattr(m1.muscle, "origin"):
-            np.testing.assert_allclose(move(m1.muscle.origin), m2.muscle.origin, atol=2e-3 * 2.5)
-    np.testing.assert_allclose(rig.jaw.weights, rig2.jaw.weights, atol=1e-4)
+            np.testing.assert_allclose(move(m1.muscle.origin), m2.muscle.origin, atol=1e-12)
+    np.testing.assert_allclose(rig.jaw.weights, rig2.jaw.weights, atol=1e-6)
 
 
 def _lm(head):

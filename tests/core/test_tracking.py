@@ -1,14 +1,10 @@
 """Tracking on real footage (FGNet talking face, GRID corpus) and on broken input.
 
-Figures (issue 3) are measured on the 1000 annotated FGNet frames, initialised from the annotation
-at frame 0. The FGNet frame-0 annotation itself is off from frame 1's by 0.028 NME (the points move
-0.003 between other consecutive frames; see test_frame0_annotation_is_inconsistent), which a tracker
-that follows the frame-0 image faithfully carries as a constant offset. Measured 0.0294 from the
-annotation itself (goal 0.030; p95 0.038, 0.3% lost); over eight starts moved by σ = 0.3 px per
-point (`bench/bench_tracking.py --jitter 7`) the median ranges 0.0275–0.0324 (mean 0.0295): the path
-depends on sub-pixel detail (LK's numerics moved by 1e-5 px change it too), so the median bound sits
-above that range, where another machine's rounding cannot flip it; and the curves are compared with
-neutral frame 1 (measured r: l1 0.94, l4 0.94).
+Figures are measured on the 1000 annotated FGNet frames, initialised from the annotation at frame 0
+(``bench/bench_tracking.py`` prints them; the README quotes them). The bounds are the goals (median
+NME 0.030, p95 0.050, 2% lost): a bound above a goal would hide a miss. The FGNet frame-0 annotation
+is itself off from frame 1's (see test_frame0_annotation_is_inconsistent), an offset a faithful
+tracker carries through the clip; the curves are therefore compared with neutral frame 1.
 """
 from __future__ import annotations
 
@@ -24,8 +20,8 @@ from facedrive_addon.core.tracking import TrackingCancelled, track_clip
 from facedrive_addon.core.video import open_source
 from tests.fixtures.fgnet import eye_distance, fgnet_to_points, nme
 
-MEDIAN_NME_MAX = 0.034     # issue goal 0.030, measured 0.0294; see the module docstring
-P95_NME_MAX = 0.055
+MEDIAN_NME_MAX = 0.030     # the goal (issues 3 and 15); see the module docstring
+P95_NME_MAX = 0.050        # issue 15's goal
 LOST_MAX = 0.02
 AUTO_INIT_NME_MAX = 0.08
 CURVE_R_MIN = 0.85
