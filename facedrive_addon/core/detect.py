@@ -218,16 +218,15 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
         # Lids: grey-level edges above and below each pupil.
         for c, (up, lo) in ((eye_b, ("P5", "P7")), (eye_a, ("P6", "P8"))):
             if mirrored:
-                up, lo = {"P5": "P6", "P6": "P5"}[up], {"P7": "P8", "P8": "P7"}[lo]
+                up, lo = P.mirror_id(up), P.mirror_id(lo)
             lid = _lids(grey, c, d, vy)
             if lid is not None:
                 pts[ix(up)], pts[ix(lo)] = lid
                 conf[[ix(up), ix(lo)]] = 1.0
         # Brows: the darkest band above each eye, at the eye's middle and its outer end.
         for side in (1.0, -1.0):
-            for tx_abs, (v0, v1), ids in ((0.5, (-0.55, -0.12), ("P11", "P12")),
-                                          (0.88, (-0.38, -0.02), ("P13", "P14"))):
-                pid = ids[0] if (side > 0) != mirrored else ids[1]
+            for tx_abs, (v0, v1), ids in ((0.5, (-0.55, -0.12), ("P11",)), (0.88, (-0.38, -0.02), ("P13",))):
+                pid = ids[0] if (side > 0) != mirrored else P.mirror_id(ids[0])
                 found = _darkest_along(grey, to_img(side * tx_abs, v0), to_img(side * tx_abs, v1), d)
                 if found is not None:
                     pts[ix(pid)] = found

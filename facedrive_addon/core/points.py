@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 __all__ = [
     "FeaturePoint", "POINTS", "POINT_IDS", "N_POINTS", "NOSE", "index_of", "track_name",
-    "parse_track_name", "mirror_permutation", "subject_left_is_image_right",
+    "parse_track_name", "mirror_id", "mirror_permutation", "subject_left_is_image_right",
     "MOUTH_PAIR", "EYE_L_PAIR", "EYE_R_PAIR", "FACE_POINTS", "BROW_POINTS",
 ]
 
@@ -115,6 +115,17 @@ def parse_track_name(name: str) -> str | None:
     if head == "N":
         return "N"
     return head if head in _BY_ID else None
+
+
+_OTHER_SIDE = {"EYE_L": "EYE_R", "EYE_R": "EYE_L"}
+"""The landmarks beyond the points that have a side (:mod:`.landmarks`): the eyeball centres."""
+
+
+def mirror_id(point_id: str) -> str:
+    """The id on the subject's other side: the one mirror rule for points and landmarks alike
+    (``"P3"`` ↔ ``"P4"``, ``"EYE_L"`` ↔ ``"EYE_R"``; a midline id, ``"N"`` or ``"JAW"``, is itself)."""
+    p = _BY_ID.get(point_id)
+    return p.mirror if p is not None else _OTHER_SIDE.get(point_id, point_id)
 
 
 def mirror_permutation() -> tuple[int, ...]:

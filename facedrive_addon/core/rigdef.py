@@ -30,18 +30,12 @@ from .curves import CURVES
 from .landmarks import FaceFrame, check_landmarks, face_frame
 from .linkage import DEFAULT_OMEGA
 from .muscles import LinearMuscle, SheetMuscle, SphincterMuscle, check_rest
+from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror_id)
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "DEFAULT_DEFINITION",
            "Regions", "regions", "build_rig", "mirror_id"]
 
-_SWAP = {"P3": "P4", "P5": "P6", "P7": "P8", "P9": "P10", "P11": "P12", "P13": "P14", "EYE_L": "EYE_R"}
-_SWAP.update({v: k for k, v in list(_SWAP.items())})
-
-
-def mirror_id(landmark: str) -> str:
-    """The landmark on the other side (itself on the midline)."""
-    return _SWAP.get(landmark, landmark)
 
 
 def _smoothstep(a, b, x):

@@ -30,3 +30,15 @@ def test_track_names_round_trip():
 def test_mirrored_video_switch():
     assert P.subject_left_is_image_right(False) is True
     assert P.subject_left_is_image_right(True) is False
+
+
+def test_one_mirror_rule_for_points_and_landmarks():
+    from facedrive_addon.core import points as P
+    from facedrive_addon.core.landmarks import LANDMARK_IDS
+    from facedrive_addon.core.rigdef import mirror_id as rig_mirror
+
+    assert rig_mirror is P.mirror_id
+    for lid in LANDMARK_IDS:
+        assert P.mirror_id(P.mirror_id(lid)) == lid
+    assert [P.mirror_id(p.id) for p in P.POINTS] == [P.POINTS[i].id for i in P.mirror_permutation()]
+    assert (P.mirror_id("EYE_L"), P.mirror_id("JAW"), P.mirror_id("N")) == ("EYE_R", "JAW", "N")
