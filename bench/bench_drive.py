@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from facedrive_addon.core.drive import FaceDriver
-from facedrive_addon.core.head import HeadParams, make_head
+from facedrive_addon.samples.head import HeadParams, make_head
 from facedrive_addon.core.rigdef import build_rig
 
 SIZES = {"5k": (88, 56), "50k": (280, 178), "200k": (560, 356)}

@@ -34,8 +34,8 @@ def main():
     import bpy
 
     from facedrive.facedrive_addon import fcurves, mesh_io, rig_io, workflow
-    from facedrive.facedrive_addon.core.head import HeadParams, make_head
-    from facedrive.facedrive_addon.core.performance import laugh
+    from facedrive.facedrive_addon.samples.head import HeadParams, make_head
+    from facedrive.facedrive_addon.samples.performance import laugh
 
     rows = []
     for label, (na, nd) in SIZES.items():

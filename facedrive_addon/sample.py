@@ -7,7 +7,7 @@ import bpy
 import numpy as np
 
 from . import mesh_io, rig_io
-from .core.head import HeadParams, make_eyeballs, make_head
+from .samples.head import HeadParams, make_eyeballs, make_head
 
 
 def _vertex_colour_material(name: str):

@@ -57,7 +57,7 @@ def build_sample(out: Path, frames: int = FRAMES, size: int = SIZE, samples: int
 
     from facedrive.facedrive_addon import fcurves, rig_io, sample, workflow
     from facedrive.facedrive_addon.core import points as P
-    from facedrive.facedrive_addon.core.performance import laugh
+    from facedrive.facedrive_addon.samples.performance import laugh
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene

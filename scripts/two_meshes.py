@@ -30,8 +30,8 @@ def main(argv=None):
     import numpy as np
 
     from facedrive.facedrive_addon import fcurves, sample, workflow
-    from facedrive.facedrive_addon.core.head import HeadParams
-    from facedrive.facedrive_addon.core.performance import laugh
+    from facedrive.facedrive_addon.samples.head import HeadParams
+    from facedrive.facedrive_addon.samples.performance import laugh
 
     moments = (1, 70, 88, 130, 190)
     truth = laugh(250)

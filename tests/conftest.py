@@ -44,7 +44,7 @@ def sample_head():
     """The project's own sample head (core arrays) and its rig, built once per test session."""
     import numpy as np
 
-    from facedrive_addon.core.head import make_head
+    from facedrive_addon.samples.head import make_head
     from facedrive_addon.core.rigdef import build_rig
 
     head = make_head()

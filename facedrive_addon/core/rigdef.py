@@ -37,7 +37,6 @@ __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "DEFAULT_
            "Regions", "regions", "build_rig", "mirror_id"]
 
 
-
 def _smoothstep(a, b, x):
     """0 at x ≤ a, 1 at x ≥ b, smooth between (a > b gives the falling version)."""
     t = np.clip((np.asarray(x, dtype=np.float64) - a) / (b - a), 0.0, 1.0)

@@ -6,7 +6,7 @@ import pytest
 
 from facedrive_addon.core.bake import bake_error_bound, bake_keys, bake_values
 from facedrive_addon.core.drive import FaceDriver
-from facedrive_addon.core.performance import laugh
+from facedrive_addon.samples.performance import laugh
 
 
 @pytest.mark.parametrize("mode", ["AMPLITUDE", "OPENING"])

@@ -16,7 +16,7 @@ import pytest
 from facedrive_addon.core import points as P
 from facedrive_addon.core.curves import compute_curves
 from facedrive_addon.core.drive import FaceDriver
-from facedrive_addon.core.performance import laugh
+from facedrive_addon.samples.performance import laugh
 
 
 def _measured(sample_head, mode, n=250):
