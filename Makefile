@@ -5,7 +5,8 @@
 #   make test    the whole test suite (what CI runs)
 #   make bench   the benchmarks under bench/ (not tests; they print ratios)
 #   make build   the extension zips, one per platform, in build/dist/
-#   make sample  re-make sample_blends/ (the sample head filmed while driven by a known laugh)
+#   make sample  re-make sample_blends/ (the sample head filmed while driven by a known laugh) and the
+#                shipped sample head (facedrive_addon/samples/sample_head.npz)
 
 PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
 VENV   := .venv
@@ -43,6 +44,7 @@ $(BPY42)/.ready:
 	@touch $@
 
 sample: $(READY) $(BPY42)/.ready
+	$(PY) scripts/make_sample_head_data.py
 	$(BPY42)/bin/python scripts/make_sample.py
 
 clean:

@@ -7,7 +7,7 @@ import bpy
 import numpy as np
 
 from . import mesh_io, rig_io
-from .samples.head import HeadParams, make_eyeballs, make_head
+from .samples.head import HeadParams, make_eyeballs, sample_head
 
 
 def _vertex_colour_material(name: str):
@@ -28,7 +28,7 @@ def add_sample_head(collection, params: HeadParams = HeadParams(), name: str = "
 
     Returns the head object. Its teeth and mouth cavity are in the vertex group "FaceDrive exclude".
     """
-    head = make_head(params)
+    head = sample_head(params)
     me = mesh_io.new_mesh(name, head.vertices, head.faces, head.colors)
     me.materials.append(_vertex_colour_material(name + " skin"))
     me.polygons.foreach_set("use_smooth", np.ones(len(me.polygons), bool))

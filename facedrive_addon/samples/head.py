@@ -24,8 +24,10 @@ Object space, metres; the face looks toward −Y, the subject's left is +X, Z is
 """
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -625,3 +627,53 @@ def make_eyeballs(params: HeadParams = HeadParams()) -> HeadMesh:
     col = np.concatenate(C_all)
     rgba = np.concatenate([col, np.ones((len(col), 1))], axis=1).astype(np.float32)
     return HeadMesh(vertices=np.concatenate(V_all), faces=F_all, colors=rgba, landmarks={})
+
+
+# --- the shipped copy --------------------------------------------------------------------------
+
+SHIPPED = Path(__file__).with_name("sample_head.npz")
+"""The default sample head as built by this module, shipped so that Add ▸ Mesh ▸ FaceDrive Sample Head
+does not build it (seconds) in front of the user; ``scripts/make_sample_head_data.py`` writes it."""
+
+
+def source_digest() -> str:
+    """SHA-1 of this module's source: the shipped head is used only if this very code made it."""
+    return hashlib.sha1(Path(__file__).read_bytes()).hexdigest()
+
+
+def save_head(head: HeadMesh, path) -> None:
+    """Write a head (and the digest of the code that made it) as a compressed .npz, no pickles."""
+    sizes = np.fromiter((len(f) for f in head.faces), dtype=np.int32, count=len(head.faces))
+    loops = np.fromiter((i for f in head.faces for i in f), dtype=np.int32, count=int(sizes.sum()))
+    ids = sorted(head.landmarks)
+    arrays = {"digest": np.array(source_digest()), "vertices": np.asarray(head.vertices, np.float64),
+              "sizes": sizes, "loops": loops, "colors": np.asarray(head.colors, np.float32),
+              "landmark_ids": np.array(ids), "landmarks": np.array([head.landmarks[k] for k in ids], np.float64),
+              "notes": np.array(list(head.notes), dtype=str)}
+    for name, idx in head.groups.items():
+        arrays[f"group:{name}"] = np.asarray(idx, np.int64)
+    np.savez_compressed(path, **arrays)
+
+
+def load_head(path) -> HeadMesh:
+    with np.load(path, allow_pickle=False) as d:
+        sizes, loops = d["sizes"], d["loops"]
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        faces = [tuple(int(i) for i in loops[s:s + n]) for s, n in zip(starts, sizes)]
+        groups = {k.split(":", 1)[1]: d[k] for k in d.files if k.startswith("group:")}
+        landmarks = {str(k): v.copy() for k, v in zip(d["landmark_ids"], d["landmarks"])}
+        return HeadMesh(d["vertices"].copy(), faces, d["colors"].copy(), landmarks, groups,
+                        [str(n) for n in d["notes"]])
+
+
+def sample_head(params: HeadParams = HeadParams()) -> HeadMesh:
+    """The sample head: the shipped copy where it was made by this code with these parameters, else built."""
+    if params == HeadParams() and SHIPPED.exists():
+        try:
+            with np.load(SHIPPED, allow_pickle=False) as d:
+                fresh = str(d["digest"]) == source_digest()
+            if fresh:
+                return load_head(SHIPPED)
+        except (OSError, ValueError, KeyError):
+            pass
+    return make_head(params)
