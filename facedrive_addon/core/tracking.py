@@ -188,6 +188,34 @@ class FrameTrack:
     anchored: float = 1.0
 
 
+@dataclass
+class _Frame:
+    """One frame's work in progress inside :meth:`FaceTracker.step` (working pixels; patch arrays have
+    the helpers first, then each point's flock of ``n_patches``)."""
+
+    grey: np.ndarray                       # this frame
+    before: np.ndarray                     # (P, 2) patch positions in the last frame
+    head_before: np.ndarray                # (2, 3) the head's similarity (neutral → last frame)
+    at: np.ndarray | None = None           # (P, 2) patch estimates in this frame
+    ok: np.ndarray | None = None           # (P,) trusted estimates
+    neutral: np.ndarray | None = None      # (P, 2) each patch matched to the neutral frame from its estimate
+    neutral_ok: np.ndarray | None = None   # (P,) that match is good
+    residual: np.ndarray | None = None     # LK's mean grey difference of every neutral-frame match
+    moved: np.ndarray | None = None        # (P,) how far each neutral match is from its estimate
+    rest_rows: np.ndarray | None = None    # (15·K,) flock patches looked for at their rest places
+    rest_from: np.ndarray | None = None    # their neutral-frame positions
+    at_rest: np.ndarray | None = None      # where they were found in this frame
+    at_rest_ok: np.ndarray | None = None
+    anchored: np.ndarray | None = None     # (P,) re-anchored to the neutral appearance
+    offsets: np.ndarray | None = None      # (15, K, 2) the flocks' offsets carried by the head
+    flock: np.ndarray | None = None        # (15, K, 2) flock patch positions
+    flock_ok: np.ndarray | None = None     # (15, K) which of them vote
+    votes: np.ndarray | None = None        # (15, K, 2) each patch's vote for its point
+    est: np.ndarray | None = None          # (15, 2) the points
+    conf: np.ndarray | None = None         # (15,)
+    lost: np.ndarray | None = None         # (15,)
+
+
 class FaceTracker:
     """Follows the fifteen points from an initialisation frame on. One call of :meth:`step` per frame.
 
@@ -204,7 +232,7 @@ class FaceTracker:
         import cv2
 
         self._cv2 = cv2
-        self.s = settings
+        self.settings = settings
         g0 = _grey(first)
         if _flat(g0, settings.flat_frame_std):
             raise ValueError("the initialisation frame is blank (grey or black): no face to track")
@@ -244,7 +272,7 @@ class FaceTracker:
             d[ix(c)] = (0, -1)                      # brows: away from the eyes, whose blinks disturb
         g = np.array([-1.0, 0.0, 1.0])
         grid = np.array([(a, b) for b in g for a in g])
-        self.K = len(grid)
+        self.n_patches = len(grid)
         shift = np.full(P.N_POINTS, settings.patch_shift)
         shift[ix("P2")] = settings.lower_lip_shift
         for c in ("P5", "P6", "P7", "P8"):
@@ -264,15 +292,16 @@ class FaceTracker:
             cv2.circle(mask, tuple(int(v) for v in x0[ix(c)]), int(0.25 * e), 0, -1)
         h = cv2.goodFeaturesToTrack(g0, settings.n_helpers, 0.01, 0.08 * e, mask=mask)
         h = np.zeros((0, 2)) if h is None else h.reshape(-1, 2).astype(np.float64)
-        self.nh = len(h)
+        self.n_helpers = len(h)
         self.patch0 = np.vstack([h, (x0[:, None, :] + self.offsets).reshape(-1, 2)]).astype(np.float32)
         # Rigid points' patches join the helpers in the head estimate (needed on a textureless face).
         rigid = [ix("N"), ix("P9"), ix("P10")]
-        self._head_rows = np.concatenate([np.arange(self.nh)] + [
-            self.nh + i * self.K + np.arange(self.K) for i in rigid])
+        self._head_rows = np.concatenate([np.arange(self.n_helpers)] + [
+            self.n_helpers + i * self.n_patches + np.arange(self.n_patches) for i in rigid])
         j = ix("P4")
         ax = x0[ix("P3")] - x0[j]
-        self._mid = (ix("P2"), j, ix("P3"), float((x0[ix("P2")] - x0[j]) @ ax / (ax @ ax)))
+        # The lower lip, the right and left mouth corners, and how far along the corners' line it sits.
+        self._lower_lip = (ix("P2"), j, ix("P3"), float((x0[ix("P2")] - x0[j]) @ ax / (ax @ ax)))
 
         self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
         # How far re-anchoring may move each patch (helpers first, then the points' flocks).
@@ -280,15 +309,15 @@ class FaceTracker:
         self.near_max = settings.near_anchor_max_px * max(k, 0.5)
         reach[[ix("P9"), ix("P10")]] = self.near_max
         self._reach_pt = reach
-        self._reach = np.concatenate([np.full(self.nh, self.anchor_max), np.repeat(reach, self.K)])
+        self._reach = np.concatenate([np.full(self.n_helpers, self.anchor_max), np.repeat(reach, self.n_patches)])
         # The patches whose far corrections must pass the residual test: the lids and mouth corners.
         changing = np.r_[self._vert, ix("P3"), ix("P4")]
-        self._gated = (self.nh + changing[:, None] * self.K + np.arange(self.K)).ravel()
+        self._gated = (self.n_helpers + changing[:, None] * self.n_patches + np.arange(self.n_patches)).ravel()
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
         self._prev = g0
         self._cur = self.patch0.copy()
-        self._M = np.hstack([np.eye(2), np.zeros((2, 1))])
-        self._u = x0.copy()               # each point in neutral-aligned coordinates, last trusted
+        self._head = np.hstack([np.eye(2), np.zeros((2, 1))])
+        self._aligned = x0.copy()               # each point in neutral-aligned coordinates, last trusted
         self.points = x0.copy()
 
     # --------------------------------------------------------------------------------------------
@@ -324,7 +353,7 @@ class FaceTracker:
         return q + o, st[:, 0] == 1
 
     def _apply(self, pts):
-        return pts @ self._M[:, :2].T + self._M[:, 2]
+        return pts @ self._head[:, :2].T + self._head[:, 2]
 
     def hint(self, hints: np.ndarray) -> None:
         """Take hand-placed positions as truth now: ``(15, 2)`` working pixels, NaN where none."""
@@ -333,10 +362,10 @@ class FaceTracker:
         if not have.any():
             return
         self.points[have] = h[have]
-        A = self._M[:, :2]
+        A = self._head[:, :2]
         Ainv = np.linalg.inv(A)
-        self._u[have] = (h[have] - self._M[:, 2]) @ Ainv.T
-        sub = self._cur[self.nh:].reshape(P.N_POINTS, self.K, 2)
+        self._aligned[have] = (h[have] - self._head[:, 2]) @ Ainv.T
+        sub = self._cur[self.n_helpers:].reshape(P.N_POINTS, self.n_patches, 2)
         sub[have] = (h[have][:, None, :] + self.offsets[have] @ A.T).astype(np.float32)
 
     def reacquire(self, frame: np.ndarray, found) -> bool:
@@ -357,125 +386,161 @@ class FaceTracker:
         if D is None or not np.all(np.isfinite(D)):
             return False
         guess = (self.patch0.astype(np.float64) @ D[:, :2].T + D[:, 2]).astype(np.float32)
-        m, st = self._lk(self.g0, g, self.patch0, guess, self.s.levels)
-        mb, stb = self._lk(g, self.g0, m, self.patch0, self.s.levels)
+        m, st = self._lk(self.g0, g, self.patch0, guess, self.settings.levels)
+        mb, stb = self._lk(g, self.g0, m, self.patch0, self.settings.levels)
         ok = st & stb & (np.linalg.norm(mb - self.patch0, axis=1) < self.anchor_fb)
-        if ok[self.nh:].mean() < self.s.refind_share or ok.sum() < 3:
+        if ok[self.n_helpers:].mean() < self.settings.refind_share or ok.sum() < 3:
             return False
         R, inl = cv2.estimateAffinePartial2D(self.patch0[ok], m[ok], method=cv2.RANSAC,
                                              ransacReprojThreshold=self.tol)
         if R is None or not np.all(np.isfinite(R)):
             return False
-        self._M = R.astype(np.float64)
-        A = self._M[:, :2]
+        self._head = R.astype(np.float64)
+        A = self._head[:, :2]
         est = self._apply(self.x0)
         sub = (est[:, None, :] + self.offsets @ A.T).reshape(-1, 2)
-        cur = np.vstack([self._apply(self.patch0[:self.nh].astype(np.float64)), sub])
+        cur = np.vstack([self._apply(self.patch0[:self.n_helpers].astype(np.float64)), sub])
         cur[ok] = m[ok]
         self.points = est
-        self._u = self.x0.copy()
+        self._aligned = self.x0.copy()
         self._cur = cur.astype(np.float32)
         self._prev = g
         return True
 
     def step(self, frame: np.ndarray | None) -> FrameTrack:
-        """Track into the next frame (grey, working size; None for a frame that failed to decode)."""
-        n = P.N_POINTS
-        if frame is None or frame.shape[:2] != self.shape or _flat(frame, self.s.flat_frame_std):
-            return FrameTrack(self.points.copy(), np.zeros(n), np.ones(n, bool), bad_frame=True)
-        g = _grey(frame)
-        cur = self._cur
-        nh, K = self.nh, self.K
-        q, st = self._lk(self._prev, g, cur, cur, self.s.levels)
-        # Backward from where the flow went, starting where it should come back: fine levels suffice.
-        qb, stb = self._lk(g, self._prev, q, cur, 1)
-        ok = st & stb & (np.linalg.norm(qb - cur, axis=1) < self.fb_max)
+        """Track into the next frame (grey, working size; None for a frame that failed to decode).
 
-        # One match against the neutral frame serves two checks: every patch from its frame-to-frame
-        # estimate (re-anchoring), and the patches of the points away from rest from their rest places
-        # carried by the head (return to rest; this frame's head motion is the helpers' median flow).
-        M_old = self._M
-        p0 = self.patch0[nh:]
+        The stages, each a method over one :class:`_Frame`: frame-to-frame flow with its
+        forward–backward check; one match of every patch against the neutral frame, which serves
+        re-anchoring and return to rest; the head's similarity; each point's vote; return to rest;
+        the face's constraints; re-seeding the patches for the next frame.
+        """
+        n = P.N_POINTS
+        if frame is None or frame.shape[:2] != self.shape or _flat(frame, self.settings.flat_frame_std):
+            return FrameTrack(self.points.copy(), np.zeros(n), np.ones(n, bool), bad_frame=True)
+        f = _Frame(grey=_grey(frame), before=self._cur, head_before=self._head)
+        self._flow(f)
+        self._match_neutral(f)
+        self._reanchor(f)
+        self._follow_head(f)
+        self._vote_points(f)
+        self._return_to_rest(f)
+        self._constrain(f)
+        self._reseed(f)
+        return FrameTrack(f.est.copy(), f.conf, f.lost, anchored=float(f.anchored[self.n_helpers:].mean()))
+
+    # ---- the stages of step ------------------------------------------------------------------
+    def _flow(self, f: "_Frame") -> None:
+        """Every patch from the last frame into this one, kept where the flow comes back (``at``, ``ok``)."""
+        cur = f.before
+        f.at, st = self._lk(self._prev, f.grey, cur, cur, self.settings.levels)
+        # Backward from where the flow went, starting where it should come back: fine levels suffice.
+        back, st_back = self._lk(f.grey, self._prev, f.at, cur, 1)
+        f.ok = st & st_back & (np.linalg.norm(back - cur, axis=1) < self.fb_max)
+
+    def _match_neutral(self, f: "_Frame") -> None:
+        """One match against the neutral frame for two checks: every patch from its frame-to-frame
+        estimate (re-anchoring), and the patches of the points away from rest from their rest places
+        carried by the head (return to rest; this frame's head motion is the helpers' median flow)."""
+        nh, K = self.n_helpers, self.n_patches
+        q, ok, cur = f.at, f.ok, f.before
         hok = ok[:nh]
         shift = np.median(q[:nh][hok] - cur[:nh][hok], axis=0) if hok.sum() >= 3 else np.zeros(2, np.float32)
-        tol = self.tol
         # Return to rest is looked for only where a point is farther from its rest place (carried by
         # the head) than re-anchoring reaches: nearer, re-anchoring corrects it by itself.
-        away = np.repeat(np.linalg.norm(self.points - self._apply(self.x0), axis=1) > self._reach_pt, K)
-        p0r = p0[away]
-        rest_guess = (self._apply(p0r.astype(np.float64)) + shift).astype(np.float32)
-        src = np.vstack([self.patch0, p0r])
-        m, stm, res = self._lk(self.g0, g, src, np.vstack([q, rest_guess]), 1, residual=True)
+        f.rest_rows = np.repeat(np.linalg.norm(self.points - self._apply(self.x0), axis=1) > self._reach_pt, K)
+        f.rest_from = self.patch0[nh:][f.rest_rows]
+        rest_guess = (self._apply(f.rest_from.astype(np.float64)) + shift).astype(np.float32)
+        src = np.vstack([self.patch0, f.rest_from])
+        m, stm, res = self._lk(self.g0, f.grey, src, np.vstack([q, rest_guess]), 1, residual=True)
         na = len(self.patch0)
-        a, r = m[:na], m[na:]
+        f.neutral, f.at_rest, f.residual = m[:na], m[na:], res
         # The backward check only where the match could be used: near the frame-to-frame estimate
         # (re-anchoring: about half the patches) or near the rest place (return to rest, checked
-        # below with this frame's head; the guess here is the helpers' shift, hence the margin).
+        # later with this frame's head; the guess here is the helpers' shift, hence the margin).
         cand = stm.copy()
-        moved = np.linalg.norm(a - q, axis=1)          # the correction each match would make
-        cand[:na] &= moved < self._reach
-        cand[na:] &= np.linalg.norm(r - rest_guess, axis=1) < 2.0 * tol
+        f.moved = np.linalg.norm(f.neutral - q, axis=1)          # the correction each match would make
+        cand[:na] &= f.moved < self._reach
+        cand[na:] &= np.linalg.norm(f.at_rest - rest_guess, axis=1) < 2.0 * self.tol
         mok = np.zeros(len(src), bool)
         c = np.flatnonzero(cand)
         if len(c):
-            mb, stmb = self._lk(g, self.g0, m[c], src[c], 1, extent=(m, src))
+            mb, stmb = self._lk(f.grey, self.g0, m[c], src[c], 1, extent=(m, src))
             mok[c] = stmb & (np.linalg.norm(mb - src[c], axis=1) < self.anchor_fb)
-        aok = mok[:na]
+        f.neutral_ok, f.at_rest_ok = mok[:na], mok[na:]
+
+    def _reanchor(self, f: "_Frame") -> None:
+        """Replace each estimate by its neutral-frame match where that is good and close."""
+        nh = self.n_helpers
+        aok = f.neutral_ok
         # A lid's or mouth corner's far correction counts only where its match looks as much like
         # the first frame as the rigid face's do (with fewer than three helpers matched, none does).
         hm = aok[:nh]
-        ref = np.median(res[:nh][hm]) if hm.sum() >= 3 else -np.inf
+        ref = np.median(f.residual[:nh][hm]) if hm.sum() >= 3 else -np.inf
         gi = self._gated
-        aok[gi] &= (moved[gi] < self.near_max) | (res[gi] < self.s.anchor_residual * ref)
-        q[aok] = a[aok]
-        ok |= aok
+        aok[gi] &= (f.moved[gi] < self.near_max) | (f.residual[gi] < self.settings.anchor_residual * ref)
+        f.at[aok] = f.neutral[aok]
+        f.ok |= aok
+        f.anchored = aok
 
-        rows = self._head_rows[ok[self._head_rows]]
+    def _follow_head(self, f: "_Frame") -> None:
+        """The head's motion since the last frame, composed onto the last estimate. (Fitting neutral →
+        now directly is unstable: after a while expressions and out-of-plane turns leave few helpers
+        consistent with one similarity, and RANSAC's pick jumps between frames.)"""
+        rows = self._head_rows[f.ok[self._head_rows]]
         if len(rows) >= 3:
-            # The head's motion since the last frame, composed onto the last estimate. (Fitting
-            # neutral → now directly is unstable: after a while expressions and out-of-plane turns
-            # leave few helpers consistent with one similarity, and RANSAC's pick jumps between frames.)
-            D, _ = self._cv2.estimateAffinePartial2D(cur[rows], q[rows], method=self._cv2.RANSAC,
+            D, _ = self._cv2.estimateAffinePartial2D(f.before[rows], f.at[rows], method=self._cv2.RANSAC,
                                                      ransacReprojThreshold=self.fb_max)
             if D is not None and np.all(np.isfinite(D)):
-                self._M = np.hstack([D[:, :2] @ M_old[:, :2], (D[:, :2] @ M_old[:, 2] + D[:, 2])[:, None]])
-        A = self._M[:, :2]
-        offt = self.offsets @ A.T                                    # (15, K, 2)
-        sub = q[nh:].reshape(n, K, 2).astype(np.float64)
-        sok = ok[nh:].reshape(n, K)
-        votes = sub - offt
-        est, conf = _vote(votes, sok, self.points, tol)
-        # Return to rest: where the neutral appearance is found again at a point's rest place (carried
-        # by the head), the point is there. This undoes drift larger than re-anchoring may correct.
-        at_rest = self._apply(p0r.astype(np.float64))
+                old = f.head_before
+                self._head = np.hstack([D[:, :2] @ old[:, :2], (D[:, :2] @ old[:, 2] + D[:, 2])[:, None]])
+
+    def _vote_points(self, f: "_Frame") -> None:
+        """Each point: the median of its patches' votes through their offsets carried by the head."""
+        n, K = P.N_POINTS, self.n_patches
+        f.offsets = self.offsets @ self._head[:, :2].T                  # (15, K, 2)
+        f.flock = f.at[self.n_helpers:].reshape(n, K, 2).astype(np.float64)
+        f.flock_ok = f.ok[self.n_helpers:].reshape(n, K)
+        f.votes = f.flock - f.offsets
+        f.est, f.conf = _vote(f.votes, f.flock_ok, self.points, self.tol)
+
+    def _return_to_rest(self, f: "_Frame") -> None:
+        """Where the neutral appearance is found again at a point's rest place (carried by the head),
+        the point is there: this undoes drift larger than re-anchoring may correct."""
+        n, K, tol = P.N_POINTS, self.n_patches, self.tol
+        at_rest = self._apply(f.rest_from.astype(np.float64))
         rok = np.zeros(n * K, bool)
-        rok[away] = mok[na:] & (np.linalg.norm(r - at_rest, axis=1) < tol)
+        rok[f.rest_rows] = f.at_rest_ok & (np.linalg.norm(f.at_rest - at_rest, axis=1) < tol)
         rok = rok.reshape(n, K)
         r_all = np.zeros((n * K, 2))
-        r_all[away] = r
-        rvotes = r_all.reshape(n, K, 2) - offt
-        back = np.flatnonzero(rok.mean(axis=1) >= self.s.rest_share)
+        r_all[f.rest_rows] = f.at_rest
+        rvotes = r_all.reshape(n, K, 2) - f.offsets
+        back = np.flatnonzero(rok.mean(axis=1) >= self.settings.rest_share)
         if len(back):
-            e_rest, _ = _vote(rvotes[back], rok[back], est[back], np.inf)
-            far = np.linalg.norm(e_rest - est[back], axis=1) > tol
+            e_rest, _ = _vote(rvotes[back], rok[back], f.est[back], np.inf)
+            far = np.linalg.norm(e_rest - f.est[back], axis=1) > tol
             for i, e_i in zip(back[far], e_rest[far]):
-                est[i] = e_i
-                sub[i] = e_i + offt[i]
-                sok[i] = rok[i]
-                votes[i] = rvotes[i]
-                conf[i] = max(conf[i], rok[i].mean())
-        lost = conf < self.s.lost_below
-        pred = self._apply(self._u)
+                f.est[i] = e_i
+                f.flock[i] = e_i + f.offsets[i]
+                f.flock_ok[i] = rok[i]
+                f.votes[i] = rvotes[i]
+                f.conf[i] = max(f.conf[i], rok[i].mean())
+
+    def _constrain(self, f: "_Frame") -> None:
+        """Lost points where too few patches agree (put at the head's prediction), the lower lip on the
+        mouth's midline, the lids at their neutral place across the face, points off the image lost."""
+        est, conf = f.est, f.conf
+        lost = conf < self.settings.lost_below
+        pred = self._apply(self._aligned)
         est[lost] = pred[lost]
         # The lower lip stays on the mouth's midline (the lip's texture lets it slide sideways).
-        i2, j, i3, t = self._mid
-        if not (lost[j] or lost[i3]):
-            ax = est[i3] - est[j]
-            est[i2] += (t - (est[i2] - est[j]) @ ax / (ax @ ax)) * ax
-        # The lids move up and down the face:
-        # in head-aligned coordinates they keep their neutral x.
-        Ainv = np.linalg.inv(A)
-        u = (est[self._vert] - self._M[:, 2]) @ Ainv.T
+        lip, right, left, along = self._lower_lip
+        if not (lost[right] or lost[left]):
+            ax = est[left] - est[right]
+            est[lip] += (along - (est[lip] - est[right]) @ ax / (ax @ ax)) * ax
+        # The lids move up and down the face: in head-aligned coordinates they keep their neutral x.
+        Ainv = np.linalg.inv(self._head[:, :2])
+        u = (est[self._vert] - self._head[:, 2]) @ Ainv.T
         u[:, 0] = self.x0[self._vert, 0]
         est[self._vert] = self._apply(u)
         h, w = self.shape
@@ -483,23 +548,29 @@ class FaceTracker:
         lost |= ~inside
         conf[~inside] = 0.0
         good = ~lost
-        self._u[good] = (est[good] - self._M[:, 2]) @ Ainv.T
-        # Re-seed the patches that did not vote (or voted far off) and the helpers that failed.
-        far = ~sok | (np.linalg.norm(votes - est[:, None, :], axis=2) > tol)
-        sub[far] = (est[:, None, :] + offt)[far]
+        self._aligned[good] = (est[good] - self._head[:, 2]) @ Ainv.T
+        f.lost = lost
+
+    def _reseed(self, f: "_Frame") -> None:
+        """The patches for the next frame: those that did not vote (or voted far off) re-seeded on their
+        point, a lost point's carried by the head, failed helpers put back by the head."""
+        nh, n, K = self.n_helpers, P.N_POINTS, self.n_patches
+        est, flock, lost, q = f.est, f.flock, f.lost, f.at
+        A = self._head[:, :2]
+        far = ~f.flock_ok | (np.linalg.norm(f.votes - est[:, None, :], axis=2) > self.tol)
+        flock[far] = (est[:, None, :] + f.offsets)[far]
         # A lost point's patches are not re-seeded on the prediction (a poor head estimate would
         # then be locked in): they stay where they were, carried by this frame's head motion.
         if lost.any():
-            prev_sub = cur[nh:].reshape(n, self.K, 2)[lost].astype(np.float64)
-            A_old_inv = np.linalg.inv(M_old[:, :2])
-            sub[lost] = (prev_sub - M_old[:, 2]) @ A_old_inv.T @ A.T + self._M[:, 2]
-        q[nh:] = sub.reshape(-1, 2)
-        hbad = ~ok[:nh]
+            old = f.head_before
+            prev = f.before[nh:].reshape(n, K, 2)[lost].astype(np.float64)
+            flock[lost] = (prev - old[:, 2]) @ np.linalg.inv(old[:, :2]).T @ A.T + self._head[:, 2]
+        q[nh:] = flock.reshape(-1, 2)
+        hbad = ~f.ok[:nh]
         q[:nh][hbad] = self._apply(self.patch0[:nh][hbad].astype(np.float64))
         self._cur = q.astype(np.float32)
-        self._prev = g
+        self._prev = f.grey
         self.points = est
-        return FrameTrack(est.copy(), conf, lost, anchored=float(aok[nh:].mean()))
 
 
 def _flat(img: np.ndarray, below: float) -> bool:
