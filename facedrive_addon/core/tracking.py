@@ -587,12 +587,11 @@ def _vote(votes: np.ndarray, ok: np.ndarray, fallback: np.ndarray, tol: float):
     pass; else ``fallback``), and the share of its K votes within ``tol`` of that median.
     """
     cnt = ok.sum(axis=1)
-    srt = np.sort(np.where(ok[..., None], votes, np.inf), axis=1)     # passing votes first
-    lo = np.maximum(cnt - 1, 0) // 2
-    hi = cnt // 2
-    med = 0.5 * (np.take_along_axis(srt, lo[:, None, None], axis=1)
-                 + np.take_along_axis(srt, np.minimum(hi, votes.shape[1] - 1)[:, None, None], axis=1))[:, 0]
     have = cnt >= 2
+    masked = np.where(ok[..., None], votes, np.nan)
+    med = np.zeros_like(fallback, dtype=np.float64)
+    if have.any():
+        med[have] = np.nanmedian(masked[have], axis=1)
     est = np.where(have[:, None], med, fallback)
     near = ok & (np.linalg.norm(votes - est[:, None, :], axis=2) <= tol)
     conf = np.where(have, near.mean(axis=1), 0.0)
