@@ -67,22 +67,21 @@ class TrackerSettings:
     fb_max_px, anchor_fb_px, anchor_max_px : float
         Forward–backward limit of frame-to-frame flow; of the neutral-frame match; and the largest
         correction the neutral-frame match may make (in working pixels at E = 160, scaled with E).
-        A wide reach undoes the drift that chained flow gathers on real footage (FGNet: median NME
-        over eight starts 0.0332 with 3 px everywhere, 0.0295 with 8 px where allowed below).
+        A wide reach undoes the drift that chained flow gathers on real footage (chosen on FGNet
+        frames 0–999; ``bench/bench_tracking.py`` measures it).
     near_anchor_max_px, anchor_residual : float
         The eye corners' reach stays small (3 px): they move least (a few px in a smile), and a reach
-        as wide as their motion lets the first frame's appearance pull them back toward rest (on the
-        sample's renders the face curve then misses its goal, l4 RMSE 0.050–0.052; FGNet gains
-        nothing from a wider one). The lids and the mouth corners, whose look changes with the
+        as wide as their motion lets the first frame's appearance pull them back toward rest (the
+        sample's closed loop then misses its goal on the face curve; FGNet gains nothing from a wider
+        one). The lids and the mouth corners, whose look changes with the
         expression, take a correction beyond this reach only where the match looks as much like the
         first frame as the rigid face does: its residual (LK's mean absolute grey difference) below
         ``anchor_residual`` times the helpers' median in the same frame. In a blink the lid margin
         leaves its patches, and the neutral appearance is found again, wrongly, on the skin above
-        it at rest, with a residual many times the rigid face's (ungated, the sample's right eye
-        curve held at rest through its blinks: l3 RMSE 0.24). FGNet, eight starts: 0.0321 with
-        3 px for these points, 0.0295 with the gate. The sample's curves come out as with 3 px:
-        its noise stays put on the screen, so the rigid face's residual is small and no far
-        correction passes.
+        it at rest, with a residual many times the rigid face's (ungated, the sample's eye curves
+        held at rest through its blinks). On FGNet the gate lets the wide corrections through; on
+        the sample, whose noise stays put on the screen, the rigid face's residual is small and no
+        far correction passes.
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
@@ -104,8 +103,8 @@ class TrackerSettings:
     away_lost : float
         The face is taken as out of view from the first frame in which this share of the points is
         lost (left the image, or no patch agrees), and every point is lost (muted) until it is found
-        again. Chosen on FGNet frames 0–999, where the face is always in view and at most 0.27 of the
-        points are lost in any frame (0.27 too on the held-out frames 2000–3999).
+        again. Chosen on FGNet frames 0–999, where the face is always in view (tests/core/
+        test_face_away.py checks it on the held-out frames 2000–3999).
     refind_share : float
         While away, the face is looked for afresh (the detector of :mod:`.detect`) every
         ``redetect_every`` frames; a face found there is taken back where at least this share of the
