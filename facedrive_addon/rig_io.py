@@ -17,7 +17,7 @@ import numpy as np
 from . import owned
 from .core.drive import FaceDriver
 from .core.landmarks import LANDMARK_IDS, LANDMARK_NAMES, check_landmarks
-from .core.rigdef import DEFAULT_DEFINITION, build_rig
+from .core.rigdef import DEFAULT_DEFINITION, build_rig, loose_parts_inside
 from .errors import FaceDriveError
 
 LANDMARKS_PROP = "facedrive_landmarks"
@@ -119,10 +119,12 @@ def mesh_edges(me) -> np.ndarray:
 
 
 def exclude_mask(obj) -> np.ndarray | None:
-    """Vertices in the vertex group "FaceDrive exclude" (teeth, tongue, eyeballs: no muscle moves them)."""
+    """Vertices no muscle moves: the vertex group "FaceDrive exclude" (teeth, tongue, eyeballs), or
+    where the mesh has no such group, its loose parts inside the head (see :func:`exclusion_note`)."""
     vg = obj.vertex_groups.get(EXCLUDE_GROUP)
     if vg is None:
-        return None
+        mask, parts = loose_parts_inside(rest_positions(obj), mesh_edges(obj.data))
+        return mask if parts else None
     mask = np.zeros(len(obj.data.vertices), bool)
     gi = vg.index
     for v in obj.data.vertices:
@@ -130,6 +132,17 @@ def exclude_mask(obj) -> np.ndarray | None:
             if g.group == gi and g.weight > 0.0:
                 mask[v.index] = True
     return mask
+
+
+def exclusion_note(obj) -> str:
+    """What the rig leaves out by itself, for the report ("" where a vertex group says, or nothing is)."""
+    if obj.vertex_groups.get(EXCLUDE_GROUP) is not None:
+        return ""
+    mask, parts = loose_parts_inside(rest_positions(obj), mesh_edges(obj.data))
+    if not parts:
+        return ""
+    return (f"{parts} loose part(s) inside the head ({int(mask.sum())} vertices: eyes, teeth …) left out of the "
+            f"muscles; a vertex group '{EXCLUDE_GROUP}' chooses instead")
 
 
 def _gain_ok(g: float) -> bool:

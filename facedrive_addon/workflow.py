@@ -374,7 +374,9 @@ def apply_rig(obj, plan: RigPlan) -> str:
         obj.facedrive.has_rig = True
         rig_io.sync_gains(obj)
     drv = plan.driver
-    return f"rig of '{obj.name}': {len(drv.rig.muscles)} muscles, jaw and both eyelids on {drv.touched.size} vertices"
+    msg = f"rig of '{obj.name}': {len(drv.rig.muscles)} muscles, jaw and both eyelids on {drv.touched.size} vertices"
+    note = rig_io.exclusion_note(obj) if plan.new else ""
+    return f"{msg}; {note}" if note else msg
 
 
 def setup_rig(obj, scene=None) -> str:

@@ -34,7 +34,7 @@ from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "DEFAULT_DEFINITION",
-           "Regions", "regions", "build_rig", "mirror_id"]
+           "Regions", "regions", "build_rig", "loose_parts_inside", "mirror_id"]
 
 
 def _smoothstep(a, b, x):
@@ -386,6 +386,39 @@ def _place(md: MuscleDef, q: dict, frame: FaceFrame, mirrored: bool, surface):
         return name, SheetMuscle(name, tuple(o), tuple(m), tuple(frame.axes[0]), md.half_width * frame.unit,
                                  md.r_start * length, md.r_finish * length, md.depth * frame.unit, md.k)
     raise ValueError(f"muscle {md.name!r}: unknown kind {md.kind!r}")
+
+
+def loose_parts_inside(rest, edges) -> tuple[np.ndarray, int]:
+    """Vertices of loose parts inside the head: eyeballs, teeth, a tongue modelled as separate pieces of
+    the same mesh, which no muscle should move as if they were skin.
+
+    The skin is the largest connected part; every other part that is smaller than a quarter of the
+    mesh and lies wholly within the skin's bounding box counts. Returns ``(mask (N,) bool, parts)``.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    p = check_rest(rest)
+    n = len(p)
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    mask = np.zeros(n, bool)
+    if n == 0 or len(e) == 0:
+        return mask, 0
+    graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    count, label = connected_components(graph, directed=False)
+    if count < 2:
+        return mask, 0
+    sizes = np.bincount(label, minlength=count)
+    skin = int(np.argmax(sizes))
+    lo, hi = p[label == skin].min(axis=0), p[label == skin].max(axis=0)
+    parts = 0
+    for k in np.flatnonzero((np.arange(count) != skin) & (sizes < 0.25 * n)):
+        part = label == k
+        q = p[part]
+        if np.all(q.min(axis=0) >= lo) and np.all(q.max(axis=0) <= hi):
+            mask |= part
+            parts += 1
+    return mask, parts
 
 
 def skin_surface(face_coords, usable=None, radius: float = 0.04):

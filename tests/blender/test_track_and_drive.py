@@ -291,3 +291,17 @@ def test_the_sample_scene_opens_its_jaw_as_the_video(bl):
 
     bl.ops.wm.open_mainfile(filepath=str(Path(__file__).resolve().parents[2] / "sample_blends" / "sample_head.blend"))
     assert bl.data.objects["FaceDrive head"].facedrive.jaw_mode == "OPENING"
+
+
+def test_loose_parts_are_left_out_without_a_vertex_group(bl, head):
+    """Without "FaceDrive exclude" the rig finds the teeth and mouth (loose parts inside the head) itself,
+    says so, and rigs the face as it does with the group."""
+    from facedrive.facedrive_addon import rig_io
+
+    assert bl.ops.facedrive.setup_rig() == {"FINISHED"}
+    with_group = rig_io.driver_for(head).touched.copy()
+    head.vertex_groups.remove(head.vertex_groups["FaceDrive exclude"])
+    rig_io.forget(head)
+    assert bl.ops.facedrive.setup_rig() == {"FINISHED"}
+    assert "21 loose part(s) inside the head (526 vertices" in head.facedrive.status
+    assert np.array_equal(rig_io.driver_for(head).touched, with_group)

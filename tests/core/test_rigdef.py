@@ -147,3 +147,17 @@ def test_an_unknown_exclusion_is_named(sample_head):
     definition = dataclasses.replace(DEFAULT_DEFINITION, muscles=(bad,) + DEFAULT_DEFINITION.muscles[1:])
     with pytest.raises(ValueError, match=r"zygomatic_major.*exclude must be one of .*'brows'.*got 'brow'"):
         build_rig(head.vertices, head.landmarks, definition=definition, edges=head.edges())
+
+
+def test_loose_parts_inside_the_head_are_the_sample_heads_own_exclusions(sample_head):
+    """Issue 17: teeth, tongue and eyeballs modelled as loose parts are found without a vertex group;
+    on the sample head they are exactly what its "FaceDrive exclude" group names (teeth, mouth)."""
+    from facedrive_addon.core.rigdef import loose_parts_inside
+
+    head, _ = sample_head
+    mask, parts = loose_parts_inside(head.vertices, head.edges())
+    want = np.zeros(len(head.vertices), bool)
+    want[head.groups["exclude"]] = True
+    assert parts > 0 and np.array_equal(mask, want)
+    one = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
+    assert loose_parts_inside(one, [[0, 1], [1, 2], [2, 3]]) == (pytest.approx(np.zeros(4, bool)), 0)
