@@ -22,6 +22,7 @@ from bpy.app.handlers import persistent
 from . import fcurves, rig_io
 from .core.curves import CURVE_PROPS
 from .core.linkage import FRAME_LOCAL_MODES, crank_continuous
+from .errors import FaceDriveError
 
 CRANK_PROP = "fd_crank"
 """Crank angle θ2 per frame (radians), keyed by the fit for the curve-driven jaw mode."""
@@ -106,7 +107,7 @@ def drive_scene(scene, depsgraph=None) -> None:
                 meshes[obj.data.as_pointer()] = obj.name
                 drive_object(obj, scene, depsgraph)
             except Exception as exc:                   # reported once, then this object stops
-                msg = str(exc) if isinstance(exc, rig_io.RigError) else f"{exc.__class__.__name__}: {exc}"
+                msg = str(exc) if isinstance(exc, FaceDriveError) else f"{exc.__class__.__name__}: {exc}"
                 print(f"FaceDrive: stopped driving '{obj.name}': {msg}", file=sys.stderr)
                 s.error = msg
                 s.status = "stopped: " + msg

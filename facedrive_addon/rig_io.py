@@ -118,57 +118,30 @@ def mesh_edges(me) -> np.ndarray:
     return e.reshape(-1, 2)
 
 
-def exclude_mask(obj) -> np.ndarray | None:
-    """Vertices no muscle moves: the vertex group "FaceDrive exclude" (teeth, tongue, eyeballs), or
-    where the mesh has no such group, its loose parts inside the head (see :func:`exclusion_note`)."""
+def exclude_info(obj) -> tuple[np.ndarray | None, str]:
+    """Vertices no muscle moves, and what to tell the user about them.
+
+    The vertex group "FaceDrive exclude" (teeth, tongue, eyeballs) where the mesh has one; else its
+    loose parts inside the head, with a note saying how many ("" where nothing is left out by itself).
+    """
     vg = obj.vertex_groups.get(EXCLUDE_GROUP)
     if vg is None:
         mask, parts = loose_parts_inside(rest_positions(obj), mesh_edges(obj.data))
-        return mask if parts else None
+        if not parts:
+            return None, ""
+        return mask, (f"{parts} loose part(s) inside the head ({int(mask.sum())} vertices: eyes, teeth …) left "
+                      f"out of the muscles; a vertex group '{EXCLUDE_GROUP}' chooses instead")
     mask = np.zeros(len(obj.data.vertices), bool)
     gi = vg.index
     for v in obj.data.vertices:
         for g in v.groups:
             if g.group == gi and g.weight > 0.0:
                 mask[v.index] = True
-    return mask
-
-
-def exclusion_note(obj) -> str:
-    """What the rig leaves out by itself, for the report ("" where a vertex group says, or nothing is)."""
-    if obj.vertex_groups.get(EXCLUDE_GROUP) is not None:
-        return ""
-    mask, parts = loose_parts_inside(rest_positions(obj), mesh_edges(obj.data))
-    if not parts:
-        return ""
-    return (f"{parts} loose part(s) inside the head ({int(mask.sum())} vertices: eyes, teeth …) left out of the "
-            f"muscles; a vertex group '{EXCLUDE_GROUP}' chooses instead")
+    return mask, ""
 
 
 def _gain_ok(g: float) -> bool:
     return bool(np.isfinite(g)) and 0.0 <= g
-
-
-_gain_order: dict = {}
-
-
-def _same_order(obj, drv) -> bool:
-    """Whether the object's gains list the rig's muscles in the rig's order (what sync_gains makes);
-    remembered per object and driver (sync_gains runs with every new driver), so the names are
-    compared once, not every frame."""
-    key = (id(drv), obj.as_pointer(), len(obj.facedrive.gains))
-    same = _gain_order.get(key)
-    if same is None:
-        same = tuple(i.name for i in obj.facedrive.gains) == drv.rig.muscle_names
-        if len(_gain_order) > 256:
-            _gain_order.clear()
-        _gain_order[key] = same
-    return same
-
-
-def _jaw_settings(obj):
-    s = obj.facedrive
-    return float(s.jaw_alpha), s.jaw_mode, float(s.omega)
 
 
 def _cache_key(obj, lm=None):
@@ -184,11 +157,20 @@ def _cache_key(obj, lm=None):
     return (obj.as_pointer(), me.as_pointer(), len(me.vertices), marks)
 
 
-def build_driver(obj, landmarks: dict) -> FaceDriver:
-    """A driver for ``obj`` with these landmarks (nothing written, nothing cached): the plan of a rig."""
+def _jaw_settings(obj):
+    s = obj.facedrive
+    return float(s.jaw_alpha), s.jaw_mode, float(s.omega)
+
+
+def build_driver(obj, landmarks: dict, exclude=None) -> FaceDriver:
+    """A driver for ``obj`` with these landmarks (nothing written, nothing cached): the plan of a rig.
+
+    ``exclude``: the mask of :func:`exclude_info`, where the caller has it already."""
     rest = rest_positions(obj)
+    if exclude is None:
+        exclude = exclude_info(obj)[0]
     try:
-        rig = build_rig(rest, check_landmarks(landmarks), DEFAULT_DEFINITION, exclude=exclude_mask(obj),
+        rig = build_rig(rest, check_landmarks(landmarks), DEFAULT_DEFINITION, exclude=exclude,
                         edges=mesh_edges(obj.data))
         return FaceDriver(rest, rig)
     except ValueError as exc:
@@ -234,7 +216,6 @@ def forget(obj=None) -> None:
 
 def sync_gains(obj) -> None:
     """Make ``obj.facedrive.gains`` list the rig's muscles (keeping gains the user set)."""
-    _gain_order.clear()
     drv = driver_for(obj)
     names = drv.rig.muscle_names
     gains = obj.facedrive.gains
@@ -256,8 +237,8 @@ def gains_of(obj, drv: FaceDriver) -> np.ndarray:
     n = len(items)
     values = np.empty(n, np.float32)
     items.foreach_get("gain", values)                       # one bulk read per frame
-    names = None if n == len(g) and _same_order(obj, drv) else tuple(item.name for item in items)
-    if names is None:
+    names = tuple(item.name for item in items)
+    if names == drv.rig.muscle_names:                       # as sync_gains lists them
         g[:] = values
     else:
         index = {m: i for i, m in enumerate(drv.rig.muscle_names)}
@@ -331,6 +312,6 @@ def landmark_label(lid: str) -> str:
 
 
 __all__ = ["RigError", "check_face_object", "has_rig", "landmarks_of", "store_landmarks", "rest_positions",
-           "build_driver", "adopt_driver", "driver_for", "forget", "sync_gains", "gains_of", "drive_key",
+           "exclude_info", "build_driver", "adopt_driver", "driver_for", "forget", "sync_gains", "gains_of", "drive_key",
            "ensure_drive_key", "remove_owned_keys", "write_key",
            "DRIVE_KEY", "LANDMARKS_PROP", "EXCLUDE_GROUP", "LANDMARK_IDS", "landmark_label"]

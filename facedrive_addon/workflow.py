@@ -342,11 +342,13 @@ class RigPlan:
     landmarks: dict
     driver: object
     new: bool
+    note: str = ""                # what the rig leaves out by itself (loose parts), for the report
 
 
 def plan_rig(obj, rebuild: bool = False) -> RigPlan:
-    """The rig a step will use: the stored one, or one from the landmark empties (``rebuild`` prefers
-    the empties where there are any); checked and built, nothing written."""
+    """The rig a step will use: the stored one, or one from the landmark empties; checked and built,
+    nothing written. ``rebuild`` (Set Up Rig) prefers the empties where there are any and builds the
+    rig afresh (the mesh's vertex groups may have changed since)."""
     check_face(obj)
     lm = landmarks_from_empties(obj) if (rebuild or not rig_io.has_rig(obj)) else None
     if lm is None:
@@ -354,7 +356,7 @@ def plan_rig(obj, rebuild: bool = False) -> RigPlan:
             raise StepError(f"'{obj.name}' has no landmarks: add them (Add Landmarks), move them onto the face, "
                             "then Set Up Rig")
         lm = rig_io.landmarks_of(obj)
-        new = not obj.facedrive.has_rig
+        new = rebuild or not obj.facedrive.has_rig
     else:
         new = True
     from .core.landmarks import check_landmarks
@@ -363,8 +365,10 @@ def plan_rig(obj, rebuild: bool = False) -> RigPlan:
         lm = check_landmarks(lm)
     except ValueError as exc:
         raise StepError(f"the rig of '{obj.name}' cannot be built: {exc}") from None
-    drv = rig_io.build_driver(obj, lm) if new else rig_io.driver_for(obj)
-    return RigPlan(lm, drv, new)
+    if not new:
+        return RigPlan(lm, rig_io.driver_for(obj), False)
+    exclude, note = rig_io.exclude_info(obj)
+    return RigPlan(lm, rig_io.build_driver(obj, lm, exclude), True, note)
 
 
 def apply_rig(obj, plan: RigPlan) -> str:
@@ -375,8 +379,7 @@ def apply_rig(obj, plan: RigPlan) -> str:
         rig_io.sync_gains(obj)
     drv = plan.driver
     msg = f"rig of '{obj.name}': {len(drv.rig.muscles)} muscles, jaw and both eyelids on {drv.touched.size} vertices"
-    note = rig_io.exclusion_note(obj) if plan.new else ""
-    return f"{msg}; {note}" if note else msg
+    return f"{msg}; {plan.note}" if plan.note else msg
 
 
 def setup_rig(obj, scene=None) -> str:
@@ -384,7 +387,6 @@ def setup_rig(obj, scene=None) -> str:
     import bpy
 
     plan = plan_rig(obj, rebuild=True)
-    plan.new = True
     with all_or_nothing(obj, scene or bpy.context.scene, None, "Set Up Rig"):
         return apply_rig(obj, plan)
 

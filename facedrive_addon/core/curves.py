@@ -243,17 +243,15 @@ def to_local(points_px, stabilise: bool = False, neutral: int = 0) -> np.ndarray
     return local
 
 
-def normalise(series, floor: float = 0.0) -> np.ndarray:
+def normalise(series) -> np.ndarray:
     """Divide each column by its maximum over the frames (the paper's B' = B / max B).
 
-    A column whose maximum is 0 (no motion at all), or not above ``floor`` (a still face's noise),
-    normalises to zeros, not NaN.
+    A column whose maximum is 0 (no motion at all) normalises to zeros, not NaN (a still face's noise
+    is the noise floor's, applied per curve in :func:`raw_curves`).
 
     Parameters
     ----------
     series : (F,) or (F, K) float, non-negative
-    floor : float
-        The largest maximum that still counts as no motion (same unit as ``series``).
 
     Returns
     -------
@@ -261,9 +259,8 @@ def normalise(series, floor: float = 0.0) -> np.ndarray:
     """
     s = np.asarray(series, dtype=np.float64)
     m = s.max(axis=0)
-    moves = m > max(floor, 0.0)
-    safe = np.where(moves, m, 1.0)
-    return np.where(moves, s / safe, 0.0)
+    safe = np.where(m > 0, m, 1.0)
+    return np.where(m > 0, s / safe, 0.0)
 
 
 def openings(local) -> np.ndarray:
