@@ -830,16 +830,21 @@ def test_a_face_that_leaves_and_returns(bl, head, tmp_path, shared_data):
 
 @kept("A muscle gain of 1e9 typed in a script", "held at the top of the range (10)", "—")
 def test_a_huge_gain_is_held(bl, head, grid_clip):
-    assert bl.ops.facedrive.setup_rig() == {"FINISHED"}
-    head.facedrive.gains["zygomatic_major.L"].gain = 1e9
-    assert head.facedrive.gains["zygomatic_major.L"].gain == 10.0
     assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    gain = head.facedrive.gains["zygomatic_major.L"]
     kb = head.data.shape_keys.key_blocks[head.facedrive.drive_key]
-    basis = _key_co(head.data.shape_keys.key_blocks["Basis"])
     scene = bl.context.scene
-    for f in range(1, 76, 4):
+    frames = range(1, 76, 4)
+    gain.gain = 10.0
+    at_ten = []
+    for f in frames:
         scene.frame_set(f)
-        assert np.abs(_key_co(kb) - basis).max() < 0.2                    # the head is 0.25 m tall
+        at_ten.append(_key_co(kb).copy())
+    gain.gain = 1e9
+    assert gain.gain == 10.0
+    for f, want in zip(frames, at_ten):
+        scene.frame_set(f)
+        assert np.array_equal(_key_co(kb), want), f                   # exactly as with the top gain
 
 
 @kept("A head with scale (−1, −1, −1)", "Add Landmarks draws empties 1.5% of the head's size", "—")
