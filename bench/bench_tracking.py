@@ -1,21 +1,28 @@
-"""Tracking: FaceDrive's tracker against plain OpenCV LK and Blender's own libmv, in one run.
+"""Tracking: FaceDrive's tracker against plain OpenCV LK and Blender's own libmv, on every split, in one run.
 
-    .venv/bin/python bench/bench_tracking.py [--frames 1000] [--speed-frames 300] [--repeat 3] [--jitter 3]
+    .venv/bin/python bench/bench_tracking.py [--splits ...] [--jitter 2] [--speed-frames 300] [--repeat 3]
 
-Accuracy on the 1000 annotated FGNet frames (720×576), every tracker initialised from the
-annotation at frame 0: median and 95th-percentile NME (mean point error / outer-eye-corner
-distance, per frame), share of point-frames lost, frames per second with decoding included.
-NME is given two ways. "All points": every point in every frame, a lost libmv marker (disabled after
-a failure) at its last position, a lost FaceDrive point at its prediction — what the acceptance
-bounds, with at most 2% lost. "Tracked points": each frame's mean over the points the tracker still
-tracks there, the measure of the issue's anchor table (libmv's rows come within 0.003 of its
-0.045/0.070 and 0.030/0.049 on it). libmv keeps mostly the easy points (it loses the mouth corners
-by frame 26), so FaceDrive is also scored on exactly the point-frames libmv LocScale still tracks.
+The splits (every tracker initialised from the annotation on the split's first frame):
 
-Speed: frames per second at 360×288, 720×576 and 1920×1080 (the real frames rescaled and written as
-a JPEG sequence first), FaceDrive against libmv (LocScale) on the same frames, and their ratio; each
-the best of --repeat alternating runs.
-Goals (issue 3): ≥ 2× libmv at 720×576 and > 25 fps at 1080p.
+- ``dev``: FGNet frames 0–999 at 720×576, the split the tracker's constants are chosen on
+  (:data:`facedrive_addon.core.tracking.CHOSEN_ON` says which was chosen where; the run prints it);
+- ``dev2``: FGNet frames 2000–3999 from the public 360×288 copy (another compression), held out;
+- ``dev@360``: frames 0–999 resampled to 360×288; ``dev2@720``: frames 2000–3999 resampled to
+  720×576 (the same content at the other resolution: what a constant tied to a pixel size misses).
+
+Per split and tracker: median and 95th-percentile NME (mean point error over the fifteen points /
+outer-eye-corner distance, per frame; a lost libmv marker at its last position, a lost FaceDrive point at
+its prediction), point-frames lost, the worst point's median error, drift (the last 100 frames' median
+NME over the first 100's), and the five curves from the track against the curves from the annotation
+(same fit, neutral frame 1): Pearson r. The tracker's path depends on sub-pixel detail, so one run is one
+draw: ``--jitter`` extra FaceDrive runs start from the annotation moved by 0.3 px (Gaussian) per point,
+and their spread is printed.
+
+Speed: frames per second at 360×288, 720×576 and 1920×1080 (frames 0–299 rescaled, a JPEG sequence),
+FaceDrive against libmv (LocScale) on the same frames, best of --repeat alternating runs.
+Goals (issue 15): median NME ≤ 0.030, p95 ≤ 0.050, ≤ 2 % lost, no point's median above 0.05, drift
+≤ 1.3, curves r ≥ 0.9 (mouth, face, brow) and ≥ 0.8 (eyes), on every split; ≥ 2× libmv at 720×576 and
+≥ 25 fps at 1080p.
 """
 from _common import shared_data_dir, table  # noqa: E402  (sets the thread count first)
 
@@ -32,7 +39,7 @@ from facedrive_addon.core.tracking import track_clip
 from facedrive_addon.core.video import open_source
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.fixtures.fgnet import fgnet_to_points, nme  # noqa: E402
+from tests.fixtures.fgnet import eye_distance, fgnet_to_points, nme  # noqa: E402
 
 
 def plain_lk(files, init):
@@ -106,15 +113,30 @@ def ours(first_file, n, init):
     return res.points, res.lost, res.seconds
 
 
+GOALS = {"median": 0.030, "p95": 0.050, "lost": 0.02, "point": 0.05, "drift": 1.3}
+
+
 def score(pts, lost, gt68, dt):
-    a, t = nme(pts, gt68), nme(pts, gt68, ~lost)
-    return [f"{np.median(a):.3f}", f"{np.percentile(a, 95):.3f}", f"{np.median(t):.3f}",
-            f"{np.percentile(t, 95):.3f}", f"{100 * lost.mean():.1f}%", f"{len(pts) / dt:.0f}"]
+    """The row of figures for one track of one split."""
+    from facedrive_addon.core.curves import CurveParams, compute_curves
+
+    e = nme(pts, gt68)
+    gt = fgnet_to_points(gt68)
+    per = np.median(np.linalg.norm(pts - gt, axis=2) / eye_distance(gt68)[:, None], axis=0)
+    worst = int(np.argmax(per))
+    params = CurveParams(neutral=1)
+    ours = compute_curves(np.where(lost[..., None], np.nan, pts), valid=~lost, params=params)
+    theirs = compute_curves(gt, params=params)
+    r = [np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1] for k in range(5)]
+    return [f"{np.median(e):.3f}", f"{np.percentile(e, 95):.3f}", f"{100 * lost.mean():.1f}%",
+            f"{P.POINTS[worst].id} {per[worst]:.3f}", f"{np.median(e[-100:]) / np.median(e[:100]):.2f}",
+            " ".join(f"{x:.2f}" for x in r), f"{len(pts) / dt:.0f}"]
 
 
 def scaled_sequence(files, size, folder):
     import cv2
 
+    Path(folder).mkdir(parents=True, exist_ok=True)
     out = []
     for i, f in enumerate(files):
         img = cv2.imread(f)
@@ -125,69 +147,122 @@ def scaled_sequence(files, size, folder):
     return out
 
 
+def splits(data, folder):
+    """Split name → (first frame or movie path, (F, 68, 2) annotation); the resampled ones written to ``folder``."""
+    dev = data / "fgnet_talking_face_dev"
+    dev2 = data / "fgnet_talking_face_dev2"
+    lm = np.load(dev / "landmarks68_frames0000-0999.npy")
+    lm2 = np.load(dev2 / "fgnet_2000_3999_landmarks68_360x288.npy")
+    files = [str(f) for f in sorted((dev / "frames").glob("franck_*.jpg"))]
+    out = {"dev": (files[0], lm), "dev2": (str(dev2 / "fgnet_2000_3999.avi"), lm2)}
+    out["dev@360"] = (lambda: scaled_sequence(files, (360, 288), folder / "dev_360")[0], lm * 0.5)
+    out["dev2@720"] = (lambda: scaled_movie(dev2 / "fgnet_2000_3999.avi", (720, 576), folder / "dev2_720")[0],
+                       lm2 * 2.0)
+    return out
+
+
+def scaled_movie(path, size, folder):
+    import cv2
+
+    folder.mkdir(parents=True, exist_ok=True)
+    cap = cv2.VideoCapture(str(path))
+    out = []
+    while True:
+        ok, img = cap.read()
+        if not ok:
+            break
+        dst = folder / f"s_{len(out):05d}.jpg"
+        cv2.imwrite(str(dst), cv2.resize(img, size, interpolation=cv2.INTER_CUBIC), [cv2.IMWRITE_JPEG_QUALITY, 95])
+        out.append(str(dst))
+    cap.release()
+    return out
+
+
+def frame_files(first, n):
+    """The frames of a split as files (plain LK reads them one by one)."""
+    src = open_source(first)
+    if src.files is not None:
+        return src.files[:n]
+    import cv2
+
+    folder = Path(tempfile.mkdtemp(prefix="fd_bench_"))
+    out = []
+    for i, img in src.frames(0, n, colour=True):
+        dst = folder / f"f_{i:05d}.jpg"
+        cv2.imwrite(str(dst), img, [cv2.IMWRITE_JPEG_QUALITY, 95])
+        out.append(str(dst))
+    return out
+
+
 def main(argv=None):
+    from facedrive_addon.core.tracking import CHOSEN_ON, TrackerSettings
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=1000)
+    ap.add_argument("--splits", nargs="*", default=["dev", "dev2", "dev@360", "dev2@720"])
     ap.add_argument("--speed-frames", type=int, default=300, help="0: accuracy only")
     ap.add_argument("--repeat", type=int, default=3, help="speed runs per tracker and size (best counts)")
-    ap.add_argument("--jitter", type=int, default=3,
-                    help="extra FaceDrive runs from the annotation moved by 0.3 px (Gaussian) per point")
+    ap.add_argument("--jitter", type=int, default=2,
+                    help="extra FaceDrive runs per split from the annotation moved by 0.3 px (Gaussian) per point")
+    ap.add_argument("--no-libmv", action="store_true")
     args = ap.parse_args(argv)
     data = shared_data_dir()
     if data is None:
         print("bench_tracking: ../shared/data is not here; nothing to measure")
         return 0
-    root = data / "fgnet_talking_face_dev"
-    files = [str(f) for f in sorted((root / "frames").glob("franck_*.jpg"))][:args.frames]
-    lm = np.load(root / "landmarks68_frames0000-0999.npy")[:len(files)]
-    init = fgnet_to_points(lm)[0]
-    n = len(files)
-
-    print(f"Accuracy on FGNet, {n} frames 720×576, initialised from the annotation at frame 0")
-    rows = []
-    pts, lost, dt = plain_lk(files, init)
-    rows.append(["plain OpenCV pyramidal LK (21 px, 3 levels)"] + score(pts, lost, lm, dt))
-    for model, label in (("Loc", "Blender libmv, Loc, 21/71 px"), ("LocScale", "Blender libmv, LocScale, 21/71 px")):
-        pts, lost, dt = libmv(files[0], n, init, model)
-        rows.append([label] + score(pts, lost, lm, dt))
-    libmv_kept = ~lost                      # LocScale's, the last of the loop
-    pts, lost, dt = ours(files[0], n, init)
-    rows.append(["FaceDrive"] + score(pts, lost, lm, dt))
-    table(rows, ["tracker", "median NME, all points", "p95", "median NME, tracked points", "p95",
-                 "point-frames lost", "fps (incl. decode)"])
-    same = nme(pts, lm, libmv_kept & ~lost)
-    print(f"FaceDrive on the point-frames libmv LocScale still tracks ({100 * libmv_kept.mean():.0f}% of them): "
-          f"median NME {np.median(same):.3f}, p95 {np.percentile(same, 95):.3f}")
-    if args.jitter > 0:
-        # The tracker's path depends on sub-pixel detail (a re-anchoring accepted or not), so one run's
-        # median is one draw: the spread over slightly moved starts shows how far a figure is luck.
+    print("Where each tracker constant was chosen:")
+    for name in TrackerSettings.__dataclass_fields__:
+        print(f"  {name} = {getattr(TrackerSettings(), name)}: {CHOSEN_ON.get(name, 'dev')}")
+    for name, where in CHOSEN_ON.items():
+        if name not in TrackerSettings.__dataclass_fields__:
+            print(f"  {name}: {where}")
+    tmp = tempfile.TemporaryDirectory()
+    folder = Path(tmp.name)
+    table_rows = []
+    spread = []
+    for split in args.splits:
+        first, lm = splits(data, folder)[split]
+        first = first() if callable(first) else first
+        n = len(lm)
+        init = fgnet_to_points(lm)[0]
+        pts, lost, dt = ours(first, n, init)
+        table_rows.append([split, "FaceDrive"] + score(pts, lost, lm, dt))
         meds = [np.median(nme(pts, lm))]
         for seed in range(1, args.jitter + 1):
             x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
-            p_j, _, _ = ours(files[0], n, x0)
-            meds.append(np.median(nme(p_j, lm)))
-        print(f"FaceDrive median NME over {len(meds)} starts (the annotation, then moved by 0.3 px): "
-              f"mean {np.mean(meds):.4f}, min {min(meds):.4f}, max {max(meds):.4f}")
+            meds.append(np.median(nme(ours(first, n, x0)[0], lm)))
+        spread.append(f"{split}: FaceDrive median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, "
+                      f"min {min(meds):.4f}, max {max(meds):.4f}")
+        p_lk, l_lk, t_lk = plain_lk(frame_files(first, n), init)
+        table_rows.append([split, "plain LK (21 px, 3 levels)"] + score(p_lk, l_lk, lm, t_lk))
+        if not args.no_libmv:
+            p_mv, l_mv, t_mv = libmv(first, n, init, "LocScale")
+            table_rows.append([split, "libmv LocScale 21/71 px"] + score(p_mv, l_mv, lm, t_mv))
+        print(f"... {split} done", flush=True)
+    print("\nAccuracy, each tracker from the annotation on the split's first frame "
+          f"(goals: {GOALS}; curves r ≥ 0.9 mouth/face/brow, ≥ 0.8 eyes)")
+    table(table_rows, ["split", "tracker", "median NME", "p95", "lost", "worst point", "drift",
+                       "curves r (mouth eyeL eyeR face brow)", "fps"])
+    for line in spread:
+        print(line)
 
     if args.speed_frames <= 0:
         return 0
-    print(f"\nSpeed, {args.speed_frames} frames (FGNet rescaled, JPEG sequence), one process")
+    dev = data / "fgnet_talking_face_dev"
+    files = [str(f) for f in sorted((dev / "frames").glob("franck_*.jpg"))][:args.speed_frames]
+    init = fgnet_to_points(np.load(dev / "landmarks68_frames0000-0999.npy"))[0]
+    print(f"\nSpeed, {len(files)} frames (FGNet rescaled, JPEG sequence), one process")
     rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for size in ((360, 288), (720, 576), (1920, 1080)):
-            folder = Path(tmp) / f"{size[0]}x{size[1]}"
-            folder.mkdir()
-            seq = scaled_sequence(files[:args.speed_frames], size, folder)
-            k = np.array([size[0] / 720.0, size[1] / 576.0])
-            x0 = init * k
-            m = len(seq)
-            t_ours = t_libmv = float("inf")
-            for _ in range(args.repeat):        # alternating, best of each: this machine's timing is noisy
-                t_ours = min(t_ours, ours(seq[0], m, x0)[2])
-                t_libmv = min(t_libmv, libmv(seq[0], m, x0, "LocScale")[2])
-            rows.append([f"{size[0]}×{size[1]}", f"{m / t_ours:.0f}", f"{m / t_libmv:.0f}",
-                         f"{t_libmv / t_ours:.2f}×"])
+    for size in ((360, 288), (720, 576), (1920, 1080)):
+        seq = scaled_sequence(files, size, folder / f"{size[0]}x{size[1]}")
+        x0 = init * np.array([size[0] / 720.0, size[1] / 576.0])
+        m = len(seq)
+        t_ours = t_libmv = float("inf")
+        for _ in range(args.repeat):        # alternating, best of each: this machine's timing is noisy
+            t_ours = min(t_ours, ours(seq[0], m, x0)[2])
+            t_libmv = min(t_libmv, libmv(seq[0], m, x0, "LocScale")[2])
+        rows.append([f"{size[0]}×{size[1]}", f"{m / t_ours:.0f}", f"{m / t_libmv:.0f}", f"{t_libmv / t_ours:.2f}×"])
     table(rows, ["frame size", "FaceDrive fps", "libmv LocScale fps", "FaceDrive / libmv speed"])
+    tmp.cleanup()
     return 0
 
 

@@ -17,10 +17,18 @@ keeps points honest with four mechanisms, each cheap:
    lids and mouth corners, whose look changes with the expression, take a far correction only where
    the match looks as much like the first frame as the rigid face's matches do.
 4. **The face's own geometry.** A similarity transform of the whole head is followed (RANSAC on each
-   frame's motion of helper features on the rigid parts of the face, composed over the clip); it
-   carries the patch offsets, re-seeds failed patches and predicts lost points. The lids keep their
-   neutral place across the face (they move up and down it), and the lower-lip point is held on the
-   mouth's midline.
+   frame's motion of helper features on the rigid parts of the face, composed over the clip); it carries the patch offsets, re-seeds failed patches and predicts lost
+   points. The lids keep their neutral place across the face (they move up and down it), and the
+   lower-lip point is held on the mouth's midline.
+5. **Edges measured again.** Flow does not follow what changes fastest: an opening mouth leaves the
+   lower lip's patches behind, and a blink drags the lower lid's onto the upper lid, where they stay.
+   So every frame the lower lip and the four lid points are looked for again on the image: a strip of
+   the neutral frame across each one's edge (the lid margin; the chin below the lower lip, which
+   moves with it) is matched up and down the face, aligned by the head, from its rest place carried
+   by a nearby rigid point, as far as the expression scans of real faces move that point
+   (:data:`SCAN_REACH`). The search runs at one canonical scale whatever the frame size. A lid found
+   there comes back after every blink; where the match is poor (a lid in the middle of a blink) flow
+   carries the point, kept within its reach.
 
 Every point in every frame has a confidence (the share of its patches that voted); a point whose
 confidence is too low, that leaves the image, or whose frame failed to decode or carries no image
@@ -55,7 +63,9 @@ class TrackerSettings:
     Attributes
     ----------
     work_eye_px : float
-        Frames are decoded/reduced (by 1, 2, 4 or 8) so that E stays at least 0.75 × this.
+        Frames are decoded/reduced (by 1, 2, 4 or 8) so that E stays at least 0.75 × this (frames 0–999
+        of FGNet track as well reduced to E ≈ 80 px as at their full 160 px, at twice the speed; a
+        blurred, upscaled frame tracks better reduced).
     window_px : int
         LK window at E = 160 px; scaled with E (odd, 9 … 31).
     levels : int
@@ -109,9 +119,18 @@ class TrackerSettings:
         While away, the face is looked for afresh (the detector of :mod:`.detect`) every
         ``redetect_every`` frames; a face found there is taken back where at least this share of the
         neutral frame's patches match into the frame around it (the tracked face, not another).
+    edge_min_score : float
+        A strip's match (normalised cross-correlation) below this is not taken: the point stays where
+        flow put it (in a blink the open lid's strip matches poorly everywhere, and its best score
+        may sit on the lid crease).
+    edge_peak_margin : float
+        Of the strip's peaks that score within this of the best, the one nearest the point's estimate
+        from flow is taken (a lid's margin and its crease can look alike).
+    reach_margin : float
+        Added to the scans' reach (:data:`SCAN_REACH`) up and down: room for the rest place's own error.
     """
 
-    work_eye_px: float = 160.0
+    work_eye_px: float = 100.0
     window_px: int = 15
     levels: int = 3
     patch_spacing: float = 0.06
@@ -132,6 +151,27 @@ class TrackerSettings:
     redetect_every: int = 5
     brow_shift: float = 1.25
     eye_corner_shift: float = 1.5
+    edge_min_score: float = 0.6
+    reach_margin: float = 0.03
+    edge_peak_margin: float = 0.1
+
+
+CHOSEN_ON = {
+    "work_eye_px": "dev (over 4 starts 160 has the lower median NME, 0.0277 against 0.0288, and 100 the lower "
+                   "p95, 0.0351 against 0.0369, and the eye curves nearer the annotation's, r 0.81/0.73 "
+                   "against 0.76/0.66, at twice the speed)",
+    "near_anchor_max_px": "dev, and the sample's closed loop (a wider reach misses its face-curve goal)",
+    "anchor_residual": "dev, and the sample's closed loop (ungated, its eye curves held at rest in blinks)",
+    "edge_min_score": "dev (0.5 and 0.6 tie) and the sample's closed loop (at 0.5 a lid sticks to its crease "
+                      "in the blink during the smile)",
+    "reach_margin": "dev (0.03 and 0.04 tie; the narrower)",
+    "away_lost": "dev (the face is always in view there); tests/core/test_face_away.py checks it on dev2",
+    "SCAN_REACH": "ICT-FaceKit's 53 expression scans (scripts/derive_scan_reach.py), no footage",
+    "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip)",
+}
+"""Which split each of :class:`TrackerSettings`' constants (and the edge tables) was chosen on; the rest
+on ``dev`` (FGNet frames 0–999, 720×576). ``bench/bench_tracking.py`` prints it beside the figures of the
+held-out splits."""
 
 
 def work_reduction(eye_px: float, settings: TrackerSettings = TrackerSettings()) -> int:
@@ -213,6 +253,7 @@ class _Frame:
     est: np.ndarray | None = None          # (15, 2) the points
     conf: np.ndarray | None = None         # (15,)
     lost: np.ndarray | None = None         # (15,)
+    edge_found: np.ndarray | None = None   # (15,) placed by their edge's match this frame
 
 
 class FaceTracker:
@@ -312,6 +353,27 @@ class FaceTracker:
         # The patches whose far corrections must pass the residual test: the lids and mouth corners.
         changing = np.r_[self._vert, ix("P3"), ix("P4")]
         self._gated = (self.n_helpers + changing[:, None] * self.n_patches + np.arange(self.n_patches)).ravel()
+        # Edge strips of the lower lip and the lids (neutral frame) and how far each is looked for, in
+        # canonical pixels: as far as the scans move it (SCAN_REACH) and a margin for where the rest
+        # place is taken from.
+        self._edge_scale = e / EDGE_EYE_PX          # neutral-frame pixels per canonical pixel
+        self._edges = {}
+        c = lambda v: int(round(v * EDGE_EYE_PX))                # noqa: E731
+        for pid, spec in _EDGE_SPECS.items():
+            i = ix(pid)
+            up, down = SCAN_REACH[pid]
+            if spec.closes_onto:                                 # a blink takes the lid onto the lower
+                down = max(down, float(x0[ix(spec.closes_onto), 1] - x0[i, 1]) / e)
+            lo = int(np.floor(-(up + settings.reach_margin) * EDGE_EYE_PX))
+            hi = int(np.ceil((down + settings.reach_margin) * EDGE_EYE_PX))
+            hw, top = c(spec.half_width), c(spec.top)
+            bottom = max(c(spec.bottom), top + 2)
+            sc = self._edge_scale
+            M = np.array([[sc, 0.0, x0[i, 0] - sc * hw], [0.0, sc, x0[i, 1] + sc * top]])
+            tmpl = cv2.warpAffine(g0, M, (2 * hw + 1, bottom - top + 1),
+                                  flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+            self._edges[i] = (tmpl, hw, top, lo, hi, c(spec.side), ix(_REST_REF[pid]))
+        self._lid_pairs = [(ix(a), ix(b)) for a, b in (("P5", "P7"), ("P6", "P8"))]
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
         self._prev = g0
         self._cur = self.patch0.copy()
@@ -424,6 +486,7 @@ class FaceTracker:
         self._follow_head(f)
         self._vote_points(f)
         self._return_to_rest(f)
+        self._measure_edges(f)
         self._constrain(f)
         self._reseed(f)
         return FrameTrack(f.est.copy(), f.conf, f.lost, anchored=float(f.anchored[self.n_helpers:].mean()))
@@ -525,6 +588,53 @@ class FaceTracker:
                 f.votes[i] = rvotes[i]
                 f.conf[i] = max(f.conf[i], rok[i].mean())
 
+    def _measure_edges(self, f: "_Frame") -> None:
+        """The lower lip and the lids found again on the image (mechanism 5 of the module's docstring):
+        each one's strip of the neutral frame matched up and down the face in this frame, aligned by
+        the head, within its reach from its rest place; a lower lid never above its upper lid."""
+        cv2 = self._cv2
+        A, t = self._head[:, :2], self._head[:, 2]
+        Ainv = np.linalg.inv(A)
+        f.edge_found = np.zeros(P.N_POINTS, bool)
+        sc = self._edge_scale
+        for i, (tmpl, hw, top, lo, hi, side, ref) in self._edges.items():
+            # In canonical pixels from the point's rest place, which moves with a nearby rigid point (a
+            # nod moves the eyes against the face's similarity, which helpers all over the face set).
+            rest = self.x0[i] + (f.est[ref] - t) @ Ainv.T - self.x0[ref]
+            u = ((f.est[i] - t) @ Ainv.T - rest) / sc
+            # Never outside its reach (flow that slipped onto the brow in a blink comes back).
+            u[1] = min(max(u[1], lo), hi)
+            f.est[i] = A @ (rest + sc * u) + t
+            cx = min(max(int(round(u[0])), -side), side) if side else 0
+            o = rest + sc * np.array([cx - hw - side, lo + top])           # the band's corner
+            M = np.hstack([A * sc, (A @ o + t)[:, None]])
+            band = cv2.warpAffine(f.grey, M, (tmpl.shape[1] + 2 * side, tmpl.shape[0] + hi - lo),
+                                  flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+            S = cv2.matchTemplate(band, tmpl, cv2.TM_CCOEFF_NORMED)
+            jx = int(np.argmax(S.max(axis=0)))
+            s = S[:, jx]
+            best = float(s.max())
+            if not np.isfinite(best) or best < self.settings.edge_min_score:
+                continue
+            peaks = [k for k in range(len(s)) if s[k] >= best - self.settings.edge_peak_margin
+                     and (k == 0 or s[k] >= s[k - 1]) and (k == len(s) - 1 or s[k] >= s[k + 1])]
+            k = min(peaks, key=lambda k: abs(lo + k - u[1]))
+            dy = _parabola(s, k)
+            dx = _parabola(S[k], jx) if side else 0.0
+            e_i = A @ (o + sc * np.array([hw + jx + dx, -top + k + dy])) + t
+            f.est[i] = e_i
+            f.flock[i] = e_i + f.offsets[i]
+            f.flock_ok[i] = True
+            f.votes[i] = e_i
+            f.conf[i] = max(f.conf[i], best)
+            f.edge_found[i] = True
+        # A lower lid is never above its upper lid.
+        for up, low in self._lid_pairs:
+            uu, ul = (f.est[[up, low]] - t) @ Ainv.T
+            if ul[1] < uu[1]:
+                ul[1] = uu[1] = 0.5 * (ul[1] + uu[1])
+                f.est[up], f.est[low] = A @ uu + t, A @ ul + t
+
     def _constrain(self, f: "_Frame") -> None:
         """Lost points where too few patches agree (put at the head's prediction), the lower lip on the
         mouth's midline, the lids at their neutral place across the face, points off the image lost."""
@@ -539,9 +649,10 @@ class FaceTracker:
             est[lip] += (along - (est[lip] - est[right]) @ ax / (ax @ ax)) * ax
         # The lids move up and down the face: in head-aligned coordinates they keep their neutral x.
         Ainv = np.linalg.inv(self._head[:, :2])
-        u = (est[self._vert] - self._head[:, 2]) @ Ainv.T
-        u[:, 0] = self.x0[self._vert, 0]
-        est[self._vert] = self._apply(u)
+        vert = self._vert[~f.edge_found[self._vert]]
+        u = (est[vert] - self._head[:, 2]) @ Ainv.T
+        u[:, 0] = self.x0[vert, 0]
+        est[vert] = self._apply(u)
         h, w = self.shape
         inside = (est[:, 0] >= 0) & (est[:, 0] <= w - 1) & (est[:, 1] >= 0) & (est[:, 1] <= h - 1)
         lost |= ~inside
@@ -570,6 +681,55 @@ class FaceTracker:
         self._cur = q.astype(np.float32)
         self._prev = f.grey
         self.points = est
+
+
+@dataclass(frozen=True)
+class _EdgeSpec:
+    """How one point's edge is found again on the image. Lengths in eye distances E, down the face positive.
+
+    ``half_width``, ``top``, ``bottom``: the strip of the neutral frame matched (rows from the point);
+    ``side``: how far it is also looked for across the face; ``closes_onto``: the lower lid an upper
+    lid closes down onto in a blink.
+    """
+
+    half_width: float
+    top: float
+    bottom: float
+    side: float = 0.0
+    closes_onto: str | None = None
+
+
+_EDGE_SPECS = {
+    # The lower lip's outer edge is faint; the chin below it (the lip-chin fold and the chin) moves with
+    # it as one piece when the jaw opens, and is what is matched.
+    "P2": _EdgeSpec(0.20, 0.03, 0.35),
+    "P5": _EdgeSpec(0.05, -0.03, 0.03, 0.02, "P7"),
+    "P6": _EdgeSpec(0.05, -0.03, 0.03, 0.02, "P8"),
+    "P7": _EdgeSpec(0.05, -0.03, 0.03, 0.02),
+    "P8": _EdgeSpec(0.05, -0.03, 0.03, 0.02),
+}
+
+SCAN_REACH = {"P2": (0.104, 0.393), "P5": (0.035, 0.087), "P6": (0.035, 0.087), "P7": (0.021, 0.021),
+              "P8": (0.021, 0.021)}
+"""How far each edge point moves up and down the face, in eye distances, over the 53 expression scans of
+ICT-FaceKit (MIT; light-stage scans of real faces): the reach of its edge search.
+``scripts/derive_scan_reach.py`` computes it; tests/core/test_scan_reach.py checks this table against it."""
+
+_REST_REF = {"P2": "N", "P5": "P9", "P7": "P9", "P6": "P10", "P8": "P10"}
+"""The rigid point whose motion carries each edge point's rest place (a nod moves the eyes and the mouth
+against the similarity that helpers all over the face set)."""
+
+EDGE_EYE_PX = 160.0
+"""The canonical scale of the edge search (eye distance in pixels): every frame size runs the same search."""
+
+
+def _parabola(s, k):
+    """Sub-sample offset of the peak of ``s`` at ``k`` (a parabola through it and its neighbours)."""
+    if 0 < k < len(s) - 1:
+        den = s[k - 1] - 2 * s[k] + s[k + 1]
+        if den < 0:
+            return float(0.5 * (s[k - 1] - s[k + 1]) / den)
+    return 0.0
 
 
 def _flat(img: np.ndarray, below: float) -> bool:

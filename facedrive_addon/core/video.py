@@ -75,6 +75,11 @@ class VideoSource:
         self.info = info
         self._files = files
 
+    @property
+    def files(self) -> list[str] | None:
+        """The image files of a sequence, in order (None for a movie)."""
+        return None if self._files is None else list(self._files)
+
     def frame_name(self, index: int) -> str:
         """How to name frame ``index`` to a person: the image's file name, or "frame k of <movie>"."""
         if self._files is not None and 0 <= index < len(self._files):

@@ -1,10 +1,14 @@
 """Tracking on real footage (FGNet talking face, GRID corpus) and on broken input.
 
-Figures are measured on the 1000 annotated FGNet frames, initialised from the annotation at frame 0
-(``bench/bench_tracking.py`` prints them; the README quotes them). The bounds are the goals (median
-NME 0.030, p95 0.050, 2% lost): a bound above a goal would hide a miss. The FGNet frame-0 annotation
-is itself off from frame 1's (see test_frame0_annotation_is_inconsistent), an offset a faithful
-tracker carries through the clip; the curves are therefore compared with neutral frame 1.
+Figures are measured on the annotated FGNet splits, each initialised from the annotation on its first
+frame: frames 0–999 (720×576, where the tracker's constants are chosen) and the held-out frames
+2000–3999 (the public 360×288 copy). ``bench/bench_tracking.py`` prints them for every split; the
+README quotes them. The bounds are issue 15's goals (median NME 0.030, p95 0.050, 2% lost, no point's
+median above 0.05, drift 1.3; curves r ≥ 0.9 for mouth, face and brow, ≥ 0.8 for the eyes): a bound
+above a goal would hide a miss. Goals not met yet are marked ``xfail(strict=True)`` with the reason, so
+that meeting one fails the run until its mark is removed. The FGNet frame-0 annotation is itself off
+from frame 1's (see test_frame0_annotation_is_inconsistent), an offset a faithful tracker carries
+through the clip; the curves are therefore compared with neutral frame 1.
 """
 from __future__ import annotations
 
@@ -20,11 +24,15 @@ from facedrive_addon.core.tracking import TrackingCancelled, track_clip
 from facedrive_addon.core.video import open_source
 from tests.fixtures.fgnet import eye_distance, fgnet_to_points, nme
 
-MEDIAN_NME_MAX = 0.030     # the goal (issues 3 and 15); see the module docstring
-P95_NME_MAX = 0.050        # issue 15's goal
+MEDIAN_NME_MAX = 0.030     # the goals (issues 3 and 15); see the module docstring
+P95_NME_MAX = 0.050
 LOST_MAX = 0.02
+POINT_MEDIAN_MAX = 0.05
+DRIFT_MAX = 1.3
 AUTO_INIT_NME_MAX = 0.08
-CURVE_R_MIN = 0.85
+CURVE_R_MIN = {0: 0.9, 1: 0.8, 2: 0.8, 3: 0.9, 4: 0.9}
+CURVES = ("mouth", "eye_l", "eye_r", "face", "brow")
+OPEN_15 = "issue 15 open: bench/bench_tracking.py prints the measured figure"
 
 
 @pytest.fixture(scope="module")
@@ -62,15 +70,61 @@ def test_frame0_annotation_is_inconsistent(fgnet):
     assert jump01 > 0.02 and typical < 0.006
 
 
-def test_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet):
-    _, res = fgnet_track
-    _, lm = fgnet
+def _curve_r(res, lm, k):
     params = CurveParams(neutral=1)
     ours = compute_curves(res.points_or_nan(), valid=~res.lost, params=params)
     theirs = compute_curves(fgnet_to_points(lm), params=params)
-    for k in (0, 3):                                    # l1 mouth, l4 face
-        r = np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1]
-        assert r >= CURVE_R_MIN, (k, r)
+    return np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1]
+
+
+def _open(*ks):
+    """The curves 0…4, those in ``ks`` marked as goals not met yet."""
+    return [pytest.param(k, marks=pytest.mark.xfail(strict=True, reason=OPEN_15)) if k in ks else k
+            for k in range(5)]
+
+
+@pytest.mark.parametrize("k", _open(2, 4), ids=CURVES)
+def test_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet, k):
+    _, res = fgnet_track
+    _, lm = fgnet
+    r = _curve_r(res, lm, k)
+    assert r >= CURVE_R_MIN[k], (CURVES[k], r)
+
+
+# ---- the held-out split: frames 2000–3999, 360×288, another compression --------------------------
+
+@pytest.fixture(scope="module")
+def held_out(shared_data):
+    root = shared_data / "fgnet_talking_face_dev2"
+    lm = np.load(root / "fgnet_2000_3999_landmarks68_360x288.npy")
+    res = track_clip(open_source(root / "fgnet_2000_3999.avi"), fgnet_to_points(lm)[0])
+    return res, lm
+
+
+def test_held_out_is_tracked_to_the_end_with_few_points_lost(held_out):
+    res, lm = held_out
+    assert res.points.shape == (2000, 15, 2) and np.all(np.isfinite(res.points))
+    assert res.lost_share <= LOST_MAX, res.lost_share
+    assert not res.bad_frames and not res.face_away.any()
+
+
+@pytest.mark.xfail(strict=True, reason=OPEN_15)
+@pytest.mark.parametrize("figure", ["median", "p95", "worst point", "drift"])
+def test_held_out_accuracy_meets_the_goals(held_out, figure):
+    res, lm = held_out
+    e = nme(res.points, lm)
+    per = np.median(np.linalg.norm(res.points - fgnet_to_points(lm), axis=2) / eye_distance(lm)[:, None], axis=0)
+    value, goal = {"median": (np.median(e), MEDIAN_NME_MAX), "p95": (np.percentile(e, 95), P95_NME_MAX),
+                   "worst point": (per.max(), POINT_MEDIAN_MAX),
+                   "drift": (np.median(e[-100:]) / np.median(e[:100]), DRIFT_MAX)}[figure]
+    assert value <= goal, (figure, value)
+
+
+@pytest.mark.parametrize("k", _open(0, 1, 2, 3), ids=CURVES)
+def test_held_out_curves_follow_the_annotation_curves(held_out, k):
+    res, lm = held_out
+    r = _curve_r(res, lm, k)
+    assert r >= CURVE_R_MIN[k], (CURVES[k], r)
 
 
 def test_automatic_initialisation_on_frame_0(fgnet):

@@ -1,0 +1,58 @@
+"""ICT-FaceKit (USC ICT, MIT licence) as FaceDrive's development code reads it: the generic neutral
+head, its 53 expression scans, its 50 identities, and FaceDrive's fifteen points on it.
+
+The files are in ``../shared/data/ict_facekit`` (see its README); nothing of them is shipped.
+Coordinates are the files' own: centimetres, Y up, the face toward +Z, "left" the subject's left (+X).
+"""
+from __future__ import annotations
+
+import json
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+# Our point id → the 68 Multi-PIE landmark indices averaged for it (../shared/data/README.md).
+ICT_OF = {
+    "P1": (51,), "P2": (57,), "P3": (54,), "P4": (48,),
+    "P5": (43, 44), "P6": (37, 38), "P7": (46, 47), "P8": (40, 41),
+    "P9": (45,), "P10": (36,),
+    "P11": (23, 24, 25), "P12": (18, 19, 20), "P13": (26,), "P14": (17,),
+    "N": (30,),
+}
+
+
+class ICT:
+    """The ICT-FaceKit files in ``folder``."""
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+
+    @cached_property
+    def neutral(self) -> np.ndarray:
+        """(26719, 3) vertex positions of the generic neutral head."""
+        rows = [line.split()[1:4] for line in open(self.folder / "generic_neutral_mesh.obj") if line.startswith("v ")]
+        return np.array(rows, dtype=np.float64)
+
+    @cached_property
+    def expressions(self) -> dict[str, np.ndarray]:
+        """Expression name (ARKit-style, ``_L``/``_R``) → (26719, 3) offset from the neutral."""
+        with np.load(self.folder / "expressions.npz") as z:
+            return {k: z[k].astype(np.float64) for k in z.files}
+
+    @cached_property
+    def landmarks68(self) -> np.ndarray:
+        """The 68 landmark vertex indices (iBUG order)."""
+        return np.array(json.loads((self.folder / "landmarks68.json").read_text())["vertex_indices"])
+
+    def points(self, vertices: np.ndarray) -> np.ndarray:
+        """FaceDrive's fifteen points (3D, in :mod:`facedrive_addon.core.points` order) on a face."""
+        from facedrive_addon.core.points import POINTS
+
+        lm = vertices[self.landmarks68]
+        return np.array([lm[list(ICT_OF[p.id])].mean(axis=0) for p in POINTS])
+
+    def eye_distance(self, vertices: np.ndarray) -> float:
+        """The outer eye corners' distance (landmarks 36–45), the unit of every figure."""
+        lm = vertices[self.landmarks68]
+        return float(np.linalg.norm(lm[36] - lm[45]))
