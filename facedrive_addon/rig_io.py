@@ -112,6 +112,23 @@ def rest_positions(obj) -> np.ndarray:
     return co.reshape(n, 3)
 
 
+def guess_landmarks(obj) -> dict:
+    """A first guess of the landmarks of a face object, in its object space (what the rig and the
+    landmark empties use), made where the head stands in the scene: the guess reads the head as Blender's
+    front view shows it (facing −Y, +Z up), so the object's rotation and scale count (an OBJ, FBX or glTF
+    import leaves its axis conversion on the object as a rotation). Raises ValueError as
+    :func:`.core.landmarks.suggest_landmarks` does, or for an object whose transform cannot be inverted."""
+    from .core.landmarks import suggest_landmarks
+
+    m = np.array(obj.matrix_world, dtype=np.float64)
+    if not abs(np.linalg.det(m[:3, :3])) > 1e-12:
+        raise ValueError(f"the object's scale is zero along an axis (scale {tuple(obj.scale)})")
+    rest = rest_positions(obj).astype(np.float64)
+    world = rest @ m[:3, :3].T + m[:3, 3]
+    inv = np.linalg.inv(m)
+    return {k: inv[:3, :3] @ v + inv[:3, 3] for k, v in suggest_landmarks(world).items()}
+
+
 def mesh_edges(me) -> np.ndarray:
     e = np.empty(len(me.edges) * 2, dtype=np.int64)
     me.edges.foreach_get("vertices", e)

@@ -343,6 +343,13 @@ class RigPlan:
     driver: object
     new: bool
     note: str = ""                # what the rig leaves out by itself (loose parts), for the report
+    guessed: str = ""             # said when the landmarks were guessed from the geometry
+
+
+GUESS_NOSE_MIN = 0.25
+"""Landmarks guessed by Track & Drive are taken only where the guessed nose tip stands this far (eye
+distances) before the eye corners, as a nose does and the front of a ball does not
+(tests/blender/test_imported_head.py and test_bad_input.py check both sides)."""
 
 
 def plan_rig(obj, rebuild: bool = False) -> RigPlan:
@@ -351,12 +358,20 @@ def plan_rig(obj, rebuild: bool = False) -> RigPlan:
     rig afresh (the mesh's vertex groups may have changed since)."""
     check_face(obj)
     lm = landmarks_from_empties(obj) if (rebuild or not rig_io.has_rig(obj)) else None
+    guessed = False
     if lm is None:
         if not rig_io.has_rig(obj):
-            raise StepError(f"'{obj.name}' has no landmarks: add them (Add Landmarks), move them onto the face, "
-                            "then Set Up Rig")
-        lm = rig_io.landmarks_of(obj)
-        new = rebuild or not obj.facedrive.has_rig
+            # No landmarks yet: guess them from the geometry, as Add Landmarks would, and say so.
+            try:
+                lm = rig_io.guess_landmarks(obj)
+            except ValueError as exc:
+                raise StepError(f"'{obj.name}' has no landmarks and none can be guessed ({exc}): add them (Add "
+                                "Landmarks), move them onto the face, then Set Up Rig") from None
+            guessed = True
+            new = True
+        else:
+            lm = rig_io.landmarks_of(obj)
+            new = rebuild or not obj.facedrive.has_rig
     else:
         new = True
     from .core.landmarks import check_landmarks
@@ -364,11 +379,25 @@ def plan_rig(obj, rebuild: bool = False) -> RigPlan:
     try:
         lm = check_landmarks(lm)
     except ValueError as exc:
+        if guessed:
+            raise StepError(f"'{obj.name}' has no landmarks, and the ones guessed from its geometry are not a face "
+                            f"({exc}): add them (Add Landmarks), move them onto the face, then Set Up Rig") from None
         raise StepError(f"the rig of '{obj.name}' cannot be built: {exc}") from None
+    if guessed:
+        from .core.landmarks import face_frame
+
+        q = face_frame(lm).to_face
+        stick_out = float(q(lm["N"])[2] - 0.5 * (q(lm["P9"])[2] + q(lm["P10"])[2]))
+        if stick_out < GUESS_NOSE_MIN:
+            raise StepError(f"'{obj.name}' has no landmarks, and its geometry shows no face to guess them on (the "
+                            f"front sticks out {stick_out:.2f} eye distances before the eye corners, a nose about "
+                            "0.35): add them (Add Landmarks), move them onto the face, then Set Up Rig")
     if not new:
         return RigPlan(lm, rig_io.driver_for(obj), False)
     exclude, note = rig_io.exclude_info(obj)
-    return RigPlan(lm, rig_io.build_driver(obj, lm, exclude), True, note)
+    said = "landmarks guessed from the geometry: check them (Add Landmarks shows them), then Set Up Rig" \
+        if guessed else ""
+    return RigPlan(lm, rig_io.build_driver(obj, lm, exclude), True, note, said)
 
 
 def apply_rig(obj, plan: RigPlan) -> str:
@@ -379,7 +408,7 @@ def apply_rig(obj, plan: RigPlan) -> str:
         rig_io.sync_gains(obj)
     drv = plan.driver
     msg = f"rig of '{obj.name}': {len(drv.rig.muscles)} muscles, jaw and both eyelids on {drv.touched.size} vertices"
-    return f"{msg}; {plan.note}" if plan.note else msg
+    return "; ".join(m for m in (plan.guessed, msg, plan.note) if m)
 
 
 def setup_rig(obj, scene=None) -> str:
@@ -510,7 +539,8 @@ class TrackAndDriveJob:
             scene.frame_set(int(scene_frames[0]))
             start_driving(obj, scene)
         short = f"Drove '{obj.name}' from {len(res.frames)} frames of '{clip.name}'"
-        notes = [w for w in warnings] + ([self.fps_note] if self.fps_note and self.fps is None else [])
+        notes = ([self.rig.guessed] if self.rig.guessed else []) + warnings + \
+            ([self.fps_note] if self.fps_note and self.fps is None else [])
         short += f" ({notes[0]})" if notes else ""
         detail = "; ".join(details)
         obj.facedrive.status = short

@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 
 from ..facedrive_addon import owned, rig_io, workflow
-from ..facedrive_addon.core.landmarks import LANDMARK_IDS, suggest_landmarks
+from ..facedrive_addon.core.landmarks import LANDMARK_IDS
 from ..facedrive_addon.guard import all_or_nothing
 from ._modal import report_failure
 from .fit import face_poll
@@ -55,7 +55,7 @@ class FACEDRIVE_OT_add_landmarks(bpy.types.Operator):
         guessed = not rig_io.has_rig(obj)
         try:
             rest = rig_io.rest_positions(obj)
-            lm = suggest_landmarks(rest) if guessed else rig_io.landmarks_of(obj)
+            lm = rig_io.guess_landmarks(obj) if guessed else rig_io.landmarks_of(obj)
         except ValueError as exc:
             self.report({"ERROR"}, f"No landmarks can be guessed on '{obj.name}': {exc}")
             return {"CANCELLED"}

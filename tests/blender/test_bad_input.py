@@ -437,7 +437,7 @@ def face_mostly_away(ctx):
 
 
 @refusal("A very dark clip", "Track & Drive",
-         "The face was lost in 97% of point-frames of 'dark.avi' (the clip is very dark: its first frame's mean "
+         "The face was lost in 91% of point-frames of 'dark.avi' (the clip is very dark: its first frame's mean "
          "grey is 7 of 255), more than Max Lost (50%): nothing was written; correct markers in the Clip Editor, "
          "or raise Max Lost to accept the track")
 def dark_clip(ctx):
@@ -446,8 +446,10 @@ def dark_clip(ctx):
     return ctx.track_and_drive(clip_path=ctx.avi("dark.avi", dark))
 
 
-@refusal("A mesh with no landmarks (a sphere)", "Track & Drive",
-         "'Sphere' has no landmarks: add them (Add Landmarks), move them onto the face, then Set Up Rig")
+@refusal("A mesh with no landmarks that is not a face (a sphere)", "Track & Drive",
+         "'Sphere' has no landmarks, and its geometry shows no face to guess them on (the front sticks out 0.15 "
+         "eye distances before the eye corners, a nose about 0.35): add them (Add Landmarks), move them onto the "
+         "face, then Set Up Rig")
 def no_landmarks(ctx):
     ctx.mesh()
     return ctx.track_and_drive(clip_path=ctx.grid)
@@ -589,8 +591,10 @@ def fit_point_never_found(ctx):
     return lambda: ctx.bl.ops.facedrive.fit_curves()
 
 
-@refusal("Set Up Rig on a mesh with no landmarks", "Set Up Rig",
-         "'Sphere' has no landmarks: add them (Add Landmarks), move them onto the face, then Set Up Rig")
+@refusal("Set Up Rig on a mesh with no landmarks that is not a face", "Set Up Rig",
+         "'Sphere' has no landmarks, and its geometry shows no face to guess them on (the front sticks out 0.15 "
+         "eye distances before the eye corners, a nose about 0.35): add them (Add Landmarks), move them onto the "
+         "face, then Set Up Rig")
 def rig_no_landmarks(ctx):
     ctx.mesh()
     return lambda: ctx.bl.ops.facedrive.setup_rig()

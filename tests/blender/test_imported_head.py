@@ -1,0 +1,95 @@
+"""A head as a user brings it: ICT-FaceKit's neutral (MIT; ../shared/data/ict_facekit) through Blender's
+OBJ importer, which leaves its axis conversion on the object as a 90° rotation. Add Landmarks and
+Track & Drive must read the head where it stands in the scene, not as its mesh data lies."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.blender.conftest import key_co
+
+pytestmark = pytest.mark.shared_data
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+
+TRANSFORM_ERROR = 0.5   # eye distances: mesh axes taken for scene axes put landmarks ≥ 1 E off (inside the head)
+GOAL_MEAN, GOAL_MAX = 0.05, 0.10      # issue 16's goals for the guess
+
+
+@pytest.fixture
+def ict_head(bl, shared_data):
+    """The imported head, active, and its true landmarks in world space (from ICT's landmark vertices)."""
+    from ict import ICT
+
+    from facedrive.facedrive_addon.core import points as P
+
+    folder = shared_data / "ict_facekit"
+    bl.ops.wm.obj_import(filepath=str(folder / "generic_neutral_mesh.obj"))
+    obj = bl.context.selected_objects[0]
+    bl.context.view_layer.objects.active = obj
+    ict = ICT(folder)
+    m = np.array(obj.matrix_world)
+    pts = ict.points(ict.neutral) @ m[:3, :3].T + m[:3, 3]
+    truth = {p.id: pts[i] for i, p in enumerate(P.POINTS)}
+    return obj, truth
+
+
+def landmark_errors(bl, obj, truth):
+    from facedrive.facedrive_addon import rig_io
+
+    world = {e[rig_io.LANDMARK_EMPTY_PROP]: np.array(e.matrix_world.translation)
+             for e in bl.data.objects if rig_io.LANDMARK_EMPTY_PROP in e}
+    e = np.linalg.norm(truth["P9"] - truth["P10"])
+    return np.array([np.linalg.norm(world[k] - truth[k]) / e for k in truth])
+
+
+def test_the_import_leaves_a_rotation_on_the_object(ict_head):
+    obj, _ = ict_head
+    assert abs(abs(obj.rotation_euler.x) - np.pi / 2) < 1e-6      # the premise of this module
+
+
+def test_add_landmarks_reads_the_head_where_it_stands(bl, ict_head):
+    obj, truth = ict_head
+    assert bl.ops.facedrive.add_landmarks() == {"FINISHED"}
+    err = landmark_errors(bl, obj, truth)
+    assert err.mean() < TRANSFORM_ERROR and err.max() < 2 * TRANSFORM_ERROR, err.round(3)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 open: the guess follows average proportions, it does not "
+                                       "find the features")
+def test_add_landmarks_is_accurate(bl, ict_head):
+    obj, truth = ict_head
+    assert bl.ops.facedrive.add_landmarks() == {"FINISHED"}
+    err = landmark_errors(bl, obj, truth)
+    assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, err.round(3)
+
+
+def test_track_and_drive_guesses_the_landmarks_and_moves_the_mouth(bl, ict_head, grid_clip):
+    """No landmarks yet: Track & Drive guesses them, says so, and the speaker's open mouth moves the
+    imported head's chin and lips, not the back of its neck."""
+    obj, truth = ict_head
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    assert "landmarks guessed from the geometry" in obj.facedrive.status
+    scene = bl.context.scene
+    frames = range(scene.frame_start, scene.frame_end + 1)
+    mouth = []
+    for f in frames:
+        scene.frame_set(f)
+        mouth.append(obj["fd_mouth"])
+    scene.frame_set(frames[int(np.argmax(mouth))])
+    kb = obj.data.shape_keys.key_blocks
+    rest = key_co(kb[0])
+    driven = key_co(kb["FaceDrive"])
+    m = np.array(obj.matrix_world)
+    move = np.linalg.norm((driven - rest) @ m[:3, :3].T, axis=1)
+    world = rest @ m[:3, :3].T + m[:3, 3]
+    from facedrive.facedrive_addon.core.landmarks import face_frame
+
+    q = face_frame(truth).to_face(world)                         # eye distances; w out of the face
+    mouth = np.mean([face_frame(truth).to_face(truth[k]) for k in ("P1", "P2", "P3", "P4")], axis=0)
+    assert move.max() > 0.1 * np.linalg.norm(truth["P9"] - truth["P10"])       # the jaw dropped
+    top = move >= np.quantile(move, 0.995)
+    assert np.linalg.norm(q[top] - mouth, axis=1).max() < 1.0    # what moves most is at the mouth and chin
+    assert move[q[:, 2] < -1.5].max() < 0.1 * move.max()         # the back of the head and the neck hardly move
