@@ -78,6 +78,14 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
     stabilise: BoolProperty(name="Stabilise", default=False,
                             description="Remove in-plane head rotation and scale (from the eye corners) so "
                                         "that head moves do not read as expression")
+    curve_scale: EnumProperty(
+        name="Curve Scale", default="CALIBRATED",
+        items=(("CALIBRATED", "Calibrated", "1 is a real face's full expression (jaw open, blink, broad smile, brows "
+                "raised, from ICT-FaceKit's scans), measured between the eye corners so that leaning, tilting "
+                "or moving the head is no expression; a part of the face that hardly moves stays near 0"),
+               ("CLIP_MAX", "Clip Maximum", "The paper's: each curve divided by its own maximum over the clip, so "
+                "that every curve reaches 1")),
+        description="How the measured motion becomes curves from 0 to 1")
     noise_floor: FloatProperty(name="Noise Floor", default=0.02, min=0.0, max=0.5, precision=3,
                                description="A curve whose motion over the clip stays below this (in eye-corner "
                                            "distances) is no motion and stays at 0, instead of stretching the "
@@ -103,7 +111,7 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
     def curve_params(self) -> CurveParams:
         return CurveParams(alpha=self.alpha, beta=self.beta, gamma=self.gamma,
                            brow_weights=tuple(self.brow_weights), neutral=self.neutral_offset,
-                           stabilise=self.stabilise, noise_floor=self.noise_floor)
+                           stabilise=self.stabilise, noise_floor=self.noise_floor, scale=self.curve_scale)
 
 
 GAIN_MAX = 10.0

@@ -292,7 +292,9 @@ def apply_curves(obj, res, scene, clip_name: str = "", drv=None) -> str:
     owned.set_prop(obj, "fd_coefficients", [float(x) for x in np.asarray(res.fit.coefficients).ravel()])
     owned.set_prop(obj, "fd_fit", json.dumps(res.fit.to_dict(), default=_plain))  # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
-    msg = f"{len(res.frames)} frames fitted ({res.fit.reason})"
+    scale = ("calibrated scale: 1 is a real face's full expression" if scene.facedrive.curve_scale == "CALIBRATED"
+             else "the paper's scale: each curve over its maximum in the clip")
+    msg = f"{len(res.frames)} frames fitted ({res.fit.reason}; {scale})"
     for w in res.warnings:                    # gaps bridged, degree lowered, no motion, …
         msg += f"; {w}"
     return msg

@@ -68,6 +68,10 @@ def build_sample(out: Path, frames: int = FRAMES, size: int = SIZE, samples: int
     # skin moves under it and holds the eye corners' 3.4 px back; at 8 samples the closed loop's l4
     # RMSE over seeds 0, 1, 2 was 0.038, 0.071, 0.053, at 16 0.043, 0.039, 0.048 (twice the time).
     scene.cycles.samples = samples
+    # The sample's curves reach 1 by design and its rig is not matched to real faces' magnitudes: the
+    # closed loop compares what the tracker reads with the curves that drove the face, on the paper's
+    # per-clip scale.
+    scene.facedrive.curve_scale = "CLIP_MAX"
     scene.cycles.seed = seed
     scene.render.fps = 25
     n = frames

@@ -29,8 +29,8 @@ from . import points as P
 from .fitting import CurveFit, FitSettings, fit_curves
 
 __all__ = [
-    "CURVES", "CURVE_PROPS", "N_CURVES", "CurveParams", "GapReport", "CurveResult",
-    "to_local", "bridge_gaps", "normalise", "openings", "displacements", "raw_curves", "still_curves",
+    "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
+    "to_local", "bridge_gaps", "normalise", "eye_frame", "openings", "displacements", "raw_curves", "still_curves",
     "compute_curves",
 ]
 
@@ -39,6 +39,20 @@ CURVES = ("mouth", "eye_l", "eye_r", "face", "brow")
 CURVE_PROPS = tuple(f"fd_{c}" for c in CURVES)
 """The custom-property names of the curves on the face object (SPEC §7)."""
 N_CURVES = len(CURVES)
+
+SCALES = ("CALIBRATED", "CLIP_MAX")
+"""How the measurements become curves in [0, 1]: ``CALIBRATED``, each in eye distances from the neutral
+frame over its value in a real face's full expression (:data:`FULL_RANGE`), so that 1 is the full
+expression and a part of the face that hardly moves gives a curve near 0; ``CLIP_MAX``, the paper's
+B / max B over the clip (SPEC §2), which takes every curve of every clip to 1."""
+
+FULL_RANGE = {"mouth": (0.367,), "eye_l": (0.081,), "eye_r": (0.081,), "face": (0.14, 0.14, 0.0, 0.0),
+              "brow": (0.11, 0.11, 0.071, 0.071)}
+"""Each curve's measurement in a real face's full expression, in the eye-corner frame
+(:func:`eye_frame`): the opening changes of ``jawOpen`` and ``eyeBlink_L/R``, and the displacements of
+the face curve's points (P3, P4, P9, P10) in both ``mouthSmile``s and of the brow curve's (P11 … P14) in
+the four brow raisers, on the image plane of a camera in front of the face. From ICT-FaceKit's light-stage scans (MIT): ``scripts/derive_full_range.py``
+computes it; tests/core/test_full_range.py checks this table against it."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +72,9 @@ class CurveParams:
     stabilise : bool
         Remove in-plane rotation and scale per frame, using the eye outer corners (SPEC §1, our
         addition): head tilts and moves toward the camera then do not read as expression.
+    scale : str
+        One of :data:`SCALES`: ``"CLIP_MAX"`` (the paper's, the core's default) or ``"CALIBRATED"``
+        (the Blender side's default for new fits).
     noise_floor : float
         In units of the neutral frame's eye-corner distance E: a curve none of whose parts (its
         opening's change; for l4 and l5 each of its points' displacement) moves beyond this over the
@@ -73,6 +90,7 @@ class CurveParams:
     neutral: int = 0
     stabilise: bool = False
     noise_floor: float = 0.02
+    scale: str = "CLIP_MAX"
 
     def __post_init__(self):
         for name in ("alpha", "beta", "gamma"):
@@ -84,6 +102,8 @@ class CurveParams:
             raise ValueError(f"brow_weights must be 4 finite non-negative numbers with a positive sum, got {self.brow_weights!r}")
         if int(self.neutral) != self.neutral or self.neutral < 0:
             raise ValueError(f"neutral frame index must be a non-negative integer, got {self.neutral!r}")
+        if self.scale not in SCALES:
+            raise ValueError(f"scale must be one of {', '.join(SCALES)}, got {self.scale!r}")
         if not (np.isfinite(self.noise_floor) and 0 <= self.noise_floor < 1):
             raise ValueError(f"noise_floor must be a number in [0, 1) eye distances, got {self.noise_floor!r}")
 
@@ -263,6 +283,21 @@ def normalise(series) -> np.ndarray:
     return np.where(m > 0, s / safe, 0.0)
 
 
+def eye_frame(local) -> np.ndarray:
+    """Each frame's points in its eye-corner frame: origin midway between the outer eye corners P9 and
+    P10, x from P10 to P9, y at right angles (up where ``local`` has y up), unit their distance; (F, 15, 2).
+    The calibrated scale measures in it (see :data:`SCALES`)."""
+    i9, i10 = P.index_of("P9"), P.index_of("P10")
+    ax = local[:, i9] - local[:, i10]
+    e = np.hypot(ax[:, 0], ax[:, 1])
+    if np.any(e == 0):
+        raise ValueError("the eye outer corners P9 and P10 coincide in some frame: no eye-corner frame")
+    u = ax / e[:, None]
+    v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    rel = local - 0.5 * (local[:, i9] + local[:, i10])[:, None, :]
+    return np.stack([np.einsum("fpk,fk->fp", rel, u), np.einsum("fpk,fk->fp", rel, v)], axis=-1) / e[:, None, None]
+
+
 def openings(local) -> np.ndarray:
     """The openings A_1 (mouth, P1–P2), A_2 (left eye, P5–P7), A_3 (right eye, P6–P8); (F, 3)."""
     pairs = (P.MOUTH_PAIR, P.EYE_L_PAIR, P.EYE_R_PAIR)
@@ -305,12 +340,31 @@ def _raw_curves(points_px, params):
     A = openings(local)
     B_abs = np.abs(A - A[params.neutral])
     d_abs = displacements(local, params.neutral)
-    B = normalise(B_abs)
-    d = normalise(d_abs)                                          # d'_ij, per point (the paper's)
     i3, i4, i9, i10 = P.FACE_POINTS
-    face = (d[:, i3] + params.alpha * d[:, i4] + params.beta * d[:, i9] + params.gamma * d[:, i10]) / 4.0
+    face_w = np.array([1.0, params.alpha, params.beta, params.gamma])
     w = np.asarray(params.brow_weights, dtype=np.float64)
-    brow = d[:, list(P.BROW_POINTS)] @ w / w.sum()
+    if params.scale == "CLIP_MAX":
+        B = normalise(B_abs)
+        d = normalise(d_abs)                                      # d'_ij, per point (the paper's)
+        face = d[:, list(P.FACE_POINTS)] @ face_w / 4.0
+        brow = d[:, list(P.BROW_POINTS)] @ w / w.sum()
+    else:
+        # In the eye-corner frame of each frame (origin between the outer eye corners, x along them,
+        # unit their distance): a head that leans toward the camera, tilts or moves then changes no
+        # measurement, as it would in pixels from the nose tip. Over the full expression's value: the
+        # openings one by one, the face and brow curves as their weighted sums of displacements over
+        # the same sums in the scans (a point that hardly moves in a smile does not turn its noise
+        # into a smile).
+        q = eye_frame(local)
+        A_e = openings(q)
+        B = np.abs(A_e - A_e[params.neutral]) / np.array([FULL_RANGE[k][0] for k in ("mouth", "eye_l", "eye_r")])
+        d_e = displacements(q, params.neutral)
+        full_face = float(np.array(FULL_RANGE["face"]) @ face_w)
+        if not full_face > 0:
+            raise ValueError("the face-curve weights leave out both mouth corners (alpha ≤ −1 or the like): "
+                             "the calibrated scale has no full smile to measure the face curve by")
+        face = d_e[:, list(P.FACE_POINTS)] @ face_w / full_face
+        brow = d_e[:, list(P.BROW_POINTS)] @ w / (np.array(FULL_RANGE["brow"]) @ w)
     raw = np.column_stack([B, face, brow])
     # A curve is still when none of what it is made of moves beyond the floor: its points are then
     # noise, which the per-point normalisation would stretch to a full expression. Where any of them

@@ -40,7 +40,24 @@ def test_track_and_drive_makes_native_data(bl, head, grid_clip):
         scene.frame_set(f)
         values.append([head[p] for p in CURVE_PROPS])
     values = np.array(values)
-    assert values.min() >= 0 and values.max() <= 1 and values[:, 0].max() > 0.5   # the speaker's mouth moves
+    assert values.min() >= 0 and values.max() <= 1
+    # The calibrated scale (the default): the speaker's jaw moves a part of a full opening, the brows of a
+    # frontal speaker hardly move, and the report says which scale the curves are on.
+    assert values[:, 0].max() > 0.1 and values[:, 4].max() < 0.3, values.max(axis=0)
+    assert "calibrated scale" in head.facedrive.details
+
+
+def test_the_papers_clip_maximum_scale_stays_selectable(bl, head, grid_clip):
+    bl.context.scene.facedrive.curve_scale = "CLIP_MAX"
+    scene = drive_grid(bl, head, grid_clip)
+    raw = []
+    for f in range(1, 76):
+        scene.frame_set(f)
+        raw.append([head[p + "_raw"] for p in CURVE_PROPS])
+    top = np.max(raw, axis=0)
+    assert np.allclose(top[:3], 1.0)                              # B / max B: each opening reaches 1
+    assert top[3:].min() > 0.8      # face and brow: means of points that each reach 1 (calibrated: < 0.3)
+    assert "the paper's scale" in head.facedrive.details
 
 
 def test_track_then_fit_step_by_step(bl, head, grid_clip):

@@ -1,0 +1,70 @@
+"""The calibrated scale's full-range values (``FULL_RANGE`` in facedrive_addon/core/curves.py): what each
+curve's measurement is, in eye distances, when a real face makes that curve's full expression, from
+ICT-FaceKit's light-stage expression scans (tests/core/test_full_range.py checks the table against this).
+
+    .venv/bin/python scripts/derive_full_range.py [ict_facekit folder]
+
+Measured as the curves measure a face: the points projected on the image plane of a camera in front of
+the face (x across, y up), in the eye-corner frame (:func:`facedrive_addon.core.curves.eye_frame`):
+
+- mouth: the change of the lip middles' distance (P1–P2) in ``jawOpen``;
+- eye_l / eye_r: the change of the lid middles' distance (P5–P7, P6–P8) in ``eyeBlink_L`` / ``eyeBlink_R``;
+- face: the displacements of P3, P4, P9, P10 in ``mouthSmile_L`` + ``mouthSmile_R``, one value per point;
+- brow: the displacements of P11 … P14 in ``browInnerUp_L/R`` + ``browOuterUp_L/R``, one per point.
+
+On the image plane the values are a little below the same motions in 3D (jawOpen parts the lip middles
+by 0.42 eye distances in 3D, 0.367 on the image: the chin also swings back; a smile's mouth corner moves
+0.175 in 3D, 0.143 on the image): a camera in front of the face sees the image-plane part only.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
+
+from ict import ICT  # noqa: E402
+
+SMILE = ("mouthSmile_L", "mouthSmile_R")
+BROWS_UP = ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R")
+
+
+def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
+    from facedrive_addon.core import points as P
+    from facedrive_addon.core.curves import eye_frame
+
+    ict = ICT(folder)
+    v0 = ict.neutral
+
+    def image(offsets=()):
+        p = ict.points(v0 + sum((ict.expressions[k] for k in offsets), np.zeros_like(v0)))[:, :2]
+        return eye_frame(p[None])[0]
+
+    rest = image()
+
+    def opening(img, pair):
+        return float(np.linalg.norm(img[pair[0]] - img[pair[1]]))
+
+    def change(expr, pair):
+        return round(abs(opening(image(expr), pair) - opening(rest, pair)), 3)
+
+    def moves(expr, ids):
+        d = np.linalg.norm(image(expr) - rest, axis=1)
+        return tuple(round(float(d[i]), 3) for i in ids)
+
+    return {
+        "mouth": (change(("jawOpen",), P.MOUTH_PAIR),),
+        "eye_l": (change(("eyeBlink_L",), P.EYE_L_PAIR),),
+        "eye_r": (change(("eyeBlink_R",), P.EYE_R_PAIR),),
+        "face": moves(SMILE, P.FACE_POINTS),
+        "brow": moves(BROWS_UP, P.BROW_POINTS),
+    }
+
+
+if __name__ == "__main__":
+    folder = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared" / "data" / "ict_facekit"
+    print(full_range(folder))

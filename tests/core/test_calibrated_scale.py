@@ -1,0 +1,83 @@
+"""The calibrated scale: 1 is a real face's full expression, 0 a face that only moves as a whole."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from facedrive_addon.core import points as P
+from facedrive_addon.core.curves import CURVES, CurveParams, compute_curves, raw_curves
+from tests.fixtures.fgnet import fgnet_to_points
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+CAL = CurveParams(scale="CALIBRATED", noise_floor=0.0)
+
+
+def test_a_face_that_leans_tilts_and_moves_moves_no_curve(fgnet):
+    """A neutral face coming 30% closer to the camera, tilting by 15° and sliding across the image (the
+    same points, a similarity per frame) is not an expression: every calibrated curve stays 0, where the
+    paper's per-clip scale reads full expressions."""
+    _, lm = fgnet
+    face = fgnet_to_points(lm)[1]
+    t = np.linspace(0.0, 1.0, 60)
+    scale, angle, shift = 1.0 + 0.3 * t, np.radians(15.0) * np.sin(6 * t), np.c_[80 * t, -40 * t]
+    c, s = np.cos(angle), np.sin(angle)
+    centre = face.mean(axis=0)
+    rel = face - centre
+    frames = np.stack([(rel @ np.array([[c[k], s[k]], [-s[k], c[k]]])) * scale[k] + centre + shift[k]
+                       for k in range(len(t))])
+    assert np.abs(raw_curves(frames, CAL)).max() < 1e-9
+    assert raw_curves(frames, CurveParams(noise_floor=0.0))[:, [3, 4]].max() > 0.99   # the paper's scale
+
+
+@pytest.fixture(scope="module")
+def ict(shared_data):
+    from ict import ICT
+
+    return ICT(shared_data / "ict_facekit")
+
+
+def image_points(ict, vertices):
+    """The fifteen points as a camera in front of the face sees them: (15, 2) pixels, y down."""
+    p = ict.points(vertices)[:, :2] * 10.0
+    return np.c_[p[:, 0], -p[:, 1]]
+
+
+EXPRESSIONS = {"mouth": ("jawOpen",), "eye_l": ("eyeBlink_L",), "eye_r": ("eyeBlink_R",),
+               "face": ("mouthSmile_L", "mouthSmile_R"),
+               "brow": ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R")}
+
+
+@pytest.mark.parametrize("curve", CURVES)
+def test_a_full_expression_of_other_faces_reads_near_one_and_moves_little_else(ict, curve):
+    """Ten ICT identities (other faces than the neutral the scale comes from) make each curve's full
+    expression: that curve reads within 0.8 … 1.25, and a curve whose part of the face the expression
+    leaves alone stays below 0.3."""
+    with np.load(ict.folder / "identities_000_049.npz") as z:
+        identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
+    k = CURVES.index(curve)
+    offset = sum(ict.expressions[e] for e in EXPRESSIONS[curve])
+    for ident in identities:
+        face = ict.neutral + ident
+        frames = np.stack([image_points(ict, face), image_points(ict, face + offset)])
+        r = raw_curves(frames, CAL)[1]
+        assert 0.8 <= r[k] <= 1.25, (curve, r.round(3))
+        others = [j for j in range(5) if j != k and not (curve == "mouth" and j == 3)]   # jawOpen moves the corners
+        assert r[others].max() < 0.3, (curve, r.round(3))
+
+
+def test_the_papers_scale_is_still_table_1():
+    from facedrive_addon.core.curves import normalise
+
+    np.testing.assert_allclose(normalise(np.array([0, 1, 69, 93, 96, 97.0]))[:5],
+                               [0, 0.0103, 0.7113, 0.9588, 0.9897], atol=5e-5)
+
+
+def test_compute_curves_says_which_scale(fgnet):
+    _, lm = fgnet
+    res = compute_curves(fgnet_to_points(lm)[:100], params=CurveParams(scale="CALIBRATED"))
+    assert res.raw.shape == (100, 5) and np.all(np.isfinite(res.raw))
+    with pytest.raises(ValueError, match="scale must be one of"):
+        CurveParams(scale="MAX")

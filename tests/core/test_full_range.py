@@ -1,0 +1,16 @@
+"""The calibrated scale's full-range values are what the expression scans say."""
+import sys
+from pathlib import Path
+
+import pytest
+
+from facedrive_addon.core.curves import FULL_RANGE
+
+pytestmark = pytest.mark.shared_data
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+
+
+def test_full_range_is_the_scans(shared_data):
+    from derive_full_range import full_range
+
+    assert full_range(shared_data / "ict_facekit") == FULL_RANGE
