@@ -72,7 +72,7 @@ def draw_panel(layout, context):
     col = layout.column(align=True)
     col.prop(s, "neutral_offset")
     col.prop(s, "mirrored")
-    col.prop(s, "curve_scale")
+    col.prop(s, "curve_scale", text="Scale")
     if s.curve_scale == "CLIP_MAX":
         col.prop(s, "stabilise")
     col.prop(s, "match_clip_fps")
