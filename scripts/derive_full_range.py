@@ -7,14 +7,15 @@ ICT-FaceKit's light-stage expression scans (tests/core/test_full_range.py checks
 Measured as the curves measure a face: the points projected on the image plane of a camera in front of
 the face (x across, y up), in the eye-corner frame (:func:`facedrive_addon.core.curves.eye_frame`):
 
-- mouth: the change of the lip middles' distance (P1–P2) in ``jawOpen``;
+- mouth: how far the lower lip middle P2 comes down in ``jawOpen`` (the mouth curve is the jaw's: a
+  smile that bares the teeth parts the lips with the jaw closed);
 - eye_l / eye_r: the change of the lid middles' distance (P5–P7, P6–P8) in ``eyeBlink_L`` / ``eyeBlink_R``;
 - face: the displacements of P3, P4, P9, P10 in ``mouthSmile_L`` + ``mouthSmile_R``, one value per point;
 - brow: the displacements of P11 … P14 in ``browInnerUp_L/R`` + ``browOuterUp_L/R``, one per point.
 
-On the image plane the values are a little below the same motions in 3D (jawOpen parts the lip middles
-by 0.42 eye distances in 3D, 0.367 on the image: the chin also swings back; a smile's mouth corner moves
-0.175 in 3D, 0.143 on the image): a camera in front of the face sees the image-plane part only.
+On the image plane the values are a little below the same motions in 3D (a smile's mouth corner moves
+0.175 eye distances in 3D, 0.14 on the image; jawOpen parts the lip middles by 0.42 in 3D, 0.367 on the
+image, the chin also swinging back): a camera in front of the face sees the image-plane part only.
 """
 from __future__ import annotations
 
@@ -57,7 +58,7 @@ def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
         return tuple(round(float(d[i]), 3) for i in ids)
 
     return {
-        "mouth": (change(("jawOpen",), P.MOUTH_PAIR),),
+        "mouth": (round(float(rest[P.index_of("P2"), 1] - image(("jawOpen",))[P.index_of("P2"), 1]), 3),),
         "eye_l": (change(("eyeBlink_L",), P.EYE_L_PAIR),),
         "eye_r": (change(("eyeBlink_R",), P.EYE_R_PAIR),),
         "face": moves(SMILE, P.FACE_POINTS),

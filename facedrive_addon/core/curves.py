@@ -46,10 +46,11 @@ frame over its value in a real face's full expression (:data:`FULL_RANGE`), so t
 expression and a part of the face that hardly moves gives a curve near 0; ``CLIP_MAX``, the paper's
 B / max B over the clip (SPEC §2), which takes every curve of every clip to 1."""
 
-FULL_RANGE = {"mouth": (0.367,), "eye_l": (0.081,), "eye_r": (0.081,), "face": (0.14, 0.14, 0.0, 0.0),
+FULL_RANGE = {"mouth": (0.393,), "eye_l": (0.081,), "eye_r": (0.081,), "face": (0.14, 0.14, 0.0, 0.0),
               "brow": (0.11, 0.11, 0.071, 0.071)}
 """Each curve's measurement in a real face's full expression, in the eye-corner frame
-(:func:`eye_frame`): the opening changes of ``jawOpen`` and ``eyeBlink_L/R``, and the displacements of
+(:func:`eye_frame`): how far the lower lip comes down in ``jawOpen`` (the mouth curve is the jaw's), the
+lid openings' changes in ``eyeBlink_L/R``, and the displacements of
 the face curve's points (P3, P4, P9, P10) in both ``mouthSmile``s and of the brow curve's (P11 … P14) in
 the four brow raisers, on the image plane of a camera in front of the face. From ICT-FaceKit's light-stage scans (MIT): ``scripts/derive_full_range.py``
 computes it; tests/core/test_full_range.py checks this table against it."""
@@ -358,6 +359,10 @@ def _raw_curves(points_px, params):
         q = eye_frame(local)
         A_e = openings(q)
         B = np.abs(A_e - A_e[params.neutral]) / np.array([FULL_RANGE[k][0] for k in ("mouth", "eye_l", "eye_r")])
+        # The mouth is the jaw: how far the lower lip has come down, not how far the lips part (a smile
+        # that bares the teeth parts them with the jaw closed).
+        i2 = P.index_of("P2")
+        B[:, 0] = np.maximum(q[params.neutral, i2, 1] - q[:, i2, 1], 0.0) / FULL_RANGE["mouth"][0]
         d_e = displacements(q, params.neutral)
         full_face = float(np.array(FULL_RANGE["face"]) @ face_w)
         if not full_face > 0:

@@ -81,3 +81,15 @@ def test_compute_curves_says_which_scale(fgnet):
     assert res.raw.shape == (100, 5) and np.all(np.isfinite(res.raw))
     with pytest.raises(ValueError, match="scale must be one of"):
         CurveParams(scale="MAX")
+
+
+def test_the_mouth_curve_is_the_jaw_not_the_lips_parting(ict):
+    """A broad smile that bares the teeth (both mouthSmile and both mouthUpperUp: the lips part by a fifth
+    of a jaw's full opening) leaves the mouth curve near 0, and drives the face curve."""
+    offset = sum(ict.expressions[e] for e in ("mouthSmile_L", "mouthSmile_R", "mouthUpperUp_L", "mouthUpperUp_R"))
+    frames = np.stack([image_points(ict, ict.neutral), image_points(ict, ict.neutral + offset)])
+    gap = np.linalg.norm(frames[:, 0] - frames[:, 1], axis=1)
+    e = np.linalg.norm(frames[0, P.index_of("P9")] - frames[0, P.index_of("P10")])
+    assert (gap[1] - gap[0]) / e > 0.05                               # the lips do part
+    r = raw_curves(frames, CAL)[1]
+    assert r[0] < 0.1 and r[3] > 0.8, r.round(3)
