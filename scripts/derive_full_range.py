@@ -1,6 +1,7 @@
-"""The calibrated scale's full-range values (``FULL_RANGE`` in facedrive_addon/core/curves.py): what each
-curve's measurement is, in eye distances, when a real face makes that curve's full expression, from
-ICT-FaceKit's light-stage expression scans (tests/core/test_full_range.py checks the table against this).
+"""The calibrated scale's tables in facedrive_addon/core/curves.py, from ICT-FaceKit's light-stage scans
+(tests/core/test_full_range.py checks both against this): ``FULL_RANGE``, what each curve's measurement
+is, in eye distances, when a real face makes that curve's full expression, and ``FACE_DEPTH``, how far
+each point lies toward the camera on a real face (what tells a turned head from an expression).
 
     .venv/bin/python scripts/derive_full_range.py [ict_facekit folder]
 
@@ -32,6 +33,16 @@ from ict import ICT  # noqa: E402
 
 SMILE = ("mouthSmile_L", "mouthSmile_R")
 BROWS_UP = ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R")
+
+
+def face_depth(folder: Path) -> tuple[float, ...]:
+    """``FACE_DEPTH``: each point's distance toward a camera in front of the neutral face, from the nose
+    tip, in eye distances (ICT's +Z is out of the face)."""
+    from facedrive_addon.core import points as P
+
+    ict = ICT(folder)
+    p = ict.points(ict.neutral)
+    return tuple(round(float(z), 3) for z in (p[:, 2] - p[P.NOSE, 2]) / ict.eye_distance(ict.neutral))
 
 
 def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
@@ -68,4 +79,5 @@ def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
 
 if __name__ == "__main__":
     folder = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared" / "data" / "ict_facekit"
-    print(full_range(folder))
+    print("FULL_RANGE =", full_range(folder))
+    print("FACE_DEPTH =", face_depth(folder))

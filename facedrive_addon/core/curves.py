@@ -30,7 +30,7 @@ from .fitting import CurveFit, FitSettings, fit_curves
 
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
-    "to_local", "bridge_gaps", "normalise", "eye_frame", "openings", "displacements", "raw_curves", "still_curves",
+    "to_local", "bridge_gaps", "normalise", "frontal", "eye_frame", "openings", "FACE_DEPTH", "displacements", "raw_curves", "still_curves",
     "compute_curves",
 ]
 
@@ -41,10 +41,11 @@ CURVE_PROPS = tuple(f"fd_{c}" for c in CURVES)
 N_CURVES = len(CURVES)
 
 SCALES = ("CALIBRATED", "CLIP_MAX")
-"""How the measurements become curves in [0, 1]: ``CALIBRATED``, each in eye distances from the neutral
-frame over its value in a real face's full expression (:data:`FULL_RANGE`), so that 1 is the full
-expression and a part of the face that hardly moves gives a curve near 0; ``CLIP_MAX``, the paper's
-B / max B over the clip (SPEC §2), which takes every curve of every clip to 1."""
+"""How the measurements become curves in [0, 1]: ``CALIBRATED``, each measured with the head's turn,
+nod, tilt, scale and position taken out (:func:`frontal`, then :func:`eye_frame`), in eye distances from
+the neutral frame, over its value in a real face's full expression (:data:`FULL_RANGE`), so that 1 is
+the full expression and a part of the face that hardly moves gives a curve near 0; ``CLIP_MAX``, the
+paper's B / max B over the clip (SPEC §2), which takes every curve of every clip to 1."""
 
 FULL_RANGE = {"mouth": (0.393,), "eye_l": (0.081,), "eye_r": (0.081,), "face": (0.14, 0.14, 0.0, 0.0),
               "brow": (0.11, 0.11, 0.071, 0.071)}
@@ -299,6 +300,76 @@ def eye_frame(local) -> np.ndarray:
     return np.stack([np.einsum("fpk,fk->fp", rel, u), np.einsum("fpk,fk->fp", rel, v)], axis=-1) / e[:, None, None]
 
 
+FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
+              -0.578, -0.578, 0.0)
+"""How far each point lies toward a camera in front of the face (eye distances, the nose tip at 0) on a
+real face: ICT-FaceKit's neutral (``scripts/derive_full_range.py``). With it :func:`frontal` tells a turn or
+a nod of the head from an expression."""
+
+_RIGID = (P.NOSE, P.index_of("P9"), P.index_of("P10"))
+
+
+def _rotations(rv):
+    """(F, 3) rotation vectors → (F, 3, 3) matrices (Rodrigues)."""
+    th = np.linalg.norm(rv, axis=1)
+    k = rv / np.where(th > 0, th, 1.0)[:, None]
+    K = np.zeros((len(rv), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K = K - K.transpose(0, 2, 1)
+    s, c = np.sin(th)[:, None, None], np.cos(th)[:, None, None]
+    return np.eye(3) + s * K + (1 - c) * K @ K
+
+
+def frontal(local, neutral: int = 0) -> np.ndarray:
+    """The points of every frame as a camera straight in front of the head would see them: (F, 15, 2), in
+    the neutral frame's eye distances, the nose tip at 0, y up.
+
+    The head's pose (turn, nod, tilt, scale, position) is fitted per frame to the nose tip and the outer
+    eye corners, which no expression moves, as a scaled orthographic view of the neutral frame's own
+    points given a real face's depths (:data:`FACE_DEPTH`); each point's motion beyond that pose,
+    taken as lying in the face's plane, is turned back to the front. The neutral frame is taken as seen
+    from the front.
+    """
+    i9, i10 = P.index_of("P9"), P.index_of("P10")
+    e0 = float(np.linalg.norm(local[neutral, i9] - local[neutral, i10]))
+    if not e0 > 0:
+        raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
+    y = local / e0
+    X = np.c_[y[neutral], np.asarray(FACE_DEPTH)]                 # (15, 3) the neutral head in 3D
+    n = len(y)
+    rig = list(_RIGID)
+    # Batched Gauss–Newton on (rotation vector, log scale, shift), 6 equations for 6 unknowns per frame.
+    prm = np.zeros((n, 6))
+
+    def resid(q):
+        R = _rotations(q[:, :3])
+        proj = np.exp(q[:, 3])[:, None, None] * (X[rig] @ R.transpose(0, 2, 1))[:, :, :2] + q[:, None, 4:6]
+        return (proj - y[:, rig]).reshape(n, -1)
+
+    for _ in range(12):
+        r0 = resid(prm)
+        J = np.empty((n, r0.shape[1], 6))
+        for k in range(6):
+            d = np.zeros(6)
+            d[k] = 1e-6
+            J[..., k] = (resid(prm + d) - r0) / 1e-6
+        H = J.transpose(0, 2, 1) @ J + 1e-9 * np.eye(6)
+        prm = prm - np.linalg.solve(H, (J.transpose(0, 2, 1) @ r0[..., None]))[..., 0]
+        prm[~np.isfinite(prm).all(axis=1)] = 0.0
+    # Where no pose explains the three points (a tracking slip), the frame is taken as seen from the front.
+    off = ~np.isfinite(prm).all(axis=1) | (np.abs(resid(prm)).max(axis=1) > 0.02) \
+        | (np.linalg.norm(prm[:, :3], axis=1) > np.radians(60.0))
+    if off.any():
+        prm[off] = 0.0
+        prm[off, 3] = np.log(np.linalg.norm(y[off, i9] - y[off, i10], axis=1))
+        prm[off, 4:6] = y[off, P.NOSE]
+    R = _rotations(prm[:, :3])
+    s = np.exp(prm[:, 3])
+    seen = (y - prm[:, None, 4:6]) / s[:, None, None] - (X @ R.transpose(0, 2, 1))[:, :, :2]
+    motion = np.linalg.solve(R[:, None, :2, :2], seen[..., None])[..., 0]
+    return X[:, :2] + motion
+
+
 def openings(local) -> np.ndarray:
     """The openings A_1 (mouth, P1–P2), A_2 (left eye, P5–P7), A_3 (right eye, P6–P8); (F, 3)."""
     pairs = (P.MOUTH_PAIR, P.EYE_L_PAIR, P.EYE_R_PAIR)
@@ -350,13 +421,14 @@ def _raw_curves(points_px, params):
         face = d[:, list(P.FACE_POINTS)] @ face_w / 4.0
         brow = d[:, list(P.BROW_POINTS)] @ w / w.sum()
     else:
-        # In the eye-corner frame of each frame (origin between the outer eye corners, x along them,
-        # unit their distance): a head that leans toward the camera, tilts or moves then changes no
-        # measurement, as it would in pixels from the nose tip. Over the full expression's value: the
+        # Seen from the front (the head's turn and nod taken out), in the eye-corner frame of each frame
+        # (origin between the outer eye corners, x along them, unit their distance): a head that turns,
+        # leans toward the camera, tilts or moves then changes no measurement, as it would in pixels
+        # from the nose tip. Over the full expression's value: the
         # openings one by one, the face and brow curves as their weighted sums of displacements over
         # the same sums in the scans (a point that hardly moves in a smile does not turn its noise
         # into a smile).
-        q = eye_frame(local)
+        q = eye_frame(frontal(local, params.neutral))
         A_e = openings(q)
         B = np.abs(A_e - A_e[params.neutral]) / np.array([FULL_RANGE[k][0] for k in ("mouth", "eye_l", "eye_r")])
         # The mouth is the jaw: how far the lower lip has come down, not how far the lips part (a smile

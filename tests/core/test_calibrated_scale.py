@@ -93,3 +93,29 @@ def test_the_mouth_curve_is_the_jaw_not_the_lips_parting(ict):
     assert (gap[1] - gap[0]) / e > 0.05                               # the lips do part
     r = raw_curves(frames, CAL)[1]
     assert r[0] < 0.1 and r[3] > 0.8, r.round(3)
+
+
+def turned(ict, offset, yaw, pitch):
+    """The points of the neutral head (plus ``offset``) turned by ``yaw`` and nodded by ``pitch`` (degrees)
+    about a point 10 cm behind them, as a camera in front sees them."""
+    from scipy.spatial.transform import Rotation
+
+    p = ict.points(ict.neutral + offset)
+    c = ict.points(ict.neutral).mean(axis=0) - (0.0, 0.0, 10.0)
+    q = (p - c) @ Rotation.from_euler("yx", [yaw, pitch], degrees=True).as_matrix().T + c
+    return np.c_[q[:, 0], -q[:, 1]] * 10.0
+
+
+@pytest.mark.parametrize("yaw, pitch", [(25, 0), (-25, 0), (0, 15), (0, -15), (20, 10)])
+def test_a_head_that_only_turns_moves_no_curve(ict, yaw, pitch):
+    """Issue 18's bound: a neutral face turning by ±25° or nodding by ±15° gives every curve below 0.1 (the
+    turn taken out from the nose tip and the eye corners, with a real face's depths)."""
+    frames = np.stack([turned(ict, 0.0, 0, 0), turned(ict, 0.0, yaw, pitch)])
+    assert raw_curves(frames, CAL)[1].max() < 0.1, raw_curves(frames, CAL)[1].round(3)
+
+
+def test_a_smile_turned_away_is_still_a_smile(ict):
+    smile = ict.expressions["mouthSmile_L"] + ict.expressions["mouthSmile_R"]
+    frames = np.stack([turned(ict, 0.0, 0, 0), turned(ict, smile, 20, 10)])
+    r = raw_curves(frames, CAL)[1]
+    assert 0.8 <= r[3] <= 1.25 and r[[0, 4]].max() < 0.1, r.round(3)
