@@ -18,7 +18,8 @@ clip, not for minutes of talking. For long clips there are two more modes:
     about 50× more than ``"WINDOWED"`` (5–8 s per curve at 18,000 frames).
 
 ``"AUTO"`` (the default) uses the paper's global polynomial up to ``poly_max_frames`` frames (200,
-8 s at 25 fps) and ``"WINDOWED"`` beyond; the result says which mode it used and why.
+8 s at 25 fps) and ``"WINDOWED"`` beyond; on a short clip where the polynomial loses a peak of the raw
+samples (``keep_peak``), the smoothing spline instead. The result says which mode it used and why.
 
 Error bound of the long-clip mode (tested in ``tests/core/test_fitting.py``): for a curve in [0, 1]
 whose content lies below 2 Hz at 25 fps (periods of 12.5 frames and longer), sampled with white noise
@@ -61,6 +62,11 @@ class FitSettings:
         generalised cross-validation.
     clamp : bool
         Clamp fitted values to [0, 1] (the paper does).
+    keep_peak : float
+        ``"AUTO"`` on a short clip: where the paper's polynomial keeps less than this share of a curve's
+        peak (a blink, a quick opening: narrower than a degree-15 polynomial can follow over the
+        clip) and the smoothing spline keeps it, the spline is used instead, and the reason says so.
+        0 never switches.
     """
 
     mode: str = "AUTO"
@@ -69,6 +75,7 @@ class FitSettings:
     window: int = 60
     smoothing: float | None = None
     clamp: bool = True
+    keep_peak: float = 0.8
 
     def __post_init__(self):
         if self.mode not in FIT_MODES:
@@ -210,6 +217,16 @@ def fit_curves(frames, samples, settings: FitSettings = FitSettings(), weights=N
         coef = _legendre_fit(x, y, w, span, degree, warnings)
         data = {"coefficients": coef.tolist()}
         reason += f"; degree {degree}"
+        lost = _lost_peak(x, y, w, CurveFit(mode=mode, reason=reason, frames=span, degree=degree, data=data,
+                                            clamp=settings.clamp), settings.keep_peak) if settings.mode == "AUTO" else None
+        if lost is not None:
+            # A short clip's blink or quick opening is narrower than a degree-15 polynomial can follow.
+            k, kept, frame = lost
+            mode = "SPLINE"
+            reason += (f", which kept {100 * kept:.0f}% of curve {k + 1}'s peak at frame {frame:g}: a smoothing "
+                       "spline keeps the peaks instead")
+    if mode == "POLYNOMIAL":
+        pass
     elif mode == "WINDOWED":
         degree, windows, coefs = _windowed_fit(x, y, w, settings, warnings)
         data = {"windows": windows.tolist(), "coefficients": coefs.tolist()}
@@ -225,6 +242,35 @@ def fit_curves(frames, samples, settings: FitSettings = FitSettings(), weights=N
 
 
 # --- mode choice -------------------------------------------------------------------------------
+
+def _lost_peak(x, y, w, fit: "CurveFit", keep: float):
+    """The first curve whose polynomial fit keeps less than ``keep`` of a raw peak that a smoothing spline
+    (its smoothing chosen by cross-validation, i.e. by what in the samples is signal) keeps: (column,
+    share kept, frame), or None. A peak is the largest sample after a 3-sample median (a single stray
+    sample is no peak), where it is at least 0.2 (below, the curve hardly moves); tracking noise, which
+    the spline smooths away too, is no lost peak."""
+    from scipy.ndimage import median_filter
+
+    if keep <= 0 or len(x) < 5:
+        return None
+    smooth = median_filter(y, size=(3, 1), mode="nearest")
+    poly = fit.evaluate(x)
+    spline = None
+    for k in range(y.shape[1]):
+        i = int(np.argmax(smooth[:, k]))
+        peak = smooth[i, k]
+        near = slice(max(i - 2, 0), i + 3)
+        if peak < 0.2 or poly[near, k].max() >= keep * peak:
+            continue
+        if spline is None:
+            knots, coefs = _spline_fit(x, y, w, None)
+            spline = CurveFit(mode="SPLINE", reason="", frames=fit.frames, degree=3,
+                              data={"knots": knots.tolist(), "coefficients": coefs.tolist()},
+                              clamp=fit.clamp).evaluate(x)
+        if spline[near, k].max() >= keep * peak:
+            return k, float(poly[near, k].max() / peak), float(x[i])
+    return None
+
 
 def _choose_mode(n: int, s: FitSettings) -> tuple[str, str]:
     if s.mode != "AUTO":

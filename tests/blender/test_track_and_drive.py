@@ -32,7 +32,15 @@ def test_track_and_drive_makes_native_data(bl, head, grid_clip):
         assert f'["{p}"]' in paths and f'["{p}_raw"]' in paths
     fc = next(fc for fc in fcurves.action_fcurves(act) if fc.data_path == '["fd_mouth"]')
     assert len(fc.keyframe_points) == 75
-    assert len(head["fd_coefficients"]) == 16 * 5
+    import json
+
+    from facedrive.facedrive_addon.core.fitting import CurveFit
+
+    fit = CurveFit.from_dict(json.loads(head["fd_fit"]))
+    # 75 frames: the paper's polynomial, except that it flattens this speaker's quick openings and blink,
+    # which the smoothing spline keeps (and the fit says so).
+    assert fit.mode == "SPLINE" and "keeps the peaks" in fit.reason
+    assert len(head["fd_coefficients"]) == np.asarray(fit.coefficients).size
     assert head.facedrive.driving and head.data.shape_keys.key_blocks["FaceDrive"].value == 1.0
     assert (scene.frame_start, scene.frame_end) == (1, 75)
     values = []

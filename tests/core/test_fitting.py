@@ -120,3 +120,25 @@ def test_bad_input():
         FitSettings(mode="CUBIC")
     with pytest.raises(ValueError, match="weights"):
         fit_curves([0, 1, 2], [0, 1, 0], weights=[0, 0, 0])
+
+
+def test_auto_keeps_a_short_clips_blink():
+    """75 frames (3 s) with a blink five frames wide: the paper's degree-15 polynomial flattens it, so
+    AUTO fits the cross-validated smoothing spline instead, keeps the blink and says why; the paper's
+    mode stays as it was when chosen."""
+    x = np.arange(75.0)
+    blink = np.where(np.abs(x - 52) <= 2.5, 0.5 + 0.5 * np.cos(np.pi * (x - 52) / 3.0), 0.0)
+    y = np.clip(blink + np.random.default_rng(0).normal(0.0, 0.02, 75), 0, None)
+    auto = fit_curves(x, y)
+    paper = fit_curves(x, y, FitSettings(mode="POLYNOMIAL"))
+    assert paper.evaluate(x)[50:55].max() < 0.8                    # what the paper's polynomial does to it
+    assert auto.mode == "SPLINE" and "keeps the peaks" in auto.reason
+    assert auto.evaluate(x)[50:55].max() >= 0.8
+    assert np.abs(auto.evaluate(x)[:40]).max() < 0.1                 # and adds nothing where the eye is open
+
+
+def test_auto_keeps_the_polynomial_for_noise():
+    """Noise has no peak to keep: the spline smooths it away too, and AUTO stays the paper's."""
+    x = np.arange(120.0)
+    y = np.abs(np.random.default_rng(1).normal(0.0, 0.3, (120, 2)))
+    assert fit_curves(x, y).mode == "POLYNOMIAL"
