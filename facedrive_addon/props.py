@@ -86,6 +86,14 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
                ("CLIP_MAX", "Clip Maximum", "The paper's: each curve divided by its own maximum over the clip, so "
                 "that every curve reaches 1")),
         description="How the measured motion becomes curves from 0 to 1")
+    dead_zone: FloatVectorProperty(name="Dead Zone", size=5, default=(0.0,) * 5, min=0.0, max=0.9, precision=2,
+                                   description="Per curve (mouth, eye L, eye R, face, brow): motion below this "
+                                               "share of the range is none, and the rest is stretched back to 1")
+    gain: FloatVectorProperty(name="Gain", size=5, default=(1.0,) * 5, min=0.0, soft_max=3.0, precision=2,
+                              description="Per curve (mouth, eye L, eye R, face, brow): a factor on the curve "
+                                          "before the fit (the fitted curve still stays within 0 … 1)")
+    show_per_curve: BoolProperty(name="Per Curve", default=False, options={"SKIP_SAVE"},
+                                 description="Show each curve's dead zone and gain")
     noise_floor: FloatProperty(name="Noise Floor", default=0.02, min=0.0, max=0.5, precision=3,
                                description="A curve whose motion over the clip stays below this (in eye-corner "
                                            "distances) is no motion and stays at 0, instead of stretching the "
@@ -111,7 +119,8 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
     def curve_params(self) -> CurveParams:
         return CurveParams(alpha=self.alpha, beta=self.beta, gamma=self.gamma,
                            brow_weights=tuple(self.brow_weights), neutral=self.neutral_offset,
-                           stabilise=self.stabilise, noise_floor=self.noise_floor, scale=self.curve_scale)
+                           stabilise=self.stabilise, noise_floor=self.noise_floor, scale=self.curve_scale,
+                           dead_zone=tuple(self.dead_zone), gain=tuple(self.gain))
 
 
 GAIN_MAX = 10.0

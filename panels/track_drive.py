@@ -77,6 +77,13 @@ def draw_panel(layout, context):
         col.prop(s, "stabilise")
     col.prop(s, "match_clip_fps")
     col.prop(s, "noise_floor")
+    col.prop(s, "show_per_curve", icon="TRIA_DOWN" if s.show_per_curve else "TRIA_RIGHT", emboss=False)
+    if s.show_per_curve:
+        for i, name in enumerate(("Mouth", "Eye L", "Eye R", "Face", "Brow")):
+            row = col.row(align=True)
+            row.label(text=name)
+            row.prop(s, "dead_zone", index=i, text="Dead")
+            row.prop(s, "gain", index=i, text="Gain")
     col.prop(s, "max_lost")
     col.prop(s, "fit_mode")
     sub = col.row(align=True)

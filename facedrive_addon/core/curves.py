@@ -74,6 +74,11 @@ class CurveParams:
     stabilise : bool
         Remove in-plane rotation and scale per frame, using the eye outer corners (SPEC §1, our
         addition): head tilts and moves toward the camera then do not read as expression.
+    dead_zone, gain : (5,) float
+        Per curve (our addition, for the animator): a raw sample below its dead zone is 0, and above it
+        the rest of the range is stretched back to 1 and multiplied by the gain, before the fit:
+        ``max(raw − dead_zone, 0) / (1 − dead_zone) × gain``. The defaults (0, 1) leave the curves as
+        they are.
     scale : str
         One of :data:`SCALES`: ``"CLIP_MAX"`` (the paper's, the core's default) or ``"CALIBRATED"``
         (the Blender side's default for new fits).
@@ -93,6 +98,8 @@ class CurveParams:
     stabilise: bool = False
     noise_floor: float = 0.02
     scale: str = "CLIP_MAX"
+    dead_zone: tuple[float, float, float, float, float] = (0.0,) * 5
+    gain: tuple[float, float, float, float, float] = (1.0,) * 5
 
     def __post_init__(self):
         for name in ("alpha", "beta", "gamma"):
@@ -104,6 +111,11 @@ class CurveParams:
             raise ValueError(f"brow_weights must be 4 finite non-negative numbers with a positive sum, got {self.brow_weights!r}")
         if int(self.neutral) != self.neutral or self.neutral < 0:
             raise ValueError(f"neutral frame index must be a non-negative integer, got {self.neutral!r}")
+        dz, g = np.asarray(self.dead_zone, dtype=float), np.asarray(self.gain, dtype=float)
+        if dz.shape != (N_CURVES,) or not np.all((dz >= 0) & (dz < 1)):
+            raise ValueError(f"dead_zone must be {N_CURVES} numbers in [0, 1), one per curve, got {self.dead_zone!r}")
+        if g.shape != (N_CURVES,) or not np.all(np.isfinite(g) & (g >= 0)):
+            raise ValueError(f"gain must be {N_CURVES} finite non-negative numbers, one per curve, got {self.gain!r}")
         if self.scale not in SCALES:
             raise ValueError(f"scale must be one of {', '.join(SCALES)}, got {self.scale!r}")
         if not (np.isfinite(self.noise_floor) and 0 <= self.noise_floor < 1):
@@ -449,6 +461,8 @@ def _raw_curves(points_px, params):
     motion = np.r_[B_abs.max(axis=0), d_abs[:, list(P.FACE_POINTS)].max(), d_abs[:, list(P.BROW_POINTS)].max()]
     still_mask = motion <= floor
     raw[:, still_mask] = 0.0
+    dz = np.asarray(params.dead_zone, dtype=np.float64)
+    raw = np.maximum(raw - dz, 0.0) / (1.0 - dz) * np.asarray(params.gain, dtype=np.float64)
     still = [CURVES[k] for k in range(N_CURVES) if still_mask[k] or not np.any(raw[:, k] > 0)]
     return raw, still
 

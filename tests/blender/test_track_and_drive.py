@@ -330,3 +330,16 @@ def test_loose_parts_are_left_out_without_a_vertex_group(bl, head):
     assert bl.ops.facedrive.setup_rig() == {"FINISHED"}
     assert "21 loose part(s) inside the head (526 vertices" in head.facedrive.status
     assert np.array_equal(rig_io.driver_for(head).touched, with_group)
+
+
+def test_per_curve_gain_and_dead_zone_reach_the_fit(bl, head, grid_clip):
+    s = bl.context.scene.facedrive
+    s.gain[4] = 0.0                                   # no brows
+    s.dead_zone[0] = 0.9                              # the speaker's jaw never opens past 90% of a full opening
+    scene = drive_grid(bl, head, grid_clip)
+    got = []
+    for f in range(1, 76):
+        scene.frame_set(f)
+        got.append([head["fd_mouth_raw"], head["fd_brow_raw"], head["fd_eye_r_raw"]])
+    got = np.array(got)
+    assert np.all(got[:, :2] == 0.0) and got[:, 2].max() > 0.5     # the others as they were (the blink)

@@ -119,3 +119,19 @@ def test_a_smile_turned_away_is_still_a_smile(ict):
     frames = np.stack([turned(ict, 0.0, 0, 0), turned(ict, smile, 20, 10)])
     r = raw_curves(frames, CAL)[1]
     assert 0.8 <= r[3] <= 1.25 and r[[0, 4]].max() < 0.1, r.round(3)
+
+
+def test_dead_zone_and_gain_per_curve(fgnet):
+    _, lm = fgnet
+    pts = fgnet_to_points(lm)[:100]
+    plain = raw_curves(pts, CAL)
+    tuned = raw_curves(pts, CurveParams(scale="CALIBRATED", noise_floor=0.0, dead_zone=(0.2, 0, 0, 0, 0.5),
+                                        gain=(1.0, 2.0, 1.0, 1.0, 1.0)))
+    np.testing.assert_allclose(tuned[:, 0], np.maximum(plain[:, 0] - 0.2, 0) / 0.8)
+    np.testing.assert_allclose(tuned[:, 1], 2.0 * plain[:, 1])
+    np.testing.assert_allclose(tuned[:, [2, 3]], plain[:, [2, 3]])
+    assert np.all(tuned[plain[:, 4] <= 0.5, 4] == 0)
+    with pytest.raises(ValueError, match="dead_zone"):
+        CurveParams(dead_zone=(1.0, 0, 0, 0, 0))
+    with pytest.raises(ValueError, match="gain"):
+        CurveParams(gain=(1, 1, 1, 1, float("nan")))
