@@ -194,6 +194,28 @@ def frame_files(first, n):
     return out
 
 
+def auto_start(first, lm, every=100):
+    """The detector's placement on every ``every``-th frame of a split, against the annotation."""
+    from facedrive_addon.core.detect import NoFaceError, detect_points
+
+    gt = fgnet_to_points(lm)
+    e = eye_distance(lm)
+    med, mean, missed = [], [], 0
+    for i, img in open_source(first).frames(0, len(lm), colour=True):
+        if i % every:
+            continue
+        try:
+            err = np.linalg.norm(detect_points(img).points - gt[i], axis=1) / e[i]
+        except NoFaceError:
+            missed += 1
+            continue
+        med.append(np.median(err))
+        mean.append(err.mean())
+    return (f"{first.split('/')[-1] if isinstance(first, str) else first}: {len(med)} frames, median over the "
+            f"points {np.median(med):.3f} (worst frame {max(med):.3f}), mean over the points {np.median(mean):.3f}"
+            f"; no face found on {missed}")
+
+
 def main(argv=None):
     from facedrive_addon.core.tracking import CHOSEN_ON, TrackerSettings
 
@@ -238,6 +260,10 @@ def main(argv=None):
             p_mv, l_mv, t_mv = libmv(first, n, init, "LocScale")
             table_rows.append([split, "libmv LocScale 21/71 px"] + score(p_mv, l_mv, lm, t_mv))
         print(f"... {split} done", flush=True)
+    print("\nAutomatic start (facedrive_addon.core.detect on single frames; goal: the median over the points "
+          "within 0.05 eye-corner distances, on every 100th frame):")
+    for split in [sp for sp in args.splits if sp in ("dev", "dev2")]:
+        print("  " + auto_start(*splits(data, folder)[split]))
     print("\nAccuracy, each tracker from the annotation on the split's first frame "
           f"(goals: {GOALS}; curves r ≥ 0.9 mouth/face/brow, ≥ 0.8 eyes)")
     table(table_rows, ["split", "tracker", "median NME", "p95", "lost", "worst point", "drift",

@@ -29,7 +29,7 @@ P95_NME_MAX = 0.050
 LOST_MAX = 0.02
 POINT_MEDIAN_MAX = 0.05
 DRIFT_MAX = 1.3
-AUTO_INIT_NME_MAX = 0.08
+AUTO_START_MAX = 0.05       # issue 15: the median over the points, in eye-corner distances
 CURVE_R_MIN = {0: 0.9, 1: 0.8, 2: 0.8, 3: 0.9, 4: 0.9}
 CURVES = ("mouth", "eye_l", "eye_r", "face", "brow")
 OPEN_15 = "issue 15 open: bench/bench_tracking.py prints the measured figure"
@@ -127,14 +127,34 @@ def test_held_out_curves_follow_the_annotation_curves(held_out, k):
     assert r >= CURVE_R_MIN[k], (CURVES[k], r)
 
 
+def _auto_start_error(img, gt, e):
+    return float(np.median(np.linalg.norm(detect_points(img).points - gt, axis=1)) / e)
+
+
 def test_automatic_initialisation_on_frame_0(fgnet):
     import cv2
 
     frames, lm = fgnet
     det = detect_points(cv2.imread(str(frames[0])))
-    e = float(nme(det.points[None], lm[:1])[0])
-    assert e <= AUTO_INIT_NME_MAX, e
+    assert _auto_start_error(cv2.imread(str(frames[0])), fgnet_to_points(lm)[0], eye_distance(lm)[0]) \
+        <= AUTO_START_MAX
     assert det.confidence.shape == (15,) and np.all((det.confidence >= 0) & (det.confidence <= 1))
+
+
+@pytest.mark.xfail(strict=True, reason=OPEN_15)
+@pytest.mark.parametrize("split", ["dev", "dev2"])
+def test_automatic_start_anywhere_in_a_clip(shared_data, split):
+    """A start from every 100th frame, not only frame 0 (bench/bench_tracking.py prints the figures)."""
+    if split == "dev":
+        root = shared_data / "fgnet_talking_face_dev"
+        first, lm = root / "frames" / "franck_00000.jpg", np.load(root / "landmarks68_frames0000-0999.npy")
+    else:
+        root = shared_data / "fgnet_talking_face_dev2"
+        first, lm = root / "fgnet_2000_3999.avi", np.load(root / "fgnet_2000_3999_landmarks68_360x288.npy")
+    gt, e = fgnet_to_points(lm), eye_distance(lm)
+    worst = max(_auto_start_error(img, gt[i], e[i])
+                for i, img in open_source(first).frames(0, len(lm), colour=True) if i % 100 == 0)
+    assert worst <= AUTO_START_MAX, worst
 
 
 @pytest.mark.parametrize("clip", ["bbaf2n.mpg", "lwbsza.mpg"])
