@@ -226,6 +226,32 @@ def _slit(q: dict, u: np.ndarray) -> np.ndarray:
     return inside
 
 
+SEAM_GAP = 0.02
+"""Lips made as two surfaces (split lips: a mouth that can open) show along the slit as vertex pairs
+nearer than this (eye distances) that the mesh does not join by a short path: coincident vertices of a
+cut, or the two lips' edges lying on each other as in a scan-based head."""
+
+
+def _seam_pairs(p, edges, zone, gap):
+    """Index pairs (into ``zone``) of vertices within ``gap`` of each other whose shortest path along the
+    mesh is more than five times as long (or none): the two sides of a seam, not neighbours on one
+    surface."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(p[zone]).query_pairs(gap, output_type="ndarray")
+    if len(pairs) == 0:
+        return pairs
+    n = len(p)
+    length = np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1) + 1e-12
+    graph = coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+    starts, back = np.unique(zone[pairs[:, 0]], return_inverse=True)
+    dist = dijkstra(graph, directed=False, indices=starts, limit=5 * gap)
+    along = dist[back, zone[pairs[:, 1]]]
+    return pairs[~np.isfinite(along)]
+
+
 def _nearer_edge(p, edges, upper, lower, limit):
     """+1 / −1 for vertices nearer (along mesh edges, within ``limit``) to the ``upper`` / ``lower``
     vertex sets, 0 where neither is within reach."""
@@ -282,13 +308,18 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
     rel = v - slit
     separate = False
     if edges is not None:
-        # Separate lips show as coincident, unconnected vertex pairs along the slit: they *are* the
-        # slit. Fit it through them, and put each pair's members on the side of their neighbours.
+        # Separate lips show as unconnected vertex pairs along the slit (coincident where the mouth is a
+        # cut, a hair apart where the two lips lie on each other, as on a scan-based head): they *are*
+        # the slit. Fit it through them, and put each pair's members on the side of their neighbours.
         e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
         zone = np.flatnonzero((beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball)
         if zone.size > 1:
             from scipy.spatial import cKDTree
+
+            # Coincident vertices first (a cut mouth); else lips lying on each other (a scan-based head).
             pairs = cKDTree(p[zone]).query_pairs(1e-7 * frame.unit, output_type="ndarray")
+            if len(pairs) < 3:
+                pairs = _seam_pairs(p, e, zone, SEAM_GAP * frame.unit)
             if len(pairs) >= 3:
                 separate = True
                 a, b = zone[pairs[:, 0]], zone[pairs[:, 1]]

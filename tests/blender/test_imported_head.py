@@ -94,3 +94,31 @@ def test_track_and_drive_guesses_the_landmarks_and_moves_the_face(bl, ict_head, 
     # The back of the head and the neck move far less than the face (mesh axes taken for the scene's moved
     # only them; the rig's own zones reach behind the ears a little: issue 16).
     assert move[q[:, 2] < -1.5].max() < 0.25 * move.max()
+
+
+def test_the_jaw_parts_lips_that_lie_on_each_other(bl, ict_head, shared_data):
+    """ICT's lips are two surfaces touching along the mouth (no shared vertices, no coincident ones):
+    with the true landmarks, the open jaw takes the lower lip's inner edge down with the chin while the
+    upper lip's stays, as a mouth opens (before, both edges stayed and the lower lip only stretched)."""
+    from ict import ICT
+
+    from facedrive.facedrive_addon import rig_io, workflow
+    from facedrive.facedrive_addon.core import points as P
+    from facedrive.facedrive_addon.core.landmarks import face_frame
+
+    obj, _ = ict_head
+    ict = ICT(shared_data / "ict_facekit")
+    v0 = ict.neutral                                          # the import keeps the file's axes in the mesh
+    p = ict.points(v0)
+    lm = {q.id: p[i] for i, q in enumerate(P.POINTS)}
+    lm["EYE_L"], lm["EYE_R"] = v0[21451:23021].mean(axis=0), v0[23021:24591].mean(axis=0)
+    lm["JAW"] = face_frame(lm).to_object([0.0, 0.272, -1.194])   # where the sample head has its pivot
+    rig_io.store_landmarks(obj, lm)
+    workflow.setup_rig(obj)
+    drv = rig_io.driver_for(obj)
+    off = drv.offsets(np.array([1.0, 0, 0, 0, 0]), drv.rig.default_gains(), None)
+    inner_upper, inner_lower, chin = ict.landmarks68[[62, 66, 8]]
+    drop = np.linalg.norm(off[chin])
+    assert drop > 0.1 * ict.eye_distance(v0)
+    assert np.linalg.norm(off[inner_lower]) > 0.5 * drop                 # the lower lip goes with the jaw
+    assert np.linalg.norm(off[inner_upper]) < 0.1 * drop                 # the upper lip stays
