@@ -76,8 +76,9 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
     mirrored: BoolProperty(name="Mirrored video", default=False,
                            description="Selfie footage: the subject's left is on the image's left")
     stabilise: BoolProperty(name="Stabilise", default=False,
-                            description="Remove in-plane head rotation and scale (from the eye corners) so "
-                                        "that head moves do not read as expression")
+                            description="Clip Maximum scale: remove in-plane head rotation and scale (from the "
+                                        "eye corners) so that head moves do not read as expression (the "
+                                        "Calibrated scale takes the whole head pose out by itself)")
     curve_scale: EnumProperty(
         name="Curve Scale", default="CALIBRATED",
         items=(("CALIBRATED", "Calibrated", "1 is a real face's full expression (jaw open, blink, broad smile, brows "

@@ -73,7 +73,9 @@ class CurveParams:
         Index (0-based, into the analysed frames) of the neutral frame; the paper uses the first.
     stabilise : bool
         Remove in-plane rotation and scale per frame, using the eye outer corners (SPEC §1, our
-        addition): head tilts and moves toward the camera then do not read as expression.
+        addition): head tilts and moves toward the camera then do not read as expression. The
+        ``"CALIBRATED"`` scale always takes the head's whole pose out, so this applies to
+        ``"CLIP_MAX"`` only.
     dead_zone, gain : (5,) float
         Per curve (our addition, for the animator): a raw sample below its dead zone is 0, and above it
         the rest of the range is stretched back to 1 and multiplied by the gain, before the fit:
