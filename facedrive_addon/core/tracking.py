@@ -372,7 +372,7 @@ class FaceTracker:
             M = np.array([[sc, 0.0, x0[i, 0] - sc * hw], [0.0, sc, x0[i, 1] + sc * top]])
             tmpl = cv2.warpAffine(g0, M, (2 * hw + 1, bottom - top + 1),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
-            self._edges[i] = (tmpl, hw, top, lo, hi, c(spec.side), ix(_REST_REF[pid]))
+            self._edges[i] = (tmpl, hw, top, lo, hi, c(spec.side), ix(spec.ref))
         self._lid_pairs = [(ix(a), ix(b)) for a, b in (("P5", "P7"), ("P6", "P8"))]
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
         self._prev = g0
@@ -688,13 +688,15 @@ class _EdgeSpec:
     """How one point's edge is found again on the image. Lengths in eye distances E, down the face positive.
 
     ``half_width``, ``top``, ``bottom``: the strip of the neutral frame matched (rows from the point);
-    ``side``: how far it is also looked for across the face; ``closes_onto``: the lower lid an upper
-    lid closes down onto in a blink.
+    ``ref``: the rigid point whose motion carries the rest place (a nod moves the eyes and the mouth
+    against the similarity that helpers all over the face set); ``side``: how far it is also looked for
+    across the face; ``closes_onto``: the lower lid an upper lid closes down onto in a blink.
     """
 
     half_width: float
     top: float
     bottom: float
+    ref: str
     side: float = 0.0
     closes_onto: str | None = None
 
@@ -702,11 +704,11 @@ class _EdgeSpec:
 _EDGE_SPECS = {
     # The lower lip's outer edge is faint; the chin below it (the lip-chin fold and the chin) moves with
     # it as one piece when the jaw opens, and is what is matched.
-    "P2": _EdgeSpec(0.20, 0.03, 0.35),
-    "P5": _EdgeSpec(0.05, -0.03, 0.03, 0.02, "P7"),
-    "P6": _EdgeSpec(0.05, -0.03, 0.03, 0.02, "P8"),
-    "P7": _EdgeSpec(0.05, -0.03, 0.03, 0.02),
-    "P8": _EdgeSpec(0.05, -0.03, 0.03, 0.02),
+    "P2": _EdgeSpec(0.20, 0.03, 0.35, "N"),
+    "P5": _EdgeSpec(0.05, -0.03, 0.03, "P9", 0.02, "P7"),
+    "P6": _EdgeSpec(0.05, -0.03, 0.03, "P10", 0.02, "P8"),
+    "P7": _EdgeSpec(0.05, -0.03, 0.03, "P9", 0.02),
+    "P8": _EdgeSpec(0.05, -0.03, 0.03, "P10", 0.02),
 }
 
 SCAN_REACH = {"P2": (0.104, 0.393), "P5": (0.035, 0.087), "P6": (0.035, 0.087), "P7": (0.021, 0.021),
@@ -714,10 +716,6 @@ SCAN_REACH = {"P2": (0.104, 0.393), "P5": (0.035, 0.087), "P6": (0.035, 0.087), 
 """How far each edge point moves up and down the face, in eye distances, over the 53 expression scans of
 ICT-FaceKit (MIT; light-stage scans of real faces): the reach of its edge search.
 ``scripts/derive_scan_reach.py`` computes it; tests/core/test_scan_reach.py checks this table against it."""
-
-_REST_REF = {"P2": "N", "P5": "P9", "P7": "P9", "P6": "P10", "P8": "P10"}
-"""The rigid point whose motion carries each edge point's rest place (a nod moves the eyes and the mouth
-against the similarity that helpers all over the face set)."""
 
 EDGE_EYE_PX = 160.0
 """The canonical scale of the edge search (eye distance in pixels): every frame size runs the same search."""
