@@ -324,14 +324,10 @@ _RIGID = (P.NOSE, P.index_of("P9"), P.index_of("P10"))
 
 
 def _rotations(rv):
-    """(F, 3) rotation vectors → (F, 3, 3) matrices (Rodrigues)."""
-    th = np.linalg.norm(rv, axis=1)
-    k = rv / np.where(th > 0, th, 1.0)[:, None]
-    K = np.zeros((len(rv), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    K = K - K.transpose(0, 2, 1)
-    s, c = np.sin(th)[:, None, None], np.cos(th)[:, None, None]
-    return np.eye(3) + s * K + (1 - c) * K @ K
+    """(F, 3) rotation vectors → (F, 3, 3) matrices."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(rv).as_matrix()
 
 
 def frontal(local, neutral: int = 0) -> np.ndarray:
@@ -443,12 +439,13 @@ def _raw_curves(points_px, params):
         # the same sums in the scans (a point that hardly moves in a smile does not turn its noise
         # into a smile).
         q = eye_frame(frontal(local, params.neutral))
-        A_e = openings(q)
-        B = np.abs(A_e - A_e[params.neutral]) / np.array([FULL_RANGE[k][0] for k in ("mouth", "eye_l", "eye_r")])
         # The mouth is the jaw: how far the lower lip has come down, not how far the lips part (a smile
         # that bares the teeth parts them with the jaw closed).
         i2 = P.index_of("P2")
-        B[:, 0] = np.maximum(q[params.neutral, i2, 1] - q[:, i2, 1], 0.0) / FULL_RANGE["mouth"][0]
+        jaw = np.maximum(q[params.neutral, i2, 1] - q[:, i2, 1], 0.0) / FULL_RANGE["mouth"][0]
+        A_e = openings(q)[:, 1:]
+        lids = np.abs(A_e - A_e[params.neutral]) / np.array([FULL_RANGE["eye_l"][0], FULL_RANGE["eye_r"][0]])
+        B = np.column_stack([jaw, lids])
         d_e = displacements(q, params.neutral)
         full_face = float(np.array(FULL_RANGE["face"]) @ face_w)
         if not full_face > 0:
