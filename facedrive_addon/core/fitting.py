@@ -217,16 +217,16 @@ def fit_curves(frames, samples, settings: FitSettings = FitSettings(), weights=N
         coef = _legendre_fit(x, y, w, span, degree, warnings)
         data = {"coefficients": coef.tolist()}
         reason += f"; degree {degree}"
-        lost = _lost_peak(x, y, w, CurveFit(mode=mode, reason=reason, frames=span, degree=degree, data=data,
-                                            clamp=settings.clamp), settings.keep_peak) if settings.mode == "AUTO" else None
-        if lost is not None:
-            # A short clip's blink or quick opening is narrower than a degree-15 polynomial can follow.
-            k, kept, frame = lost
-            mode = "SPLINE"
-            reason += (f", which kept {100 * kept:.0f}% of curve {k + 1}'s peak at frame {frame:g}: a smoothing "
-                       "spline keeps the peaks instead")
-    if mode == "POLYNOMIAL":
-        pass
+        if settings.mode == "AUTO":
+            lost = _lost_peak(x, y, w, CurveFit(mode=mode, reason=reason, frames=span, degree=degree, data=data,
+                                                clamp=settings.clamp), settings.keep_peak)
+            if lost is not None:
+                # A short clip's blink or quick opening is narrower than a degree-15 polynomial can follow.
+                k, kept, frame, spline = lost
+                mode, degree, data = "SPLINE", 3, spline
+                reason += (f", which kept {100 * kept:.0f}% of curve {k + 1}'s peak at frame {frame:g}: a "
+                           "smoothing spline keeps the peaks instead; cubic smoothing spline, λ by generalised "
+                           "cross-validation")
     elif mode == "WINDOWED":
         degree, windows, coefs = _windowed_fit(x, y, w, settings, warnings)
         data = {"windows": windows.tolist(), "coefficients": coefs.tolist()}
@@ -246,16 +246,16 @@ def fit_curves(frames, samples, settings: FitSettings = FitSettings(), weights=N
 def _lost_peak(x, y, w, fit: "CurveFit", keep: float):
     """The first curve whose polynomial fit keeps less than ``keep`` of a raw peak that a smoothing spline
     (its smoothing chosen by cross-validation, i.e. by what in the samples is signal) keeps: (column,
-    share kept, frame), or None. A peak is the largest sample after a 3-sample median (a single stray
-    sample is no peak), where it is at least 0.2 (below, the curve hardly moves); tracking noise, which
-    the spline smooths away too, is no lost peak."""
+    share kept, frame, the spline's data), or None. A peak is the largest sample after a 3-sample median
+    (a single stray sample is no peak), where it is at least 0.2 (below, the curve hardly moves);
+    tracking noise, which the spline smooths away too, is no lost peak."""
     from scipy.ndimage import median_filter
 
     if keep <= 0 or len(x) < 5:
         return None
     smooth = median_filter(y, size=(3, 1), mode="nearest")
     poly = fit.evaluate(x)
-    spline = None
+    data = spline = None
     for k in range(y.shape[1]):
         i = int(np.argmax(smooth[:, k]))
         peak = smooth[i, k]
@@ -264,11 +264,11 @@ def _lost_peak(x, y, w, fit: "CurveFit", keep: float):
             continue
         if spline is None:
             knots, coefs = _spline_fit(x, y, w, None)
-            spline = CurveFit(mode="SPLINE", reason="", frames=fit.frames, degree=3,
-                              data={"knots": knots.tolist(), "coefficients": coefs.tolist()},
+            data = {"knots": knots.tolist(), "coefficients": coefs.tolist()}
+            spline = CurveFit(mode="SPLINE", reason="", frames=fit.frames, degree=3, data=data,
                               clamp=fit.clamp).evaluate(x)
         if spline[near, k].max() >= keep * peak:
-            return k, float(poly[near, k].max() / peak), float(x[i])
+            return k, float(poly[near, k].max() / peak), float(x[i]), data
     return None
 
 
