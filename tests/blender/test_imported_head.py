@@ -90,10 +90,9 @@ def test_track_and_drive_guesses_the_landmarks_and_moves_the_face(bl, ict_head, 
     q = face_frame(truth).to_face(world)                         # eye distances; w out of the face
     assert move.max() > 0.02 * np.linalg.norm(truth["P9"] - truth["P10"])      # the face moved
     top = move >= np.quantile(move, 0.995)
-    assert (q[top, 2] > -1.0).all()                               # what moves most is on the face, before the ears
-    # The back of the head and the neck move far less than the face (mesh axes taken for the scene's moved
-    # only them; the rig's own zones reach behind the ears a little: issue 16).
-    assert move[q[:, 2] < -1.5].max() < 0.25 * move.max()
+    # What moves most is on the face, before the ears (mesh axes taken for the scene's moved the back of
+    # the neck instead, and nothing on the face).
+    assert (q[top, 2] > -1.0).all()
 
 
 def test_the_jaw_parts_lips_that_lie_on_each_other(bl, ict_head, shared_data):

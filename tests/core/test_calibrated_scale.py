@@ -39,10 +39,15 @@ def ict(shared_data):
     return ICT(shared_data / "ict_facekit")
 
 
-def image_points(ict, vertices):
-    """The fifteen points as a camera in front of the face sees them: (15, 2) pixels, y down."""
-    p = ict.points(vertices)[:, :2] * 10.0
-    return np.c_[p[:, 0], -p[:, 1]]
+def turned(ict, offset, yaw, pitch):
+    """The points of the neutral head (plus ``offset``) turned by ``yaw`` and nodded by ``pitch`` (degrees)
+    about a point 10 cm behind them, as a camera in front sees them."""
+    from scipy.spatial.transform import Rotation
+
+    p = ict.points(ict.neutral + offset)
+    c = ict.points(ict.neutral).mean(axis=0) - (0.0, 0.0, 10.0)
+    q = (p - c) @ Rotation.from_euler("yx", [yaw, pitch], degrees=True).as_matrix().T + c
+    return np.c_[q[:, 0], -q[:, 1]] * 10.0
 
 
 EXPRESSIONS = {"mouth": ("jawOpen",), "eye_l": ("eyeBlink_L",), "eye_r": ("eyeBlink_R",),
@@ -60,8 +65,7 @@ def test_a_full_expression_of_other_faces_reads_near_one_and_moves_little_else(i
     k = CURVES.index(curve)
     offset = sum(ict.expressions[e] for e in EXPRESSIONS[curve])
     for ident in identities:
-        face = ict.neutral + ident
-        frames = np.stack([image_points(ict, face), image_points(ict, face + offset)])
+        frames = np.stack([turned(ict, ident, 0, 0), turned(ict, ident + offset, 0, 0)])
         r = raw_curves(frames, CAL)[1]
         assert 0.8 <= r[k] <= 1.25, (curve, r.round(3))
         others = [j for j in range(5) if j != k and not (curve == "mouth" and j == 3)]   # jawOpen moves the corners
@@ -87,23 +91,12 @@ def test_the_mouth_curve_is_the_jaw_not_the_lips_parting(ict):
     """A broad smile that bares the teeth (both mouthSmile and both mouthUpperUp: the lips part by a fifth
     of a jaw's full opening) leaves the mouth curve near 0, and drives the face curve."""
     offset = sum(ict.expressions[e] for e in ("mouthSmile_L", "mouthSmile_R", "mouthUpperUp_L", "mouthUpperUp_R"))
-    frames = np.stack([image_points(ict, ict.neutral), image_points(ict, ict.neutral + offset)])
+    frames = np.stack([turned(ict, 0.0, 0, 0), turned(ict, offset, 0, 0)])
     gap = np.linalg.norm(frames[:, 0] - frames[:, 1], axis=1)
     e = np.linalg.norm(frames[0, P.index_of("P9")] - frames[0, P.index_of("P10")])
     assert (gap[1] - gap[0]) / e > 0.05                               # the lips do part
     r = raw_curves(frames, CAL)[1]
     assert r[0] < 0.1 and r[3] > 0.8, r.round(3)
-
-
-def turned(ict, offset, yaw, pitch):
-    """The points of the neutral head (plus ``offset``) turned by ``yaw`` and nodded by ``pitch`` (degrees)
-    about a point 10 cm behind them, as a camera in front sees them."""
-    from scipy.spatial.transform import Rotation
-
-    p = ict.points(ict.neutral + offset)
-    c = ict.points(ict.neutral).mean(axis=0) - (0.0, 0.0, 10.0)
-    q = (p - c) @ Rotation.from_euler("yx", [yaw, pitch], degrees=True).as_matrix().T + c
-    return np.c_[q[:, 0], -q[:, 1]] * 10.0
 
 
 @pytest.mark.parametrize("yaw, pitch", [(25, 0), (-25, 0), (0, 15), (0, -15), (20, 10)])
