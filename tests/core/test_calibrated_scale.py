@@ -102,9 +102,13 @@ def test_the_mouth_curve_is_the_jaw_not_the_lips_parting(ict):
 @pytest.mark.parametrize("yaw, pitch", [(25, 0), (-25, 0), (0, 15), (0, -15), (20, 10)])
 def test_a_head_that_only_turns_moves_no_curve(ict, yaw, pitch):
     """Issue 18's bound: a neutral face turning by ±25° or nodding by ±15° gives every curve below 0.1 (the
-    turn taken out from the nose tip and the eye corners, with a real face's depths)."""
-    frames = np.stack([turned(ict, 0.0, 0, 0), turned(ict, 0.0, yaw, pitch)])
-    assert raw_curves(frames, CAL)[1].max() < 0.1, raw_curves(frames, CAL)[1].round(3)
+    turn taken out from the nose tip and the eye corners, with a real face's depths), on ten ICT
+    identities, none of them the neutral the depths come from."""
+    with np.load(ict.folder / "identities_000_049.npz") as z:
+        identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
+    for ident in identities:
+        r = raw_curves(np.stack([turned(ict, ident, 0, 0), turned(ict, ident, yaw, pitch)]), CAL)[1]
+        assert r.max() < 0.1, r.round(3)
 
 
 def test_a_smile_turned_away_is_still_a_smile(ict):
