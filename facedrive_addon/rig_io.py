@@ -167,8 +167,7 @@ def _cache_key(obj, lm=None):
     me = obj.data
     raw = obj.get(LANDMARKS_PROP) if lm is None else lm
     try:
-        items = (raw.to_dict() if hasattr(raw, "to_dict") else dict(raw)).items()
-        marks = tuple(sorted((k, tuple(float(x) for x in v)) for k, v in items))
+        marks = raw.to_dict() if hasattr(raw, "to_dict") else dict(raw)   # a fresh copy, compared by value
     except (TypeError, ValueError, AttributeError):
         marks = None
     return (obj.as_pointer(), me.as_pointer(), len(me.vertices), marks)
@@ -249,7 +248,7 @@ def gains_of(obj, drv: FaceDriver) -> np.ndarray:
     number ≥ 0 (a NaN typed in a script), and gains above the slider's range are held at its top."""
     from .props import GAIN_MAX
 
-    g = drv.rig.default_gains().copy()
+    g = drv.rig.default_gains()
     items = obj.facedrive.gains
     n = len(items)
     values = np.empty(n, np.float32)

@@ -19,7 +19,7 @@ from .curves import N_CURVES
 from .linkage import FRAME_LOCAL_MODES, crank_continuous, crank_from_curve, crank_of_mouth, jaw_angle
 from .muscles import MuscleField, check_rest
 from .rig import Rig
-from .rotation import Rotor
+from .rotation import Rotor, RotorSet
 
 __all__ = ["FaceDriver", "frame_offsets"]
 
@@ -103,9 +103,12 @@ class FaceDriver:
         where = np.full(self.n_vertices, -1, dtype=np.int64)
         where[self.touched] = np.arange(self.touched.size)
         self._where = where                       # vertex → its place in the compact buffer (−1: none)
-        self._lid_flat = tuple(
-            ((3 * where[u.index][:, None] + np.arange(3)).ravel(), (3 * where[l.index][:, None] + np.arange(3)).ravel())
-            for _, u, l in self.lids)
+        # The four lids turn in one pass; their offsets land in the buffer by one scatter (np.add.at
+        # only where two lids share a vertex, where a plain += would keep one of the two).
+        self._lid_set = RotorSet([r for _, u, l in self.lids for r in (u, l)]) if self.lids else None
+        if self._lid_set is not None:
+            self._lid_flat = (3 * where[self._lid_set.index][:, None] + np.arange(3)).ravel()
+            self._lid_shared = np.unique(self._lid_set.index).size < self._lid_set.index.size
         self._n_jaw = jaw_idx.size
 
     # --- the pieces ---------------------------------------------------------------------------
@@ -122,7 +125,9 @@ class FaceDriver:
 
     def contractions(self, curves, gains=None) -> np.ndarray:
         """Δl per muscle (M,), object units: gain × max_contraction × value of the muscle's curve."""
-        c = self.check_curves(curves)
+        return self._contractions(self.check_curves(curves), gains)
+
+    def _contractions(self, c, gains):
         g = self.rig.default_gains() if gains is None else np.asarray(gains, dtype=np.float64)
         if g.shape != self._scale.shape:
             raise ValueError(f"gains must have shape ({self._scale.size},), one per muscle, got {g.shape}")
@@ -222,17 +227,20 @@ class FaceDriver:
         (every other vertex does not move). The per-frame handler writes these over the rest pose.
         """
         c = self.check_curves(curves)
-        dl = self.contractions(c, gains).astype(np.float32)
+        dl = self._contractions(c, gains).astype(np.float32)
         buf = self._matrix @ dl                                  # (3·T,) muscles, compact
         if self.jaw is not None and self._n_jaw:
             beta = self._beta(c, dl, crank)
             if beta != 0.0:
                 self.jaw.local_offsets(beta, out=buf[:3 * self._n_jaw].reshape(-1, 3))
-        for (lid, upper, lower), (fu, fl) in zip(self.lids, self._lid_flat):
-            closing = c[lid.curve]
-            if closing > 0.0:
-                buf[fu] += upper.local_offsets(closing * lid.upper_angle).ravel()
-                buf[fl] += lower.local_offsets(-closing * lid.lower_angle).ravel()
+        if self._lid_set is not None:
+            angles = [a for lid, _, _ in self.lids for a in (c[lid.curve] * lid.upper_angle, -c[lid.curve] * lid.lower_angle)]
+            if any(angles):
+                lid_offsets = self._lid_set.local_offsets(angles).reshape(-1)
+                if self._lid_shared:
+                    np.add.at(buf, self._lid_flat, lid_offsets)
+                else:
+                    buf[self._lid_flat] += lid_offsets
         return buf
 
     def positions(self, co: np.ndarray, curves, gains=None, crank=None) -> np.ndarray:

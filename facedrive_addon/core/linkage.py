@@ -71,6 +71,8 @@ def jaw_angle(theta2, alpha: float):
     float or array: β in [0, 2α], radians.
     """
     a = _check_alpha(alpha)
+    if isinstance(theta2, (float, int)):
+        return _jaw_angle_scalar(float(theta2), a)
     t2 = np.asarray(theta2, dtype=np.float64)
     if not np.all(np.isfinite(t2)):
         raise ValueError("crank angle θ2 contains NaN or infinite values")
@@ -82,6 +84,20 @@ def jaw_angle(theta2, alpha: float):
     beta = a - theta1                                                                           # (6)
     beta = np.clip(beta, 0.0, 2.0 * a)
     return float(beta) if beta.ndim == 0 else beta
+
+
+def _jaw_angle_scalar(t2: float, a: float) -> float:
+    """:func:`jaw_angle` for one crank angle, in plain floats (the per-frame handler's path: the
+    array path costs tens of microseconds of numpy overhead for a single value)."""
+    if not math.isfinite(t2):
+        raise ValueError("crank angle θ2 contains NaN or infinite values")
+    oc = 1.0
+    bc = oc * math.sin(a)
+    ob = math.sqrt(oc * oc + bc * bc - 2.0 * oc * bc * math.cos(math.pi / 2 - a + t2))
+    theta1 = math.acos(min(1.0, max(-1.0, (ob * ob + oc * oc - bc * bc) / (2.0 * ob * oc))))
+    if math.cos(t2 - a) < 0.0:
+        theta1 = -theta1
+    return min(2.0 * a, max(0.0, a - theta1))
 
 
 def crank_at_widest(alpha: float) -> float:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -185,7 +186,7 @@ class Rig:
         if dup:
             raise ValueError(f"muscle names must be unique; repeated: {', '.join(dup)}")
 
-    @property
+    @cached_property
     def muscle_names(self) -> tuple[str, ...]:
         return tuple(m.name for m in self.muscles)
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from .muscles import check_rest
 
-__all__ = ["Rotor"]
+__all__ = ["Rotor", "RotorSet"]
 
 
 class Rotor:
@@ -54,23 +54,16 @@ class Rotor:
         self.weights = w[self.index].astype(np.float32)
         self._perp = (v - np.outer(v @ k, k)).astype(np.float32)
         self._tangent = np.cross(k, v).astype(np.float32)
+        self._kernel = _Kernel(self.weights, self._perp, self._tangent, np.zeros(self.index.size, np.int64))
 
     def local_offsets(self, angle: float, out=None) -> np.ndarray:
         """Offsets of the weighted vertices only (:attr:`index` order), (K, 3) float32.
 
-        With ``out`` ((K, 3) float32) the offsets are *added* to it.
+        With ``out`` ((K, 3) float32, C-contiguous) the offsets are *added* to it.
         """
         if not np.isfinite(angle):
             raise ValueError(f"rotation angle must be finite, got {angle!r}")
-        phi = self.weights * np.float32(angle)
-        c = np.cos(phi)
-        c -= 1.0
-        s = np.sin(phi)
-        if out is None:
-            return self._perp * c[:, None] + self._tangent * s[:, None]
-        out += self._perp * c[:, None]
-        out += self._tangent * s[:, None]
-        return out
+        return self._kernel.add((angle,), out)
 
     def offsets(self, angle: float, out=None) -> np.ndarray:
         """Offsets for a rotation by ``angle`` (radians, times each vertex's weight).
@@ -92,4 +85,79 @@ class Rotor:
         if angle == 0.0 or self.index.size == 0:
             return out
         out[self.index] += self.local_offsets(angle)
+        return out
+
+
+class RotorSet:
+    """Several rotors turned in one pass, each by its own angle (a face's four eyelids): one frame
+    costs one pass over all their vertices instead of one short pass per rotor.
+
+    Parameters
+    ----------
+    rotors : sequence of Rotor
+        Built on the same mesh; :attr:`index` lists their vertices one rotor after the other (a vertex
+        two rotors move appears twice).
+    """
+
+    def __init__(self, rotors):
+        rotors = tuple(rotors)
+        if not rotors:
+            raise ValueError("a rotor set needs at least one rotor")
+        self.n_rotors = len(rotors)
+        self.index = np.concatenate([r.index for r in rotors])
+        self._kernel = _Kernel(np.concatenate([r.weights for r in rotors]),
+                               np.concatenate([r._perp for r in rotors]),
+                               np.concatenate([r._tangent for r in rotors]),
+                               np.concatenate([np.full(r.index.size, i, np.int64) for i, r in enumerate(rotors)]))
+
+    def local_offsets(self, angles, out=None) -> np.ndarray:
+        """Offsets of :attr:`index`'s entries, (K, 3) float32, rotor i turned by ``angles[i]``.
+
+        With ``out`` ((K, 3) float32, C-contiguous) the offsets are *added* to it.
+        """
+        a = np.asarray(angles, dtype=np.float64)
+        if a.shape != (self.n_rotors,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"need {self.n_rotors} finite rotation angles, got {angles!r}")
+        return self._kernel.add(a, out)
+
+
+class _Kernel:
+    """The per-frame arithmetic of a rotation, on flat float32 arrays with their work space kept:
+    offset = v⊥ (cos φ − 1) + (k × v) sin φ with φ = weight · angle of the vertex's rotor.
+
+    Every array is laid out as x, y, z per vertex, so each step is one contiguous pass (multiplying
+    an (K, 3) array by a (K, 1) column is several times slower in numpy). Not for concurrent use.
+    """
+
+    def __init__(self, weights, perp, tangent, group):
+        k = weights.size
+        self.n = k
+        self._w3 = np.repeat(np.asarray(weights, np.float32), 3)
+        self._perp = np.ascontiguousarray(perp, np.float32).reshape(-1)
+        self._tangent = np.ascontiguousarray(tangent, np.float32).reshape(-1)
+        self._group3 = np.repeat(np.asarray(group, np.int64), 3)
+        self._single = bool(np.all(group == 0))
+        self._phi, self._c, self._s = (np.empty(3 * k, np.float32) for _ in range(3))
+
+    def add(self, angles, out=None) -> np.ndarray:
+        if out is None:
+            out = np.zeros((self.n, 3), dtype=np.float32)
+        elif out.shape != (self.n, 3) or out.dtype != np.float32 or not out.flags.c_contiguous:
+            raise ValueError(f"out must be a C-contiguous float32 ({self.n}, 3) array, got {out.dtype} {out.shape}")
+        if self.n == 0:
+            return out
+        phi, c, s = self._phi, self._c, self._s
+        if self._single:
+            np.multiply(self._w3, np.float32(angles[0]), out=phi)
+        else:
+            np.take(np.asarray(angles, np.float32), self._group3, out=phi)
+            phi *= self._w3
+        np.cos(phi, out=c)
+        c -= 1.0
+        np.sin(phi, out=s)
+        c *= self._perp
+        s *= self._tangent
+        flat = out.reshape(-1)
+        flat += c
+        flat += s
         return out

@@ -79,3 +79,13 @@ def test_opening_mode_opens_the_jaw_in_proportion_to_the_mouth_curve():
     assert crank_of_mouth("OPENING", 0.1, ALPHA) == pytest.approx(crank_opening(0.1, ALPHA))
     with pytest.raises(ValueError, match="not a function of the mouth curve"):
         crank_of_mouth("CURVE", 0.1, ALPHA)
+
+
+def test_one_crank_angle_gives_what_an_array_of_them_gives():
+    """The per-frame handler's plain-float path against the array path (eqs. 4–6 both)."""
+    t2 = np.linspace(-3 * np.pi, 5 * np.pi, 2001)
+    one_by_one = np.array([jaw_angle(float(t), ALPHA) for t in t2])
+    np.testing.assert_allclose(one_by_one, jaw_angle(t2, ALPHA), rtol=0, atol=1e-12)
+    assert isinstance(jaw_angle(1.0, ALPHA), float) and isinstance(jaw_angle(1, ALPHA), float)
+    with pytest.raises(ValueError, match="θ2"):
+        jaw_angle(float("inf"), ALPHA)
