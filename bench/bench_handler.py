@@ -17,16 +17,30 @@ from _addon import import_addon  # noqa: E402
 
 SIZES = {"50k": (280, 178), "200k": (560, 356)}
 FRAMES = 120
+ROUNDS = 7
 
 
-def per_frame(scene, frames=FRAMES, rounds=3):
-    best = float("inf")
+def per_frame(scene, frames=FRAMES):
+    t0 = time.perf_counter()
+    for f in range(1, frames + 1):
+        scene.frame_set(f)
+    return (time.perf_counter() - t0) / frames
+
+
+def alternating(scenes, rounds=ROUNDS):
+    """Best per-frame time of each scene, the scenes measured in turn round after round, so that a
+    disturbance of this shared machine hits both sides of a ratio alike."""
+    best = [float("inf")] * len(scenes)
     for _ in range(rounds):
-        t0 = time.perf_counter()
-        for f in range(1, frames + 1):
-            scene.frame_set(f)
-        best = min(best, (time.perf_counter() - t0) / frames)
+        for i, sc in enumerate(scenes):
+            best[i] = min(best[i], per_frame(sc))
     return best
+
+
+def new_scene(bpy, name):
+    sc = bpy.data.scenes.new(name)
+    sc.frame_start, sc.frame_end = 1, FRAMES
+    return sc
 
 
 def main():
@@ -40,14 +54,13 @@ def main():
     rows = []
     for label, (na, nd) in SIZES.items():
         bpy.ops.wm.read_factory_settings(use_empty=True)
-        scene = bpy.context.scene
-        scene.frame_start, scene.frame_end = 1, FRAMES
+        empty, native_sc, face_sc = (new_scene(bpy, n) for n in ("empty", "native", "facedrive"))
         head = make_head(HeadParams(n_around=na, n_down=nd))
         n = len(head.vertices)
-        # Native yardstick: the same mesh with 10 shape keys animated.
+        # Native yardstick: the same mesh with 10 shape keys animated, in a scene of its own.
         me = mesh_io.new_mesh("native", head.vertices, head.faces)
         nat = bpy.data.objects.new("native", me)
-        scene.collection.objects.link(nat)
+        native_sc.collection.objects.link(nat)
         nat.shape_key_add(name="Basis", from_mix=False)
         rng = np.random.default_rng(0)
         act, fcs = fcurves.new_action("native keys", me.shape_keys)
@@ -60,20 +73,16 @@ def main():
         ad.action = act
         if hasattr(ad, "action_slot") and len(act.slots):
             ad.action_slot = act.slots[0]
-        native = per_frame(scene)                     # the scene with the native mesh only
-        scene.collection.objects.unlink(nat)
-        base = per_frame(scene)                       # the scene with neither (frame_set itself)
-        # FaceDrive: the same head driven by a known laugh.
+        # FaceDrive: the same head driven by a known laugh, in its own scene.
         me2 = mesh_io.new_mesh("face", head.vertices, head.faces)
         face = bpy.data.objects.new("face", me2)
-        scene.collection.objects.link(face)
+        face_sc.collection.objects.link(face)
         rig_io.store_landmarks(face, head.landmarks)
-        bpy.context.view_layer.objects.active = face
-        workflow.setup_rig(face)
+        workflow.setup_rig(face, face_sc)
         c = laugh(FRAMES)
         fcurves.write_fit(face, np.arange(1, FRAMES + 1), c, c)
-        workflow.start_driving(face, scene)
-        driven = per_frame(scene)
+        workflow.start_driving(face, face_sc)
+        base, native, driven = alternating([empty, native_sc, face_sc])
         rows.append([label, f"{n}", f"{1e3 * base:.2f}", f"{1e3 * (native - base):.2f}",
                      f"{1e3 * (driven - base):.2f}", f"{(driven - base) / max(native - base, 1e-9):.2f}×"])
     table(rows, ["mesh", "vertices", "frame_set, empty scene (ms)", "10 native shape keys (ms)",
