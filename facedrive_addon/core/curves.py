@@ -27,6 +27,7 @@ import numpy as np
 
 from . import points as P
 from .fitting import CurveFit, FitSettings, fit_curves
+from .pose import FACE_DEPTH, fit_pose, rotations  # noqa: F401  (FACE_DEPTH: the curves' model of the face too)
 
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
@@ -314,68 +315,22 @@ def eye_frame(local) -> np.ndarray:
     return np.stack([np.einsum("fpk,fk->fp", rel, u), np.einsum("fpk,fk->fp", rel, v)], axis=-1) / e[:, None, None]
 
 
-FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
-              -0.578, -0.578, 0.0)
-"""How far each point lies toward a camera in front of the face (eye distances, the nose tip at 0) on a
-real face: ICT-FaceKit's neutral (``scripts/derive_full_range.py``). With it :func:`frontal` tells a turn or
-a nod of the head from an expression."""
-
-_RIGID = (P.NOSE, P.index_of("P9"), P.index_of("P10"))
-
-
-def _rotations(rv):
-    """(F, 3) rotation vectors → (F, 3, 3) matrices."""
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_rotvec(rv).as_matrix()
-
-
 def frontal(local, neutral: int = 0) -> np.ndarray:
     """The points of every frame as a camera straight in front of the head would see them: (F, 15, 2), in
     the neutral frame's eye distances, the nose tip at 0, y up.
 
-    The head's pose (turn, nod, tilt, scale, position) is fitted per frame to the nose tip and the outer
-    eye corners, which no expression moves, as a scaled orthographic view of the neutral frame's own
-    points given a real face's depths (:data:`FACE_DEPTH`); each point's motion beyond that pose,
-    taken as lying in the face's plane, is turned back to the front. The neutral frame is taken as seen
-    from the front.
+    The head's pose (turn, nod, tilt, scale, position) is fitted per frame (:func:`.pose.fit_pose`);
+    each point's motion beyond that pose, taken as lying in the face's plane, is turned back to the
+    front. The neutral frame is taken as seen from the front.
     """
     i9, i10 = P.index_of("P9"), P.index_of("P10")
     e0 = float(np.linalg.norm(local[neutral, i9] - local[neutral, i10]))
     if not e0 > 0:
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
     y = local / e0
-    X = np.c_[y[neutral], np.asarray(FACE_DEPTH)]                 # (15, 3) the neutral head in 3D
-    n = len(y)
-    rig = list(_RIGID)
-    # Batched Gauss–Newton on (rotation vector, log scale, shift), 6 equations for 6 unknowns per frame.
-    prm = np.zeros((n, 6))
-
-    def resid(q):
-        R = _rotations(q[:, :3])
-        proj = np.exp(q[:, 3])[:, None, None] * (X[rig] @ R.transpose(0, 2, 1))[:, :, :2] + q[:, None, 4:6]
-        return (proj - y[:, rig]).reshape(n, -1)
-
-    for _ in range(12):
-        r0 = resid(prm)
-        J = np.empty((n, r0.shape[1], 6))
-        for k in range(6):
-            d = np.zeros(6)
-            d[k] = 1e-6
-            J[..., k] = (resid(prm + d) - r0) / 1e-6
-        H = J.transpose(0, 2, 1) @ J + 1e-9 * np.eye(6)
-        prm = prm - np.linalg.solve(H, (J.transpose(0, 2, 1) @ r0[..., None]))[..., 0]
-        prm[~np.isfinite(prm).all(axis=1)] = 0.0
-    # Where no pose explains the three points (a tracking slip), the frame is taken as seen from the front.
-    off = ~np.isfinite(prm).all(axis=1) | (np.abs(resid(prm)).max(axis=1) > 0.02) \
-        | (np.linalg.norm(prm[:, :3], axis=1) > np.radians(60.0))
-    if off.any():
-        prm[off] = 0.0
-        prm[off, 3] = np.log(np.linalg.norm(y[off, i9] - y[off, i10], axis=1))
-        prm[off, 4:6] = y[off, P.NOSE]
-    R = _rotations(prm[:, :3])
-    s = np.exp(prm[:, 3])
-    seen = (y - prm[:, None, 4:6]) / s[:, None, None] - (X @ R.transpose(0, 2, 1))[:, :, :2]
+    X, rotvec, log_s, shift, _ = fit_pose(y, neutral)
+    R = rotations(rotvec)
+    seen = (y - shift[:, None, :]) / np.exp(log_s)[:, None, None] - (X @ R.transpose(0, 2, 1))[:, :, :2]
     motion = np.linalg.solve(R[:, None, :2, :2], seen[..., None])[..., 0]
     return X[:, :2] + motion
 

@@ -1,0 +1,192 @@
+"""The head's own motion per frame, from the tracked points: turn, nod, tilt, and where the head is.
+
+The pose is fitted to the nose tip and the outer eye corners, which no expression moves, as a scaled
+orthographic view of the neutral frame's own points given a real face's depths (:data:`FACE_DEPTH`).
+The neutral frame is taken as seen from the front: every pose is relative to it.
+
+Camera frame: x to the image's right, y up, z toward the camera (right-handed). Lengths are in the
+neutral frame's eye-corner distances (the distance between P9 and P10 there).
+
+The calibrated curves take this pose out of the points (:func:`facedrive_addon.core.curves.frontal`);
+:func:`head_pose` gives it to whoever moves the head (the face object's rotation and location).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import points as P
+
+__all__ = ["FACE_DEPTH", "HeadPose", "fit_pose", "head_pose", "pose_in_object"]
+
+FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
+              -0.578, -0.578, 0.0)
+"""How far each point lies toward a camera in front of the face (eye distances, the nose tip at 0) on a
+real face: ICT-FaceKit's neutral (``scripts/derive_full_range.py``). With it a turn or a nod of the head
+is told from an expression."""
+
+RIGID = (P.NOSE, P.index_of("P9"), P.index_of("P10"))
+"""The points the pose is fitted to: the nose tip and the outer eye corners."""
+
+MAX_TURN = np.radians(60.0)
+"""A fitted rotation beyond this is a tracking slip, not a pose (the frame is left without one)."""
+
+MAX_RESIDUAL = 0.02
+"""Eye distances: where the fitted pose misses one of its three points by more, it is no pose."""
+
+
+def rotations(rv) -> np.ndarray:
+    """(F, 3) rotation vectors → (F, 3, 3) matrices."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(np.asarray(rv, dtype=np.float64)).as_matrix()
+
+
+def fit_pose(y, neutral: int = 0):
+    """Fit each frame's pose to the neutral frame's head.
+
+    Parameters
+    ----------
+    y : (F, 15, 2) float
+        Points in the neutral frame's eye distances, y up, any common origin.
+    neutral : int
+
+    Returns
+    -------
+    X : (15, 3) the neutral head in 3D (its points with :data:`FACE_DEPTH`);
+    rotvec : (F, 3) rotation vectors (camera frame) taking the neutral head to the frame's;
+    log_scale : (F,) log of the frame's scale against the neutral's (> 0: nearer the camera);
+    shift : (F, 2) where the neutral nose tip went, in the image plane;
+    ok : (F,) bool, False where no pose explains the three points (a tracking slip): the other
+    outputs there are the front view's (rotation 0, the eye corners' scale, the nose tip's shift).
+    """
+    y = np.asarray(y, dtype=np.float64)
+    X = np.c_[y[neutral], np.asarray(FACE_DEPTH)]
+    n = len(y)
+    rig = list(RIGID)
+    # Batched Gauss–Newton on (rotation vector, log scale, shift), 6 equations for 6 unknowns per frame.
+    prm = np.zeros((n, 6))
+
+    def resid(q):
+        R = rotations(q[:, :3])
+        proj = np.exp(q[:, 3])[:, None, None] * (X[rig] @ R.transpose(0, 2, 1))[:, :, :2] + q[:, None, 4:6]
+        return (proj - y[:, rig]).reshape(n, -1)
+
+    prm[:, 4:6] = y[:, P.NOSE] - X[P.NOSE, :2]
+    for _ in range(12):
+        r0 = resid(prm)
+        J = np.empty((n, r0.shape[1], 6))
+        for k in range(6):
+            d = np.zeros(6)
+            d[k] = 1e-6
+            J[..., k] = (resid(prm + d) - r0) / 1e-6
+        H = J.transpose(0, 2, 1) @ J + 1e-9 * np.eye(6)
+        prm = prm - np.linalg.solve(H, (J.transpose(0, 2, 1) @ r0[..., None]))[..., 0]
+        prm[~np.isfinite(prm).all(axis=1)] = 0.0
+    ok = np.isfinite(prm).all(axis=1) & (np.abs(resid(prm)).max(axis=1) <= MAX_RESIDUAL) \
+        & (np.linalg.norm(prm[:, :3], axis=1) <= MAX_TURN)
+    if not ok.all():
+        i9, i10 = P.index_of("P9"), P.index_of("P10")
+        off = ~ok
+        prm[off] = 0.0
+        prm[off, 3] = np.log(np.linalg.norm(y[off, i9] - y[off, i10], axis=1))
+        prm[off, 4:6] = y[off, P.NOSE] - X[P.NOSE, :2]
+    return X, prm[:, :3], prm[:, 3], prm[:, 4:6], ok
+
+
+@dataclass
+class HeadPose:
+    """The head's pose in every frame, relative to the neutral frame (camera frame, eye distances).
+
+    Attributes
+    ----------
+    rotvec : (F, 3) rotation vectors: the head's turn (about y), nod (about x) and tilt (about z).
+    translation : (F, 3) how far the nose tip moved: across, up, toward the camera (0 without a focal length).
+    ok : (F,) bool, where a pose was found (elsewhere it is interpolated from the neighbouring frames).
+    mirrored : bool, the subject's left appears on the image's left (selfie footage).
+    depth : bool, whether the motion toward the camera was measured (it needs the focal length).
+    """
+
+    rotvec: np.ndarray
+    translation: np.ndarray
+    ok: np.ndarray
+    mirrored: bool
+    depth: bool
+
+    @property
+    def degrees(self) -> np.ndarray:
+        """(F,) how far the head is turned from the neutral frame's pose, degrees."""
+        return np.degrees(np.linalg.norm(self.rotvec, axis=1))
+
+
+def head_pose(points_px, neutral: int = 0, image_size=None, focal_px: float | None = None) -> HeadPose:
+    """The head's pose per frame from tracked points.
+
+    Parameters
+    ----------
+    points_px : (F, 15, 2) float, finite (bridge gaps first)
+        Image pixels, x right, y down.
+    neutral : int
+        The frame taken as the head seen from the front.
+    image_size : (width, height), optional
+        Where the optical centre is (the image's middle); default: the neutral nose tip.
+    focal_px : float, optional
+        The camera's focal length in pixels. Without it the head's motion toward the camera is not
+        measured (0), and across the image it is taken as seen at the neutral frame's distance.
+
+    Raises
+    ------
+    ValueError
+        Non-finite points, a neutral frame outside the clip, coinciding eye corners.
+    """
+    a = np.asarray(points_px, dtype=np.float64)
+    if a.ndim != 3 or a.shape[1:] != (P.N_POINTS, 2):
+        raise ValueError(f"points must have shape (F, {P.N_POINTS}, 2), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("points contain NaN or infinite values: bridge gaps first (bridge_gaps)")
+    if not 0 <= neutral < len(a):
+        raise ValueError(f"neutral frame index {neutral} is outside the {len(a)} frames")
+    if focal_px is not None and not (np.isfinite(focal_px) and focal_px > 0):
+        raise ValueError(f"the focal length must be a positive number of pixels, got {focal_px!r}")
+    i9, i10 = P.index_of("P9"), P.index_of("P10")
+    e0 = float(np.linalg.norm(a[neutral, i9] - a[neutral, i10]))
+    if not e0 > 0:
+        raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
+    centre = a[neutral, P.NOSE] if image_size is None else 0.5 * np.asarray(image_size, dtype=np.float64)
+    y = (a - centre) * (1.0, -1.0) / e0                            # y up, origin at the optical centre
+    nose0 = y[neutral, P.NOSE]
+    _, rotvec, log_s, shift, ok = fit_pose(y - nose0, neutral)      # about the neutral nose tip
+    if ok.sum() >= 2 and not ok.all():                              # slips: the neighbours' pose
+        f = np.arange(len(a))
+        rotvec = np.column_stack([np.interp(f, f[ok], rotvec[ok, k]) for k in range(3)])
+        log_s = np.interp(f, f[ok], log_s[ok])
+        shift = np.column_stack([np.interp(f, f[ok], shift[ok, k]) for k in range(2)])
+    s = np.exp(log_s)
+    # Scaled orthographic: at scale s the head stands at 1/s of the neutral distance, so a point seen
+    # at u stands at u / s across (in the neutral frame's eye distances).
+    across = (nose0 + shift) / s[:, None] - nose0
+    toward = np.zeros(len(a)) if focal_px is None else (focal_px / e0) * (1.0 - 1.0 / s)
+    mirrored = bool(a[neutral, i9, 0] < a[neutral, i10, 0])         # the subject's left on the image's left
+    return HeadPose(rotvec=rotvec, translation=np.column_stack([across, toward]), ok=ok, mirrored=mirrored,
+                    depth=focal_px is not None)
+
+
+def pose_in_object(pose: HeadPose, axes, unit: float):
+    """The pose as the face object would move: rotations (F, 3, 3) and translations (F, 3) in the
+    object's own space, about and of its nose tip.
+
+    Parameters
+    ----------
+    pose : HeadPose
+    axes : (3, 3) float
+        Rows: the face's left (from P10 to P9), up and forward directions in object space
+        (:func:`facedrive_addon.core.landmarks.face_frame`).
+    unit : float
+        The face's eye-corner distance in object units.
+    """
+    A = np.array(axes, dtype=np.float64)
+    if pose.mirrored:
+        A[0] *= -1.0               # the image's right is the subject's right
+    R = np.einsum("ji,fjk,kl->fil", A, rotations(pose.rotvec), A)
+    return R, (pose.translation @ A) * unit
