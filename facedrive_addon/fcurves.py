@@ -62,14 +62,15 @@ def action_fcurves(action):
     return list(action.fcurves)
 
 
-def keyed_curve(fcurves, data_path: str, frames, values, interpolation: str = "LINEAR", group: str | None = None):
+def keyed_curve(fcurves, data_path: str, frames, values, interpolation: str = "LINEAR", group: str | None = None,
+                index: int = 0):
     """One F-curve with a key per frame, written in bulk."""
     if not group:
-        fc = fcurves.new(data_path)
+        fc = fcurves.new(data_path, index=index)
     elif "group_name" in [p.identifier for p in fcurves.bl_rna.functions["new"].parameters]:   # 4.4+
-        fc = fcurves.new(data_path, group_name=group)
+        fc = fcurves.new(data_path, index=index, group_name=group)
     else:
-        fc = fcurves.new(data_path, action_group=group)
+        fc = fcurves.new(data_path, index=index, action_group=group)
     n = len(frames)
     fc.keyframe_points.add(n)
     co = np.empty((n, 2), dtype=np.float32)
@@ -91,7 +92,7 @@ def ensure_curve_props(obj) -> None:
                   description=f"FaceDrive curve {name}: 0 neutral … 1 the clip's extreme")
 
 
-def write_fit(obj, frames, fitted, raw, crank=None) -> object:
+def write_fit(obj, frames, fitted, raw, crank=None, transforms=None) -> object:
     """Replace the object's FaceDrive fit by these curves.
 
     Parameters
@@ -103,6 +104,9 @@ def write_fit(obj, frames, fitted, raw, crank=None) -> object:
         Fitted and raw normalised curves.
     crank : (F,) float, optional
         Crank angle per frame (curve-driven jaw mode).
+    transforms : (F, 4, 4) float, optional
+        The object's ``matrix_basis`` per frame (the head's motion): written as location and rotation
+        curves in the object's rotation mode.
 
     Returns
     -------
@@ -120,6 +124,8 @@ def write_fit(obj, frames, fitted, raw, crank=None) -> object:
     if crank is not None:
         owned.set_prop(obj, "fd_crank", float(crank[0]))
         keyed_curve(fcurves, '["fd_crank"]', f, crank, "LINEAR", group="FaceDrive jaw")
+    if transforms is not None:
+        _keyed_transforms(obj, fcurves, f, transforms)
     if obj.animation_data is None:
         owned.own(obj, owned.ANIM_DATA)
     ad = obj.animation_data_create()
@@ -136,6 +142,34 @@ def write_fit(obj, frames, fitted, raw, crank=None) -> object:
         ad.action_blend_type = "ADD"
     owned.set_prop(obj, "fd_frame_start", float(f[0]))
     return act
+
+
+def _keyed_transforms(obj, fcurves, frames, transforms) -> None:
+    """Location and rotation curves (in the object's rotation mode) of a matrix_basis per frame."""
+    from mathutils import Matrix
+
+    loc, rot = [], []
+    mode, prev_q, prev_e = obj.rotation_mode, None, None
+    for m in transforms:
+        t, q, _ = Matrix([list(r) for r in m]).decompose()
+        if prev_q is not None and q.dot(prev_q) < 0:
+            q.negate()                                   # the same rotation, no flip between frames
+        prev_q = q
+        loc.append(tuple(t))
+        if mode == "QUATERNION":
+            rot.append(tuple(q))
+        elif mode == "AXIS_ANGLE":
+            axis, angle = q.to_axis_angle()
+            rot.append((angle, *axis))
+        else:
+            prev_e = q.to_euler(mode, prev_e) if prev_e is not None else q.to_euler(mode)
+            rot.append(tuple(prev_e))
+    path = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(mode, "rotation_euler")
+    loc, rot = np.array(loc), np.array(rot)
+    for i in range(3):
+        keyed_curve(fcurves, "location", frames, loc[:, i], "LINEAR", group="FaceDrive head", index=i)
+    for i in range(rot.shape[1]):
+        keyed_curve(fcurves, path, frames, rot[:, i], "LINEAR", group="FaceDrive head", index=i)
 
 
 def _only_facedrive_channels(action) -> bool:

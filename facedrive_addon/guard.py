@@ -98,7 +98,7 @@ class FileGuard:
         if ad is not None:
             ad_state = (ad.action, ad.action_blend_type, [t.as_pointer() for t in ad.nla_tracks],
                         getattr(ad, "action_slot", None))
-        return props, _rna_fields(obj.facedrive), key_state, ad_state
+        return props, _rna_fields(obj.facedrive), key_state, ad_state, obj.matrix_basis.copy()
 
     def _clip(self, clip):
         tracks = {}
@@ -143,7 +143,7 @@ class FileGuard:
         if self.obj_state is None:
             return
         obj = self.obj
-        props, settings, key_state, ad_state = self.obj_state
+        props, settings, key_state, ad_state, basis = self.obj_state
         obj.facedrive.driving = False                  # no handler run on a half-restored object
         for k in [k for k in obj.keys() if k != "facedrive" and k not in props]:
             del obj[k]
@@ -183,6 +183,7 @@ class FileGuard:
                 ad.action_slot = slot
             ad.action_blend_type = blend
         _set_rna_fields(obj.facedrive, settings)
+        obj.matrix_basis = basis                       # the head's pose, where it was written
 
     def _restore_clip(self):
         if self.clip_state is None or self.clip.as_pointer() not in self.ids["movieclips"]:

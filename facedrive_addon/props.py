@@ -100,6 +100,11 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
                                            "distances) is no motion and stays at 0, instead of stretching the "
                                            "tracking noise of a still face to a full expression (0: the "
                                            "paper's normalisation)")
+    head_motion: BoolProperty(
+        name="Head Motion", default=False,
+        description="Also turn and move the face object as the head turns and moves in the video (rotation "
+                    "and location F-curves in the fit's NLA strip, relative to where the object stands now). "
+                    "The motion toward the camera needs the clip's focal length (Clip Editor ▸ Track ▸ Camera)")
     match_clip_fps: BoolProperty(name="Match Clip Frame Rate", default=True,
                                  description="Track & Drive sets the scene's frame rate to the clip's (Clear "
                                              "sets it back). Off: the face still follows the clip frame by "
@@ -168,6 +173,10 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     drive_key: StringProperty(name="Drive key", default="", options={"HIDDEN"},
                               description="The shape key FaceDrive writes the deformation into")
     fit_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"})
+    pose_rest: FloatVectorProperty(size=16, options={"HIDDEN"},
+                                   description="The object's own transform (matrix_basis, by rows) under the head "
+                                               "motion FaceDrive wrote; put back by Clear")
+    has_pose: BoolProperty(default=False, options={"HIDDEN"})
     bake_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"})
 
 

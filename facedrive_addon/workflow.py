@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import clip_io, fcurves, handler, owned, rig_io
+from . import clip_io, fcurves, handler, head_motion, owned, rig_io
 from .core import points as P
 from .core.curves import CURVE_PROPS, CurveParams, compute_curves
 from .core.detect import NoFaceError, check_upright, detect_points
@@ -234,6 +234,11 @@ def track_clip(clip, scene) -> str:
 
 def curves_from_clip(clip, scene):
     """Read the clip's point tracks and compute the five curves (nothing written)."""
+    return curves_from_points(*points_from_clip(clip), scene)
+
+
+def points_from_clip(clip):
+    """The clip's point tracks: (F, 15, 2) pixels, (F, 15) present, the F scene frames (nothing written)."""
     tracks = clip_io.point_tracks(clip)
     missing = [p.id for p in P.POINTS if p.id not in tracks]
     if missing:
@@ -252,7 +257,7 @@ def curves_from_clip(clip, scene):
     lo, hi = np.where(have)[0][[0, -1]]
     pts, present = pts[lo:hi + 1], present[lo:hi + 1]
     scene_frames = clip_io.scene_frame_of_clip_frame(clip, np.arange(lo + 1, hi + 2))
-    return curves_from_points(pts, present, scene_frames, scene)
+    return pts, present, scene_frames
 
 
 def curves_from_points(points, valid, scene_frames, scene):
@@ -284,11 +289,30 @@ def _crank(obj, drv, res, scene):
     return drv.crank_series(res.frames, res.fitted[:, 0], fps)
 
 
-def apply_curves(obj, res, scene, clip_name: str = "", drv=None) -> str:
-    """Write the fitted curves, the raw samples and the coefficients onto the face object."""
+def plan_head_motion(obj, points, valid, scene, clip, landmarks=None):
+    """The head motion to write with the curves, where the scene asks for it (else None); nothing written."""
+    if not scene.facedrive.head_motion:
+        return None
+    if landmarks is None:
+        try:
+            landmarks = rig_io.landmarks_of(obj)
+        except FaceDriveError as exc:
+            raise StepError(f"Head Motion turns '{obj.name}' about its nose tip, and it has no usable landmarks "
+                            f"({exc}): add them (Add Landmarks), or turn Head Motion off") from None
+    return head_motion.plan(obj, points, valid, scene.facedrive.neutral_offset, clip, landmarks)
+
+
+def apply_curves(obj, res, scene, clip_name: str = "", drv=None, motion=None) -> str:
+    """Write the fitted curves, the raw samples and the coefficients onto the face object (and the head's
+    motion: :func:`plan_head_motion`)."""
     if drv is None and rig_io.has_rig(obj):
         drv = rig_io.driver_for(obj)
-    fcurves.write_fit(obj, res.frames, res.fitted, res.raw, _crank(obj, drv, res, scene))
+    fcurves.write_fit(obj, res.frames, res.fitted, res.raw, _crank(obj, drv, res, scene),
+                      None if motion is None else motion.transforms)
+    if motion is None:
+        head_motion.put_back(obj)
+    else:
+        head_motion.written(obj, motion)
     owned.set_prop(obj, "fd_coefficients", [float(x) for x in np.asarray(res.fit.coefficients).ravel()])
     owned.set_prop(obj, "fd_fit", json.dumps(res.fit.to_dict(), default=_plain))  # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
@@ -297,6 +321,8 @@ def apply_curves(obj, res, scene, clip_name: str = "", drv=None) -> str:
     msg = f"{len(res.frames)} frames fitted ({res.fit.reason}; {scale})"
     for w in res.warnings:                    # gaps bridged, degree lowered, no motion, …
         msg += f"; {w}"
+    if motion is not None:
+        msg += f"; {motion.note}"
     return msg
 
 
@@ -310,10 +336,12 @@ def _plain(x):
 
 def fit_from_clip(obj, clip, scene) -> str:
     check_face(obj)
-    res = curves_from_clip(clip, scene)
+    pts, present, scene_frames = points_from_clip(clip)
+    res = curves_from_points(pts, present, scene_frames, scene)
+    motion = plan_head_motion(obj, pts, present, scene, clip)
     drv = rig_io.driver_for(obj) if rig_io.has_rig(obj) else None
     with all_or_nothing(obj, scene, None, "Fit Curves"):
-        return apply_curves(obj, res, scene, clip.name, drv)
+        return apply_curves(obj, res, scene, clip.name, drv, motion)
 
 
 # ---- rig ---------------------------------------------------------------------------------------
@@ -528,12 +556,13 @@ class TrackAndDriveJob:
         scene_frames = clip_io.scene_frame_of_clip_frame(
             clip, np.array([clip_io.clip_frame_of_index(clip, i) for i in res.frames]))
         curves = curves_from_points(res.points_or_nan(), ~res.lost, scene_frames, scene)
+        motion = plan_head_motion(obj, res.points_or_nan(), ~res.lost, scene, clip, self.rig.landmarks)
         plan_drive(obj, self.rig.driver, curves.fitted[0])
         details = [self.track.summary()] + warnings
         with all_or_nothing(obj, scene, clip, "Track & Drive"):
             self.track.apply()
             details.append(apply_rig(obj, self.rig))
-            details.append(apply_curves(obj, curves, scene, clip.name, self.rig.driver))
+            details.append(apply_curves(obj, curves, scene, clip.name, self.rig.driver, motion))
             scene.active_clip = clip
             apply_scene(scene, obj, int(scene_frames[0]), int(scene_frames[-1]), self.fps)
             if self.fps_note:
@@ -579,6 +608,7 @@ def clear(obj, scene=None) -> str:
         baking.remove_bake(obj)
         rig_io.remove_owned_keys(obj)
         fcurves.remove_fit(obj)
+        head_motion.put_back(obj)
         for name in owned.names(obj, owned.PROP):
             if name in obj.keys():
                 del obj[name]

@@ -75,6 +75,7 @@ def draw_panel(layout, context):
     col.prop(s, "curve_scale", text="Scale")
     if s.curve_scale == "CLIP_MAX":
         col.prop(s, "stabilise")
+    col.prop(s, "head_motion")
     col.prop(s, "match_clip_fps")
     col.prop(s, "noise_floor")
     col.prop(s, "show_per_curve", icon="TRIA_DOWN" if s.show_per_curve else "TRIA_RIGHT", emboss=False)

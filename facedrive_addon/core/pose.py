@@ -18,7 +18,7 @@ import numpy as np
 
 from . import points as P
 
-__all__ = ["FACE_DEPTH", "HeadPose", "fit_pose", "head_pose", "pose_in_object"]
+__all__ = ["FACE_DEPTH", "HeadPose", "fit_pose", "head_pose", "pose_in_object", "smooth_pose"]
 
 FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
               -0.578, -0.578, 0.0)
@@ -190,3 +190,16 @@ def pose_in_object(pose: HeadPose, axes, unit: float):
         A[0] *= -1.0               # the image's right is the subject's right
     R = np.einsum("ji,fjk,kl->fil", A, rotations(pose.rotvec), A)
     return R, (pose.translation @ A) * unit
+
+
+def smooth_pose(pose: HeadPose, frames) -> HeadPose:
+    """The pose through a cubic smoothing spline per channel (λ by generalised cross-validation): the
+    per-frame fit to three points follows their jitter, a head does not."""
+    from dataclasses import replace
+
+    from .fitting import FitSettings, fit_curves
+
+    f = np.asarray(frames, dtype=np.float64)
+    series = np.column_stack([pose.rotvec, pose.translation])
+    smooth = fit_curves(f, series, FitSettings(mode="SPLINE", clamp=False)).evaluate(f)
+    return replace(pose, rotvec=smooth[:, :3], translation=smooth[:, 3:])

@@ -343,3 +343,39 @@ def test_per_curve_gain_and_dead_zone_reach_the_fit(bl, head, grid_clip):
         got.append([head["fd_mouth_raw"], head["fd_brow_raw"], head["fd_eye_r_raw"]])
     got = np.array(got)
     assert np.all(got[:, :2] == 0.0) and got[:, 2].max() > 0.5     # the others as they were (the blink)
+
+
+def test_head_motion_turns_the_object_and_clear_puts_it_back(bl, head, grid_clip):
+    """Head Motion on an object that an importer left turned (90° about X, quaternion mode): the fit's
+    action carries its location and rotation, the object moves with the speaker's head about where it
+    stood, a second Track & Drive starts from the same place (not from a frame of the first one's
+    motion), and Clear puts the object's own transform back exactly."""
+    from mathutils import Quaternion
+
+    from facedrive.facedrive_addon import fcurves
+
+    head.rotation_mode = "QUATERNION"
+    head.rotation_quaternion = Quaternion((1.0, 0.0, 0.0), np.radians(90.0))
+    head.location = (0.3, -0.2, 0.1)
+    before = np.array(head.matrix_basis)
+    scene = bl.context.scene
+    scene.facedrive.head_motion = True
+    for _ in range(2):
+        drive_grid(bl, head, grid_clip)
+        paths = {(fc.data_path, fc.array_index) for fc in fcurves.action_fcurves(fcurves.fit_action(head))}
+        assert {("location", i) for i in range(3)} | {("rotation_quaternion", i) for i in range(4)} <= paths
+        turns = []
+        for f in range(1, 76, 2):
+            scene.frame_set(f)
+            m = np.array(head.matrix_basis)
+            rel = np.linalg.solve(before[:3, :3], m[:3, :3])
+            turns.append(np.degrees(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1, 1))))
+        # A frontal speaker: the head turns, by less than a head-turn (the error it guards: the import's 90°).
+        assert 0.05 < max(turns) < 15.0, max(turns)
+        assert "head motion: turns up to" in head.facedrive.details
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    np.testing.assert_allclose(np.array(head.matrix_basis), before, atol=1e-6)
+    scene.facedrive.head_motion = False
+    drive_grid(bl, head, grid_clip)
+    scene.frame_set(40)
+    np.testing.assert_allclose(np.array(head.matrix_basis), before, atol=1e-6)
