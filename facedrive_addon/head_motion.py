@@ -29,7 +29,7 @@ class HeadMotion:
     note: str
 
 
-def rest_of(obj) -> np.ndarray:
+def own_transform(obj) -> np.ndarray:
     """The object's own transform: the one kept under written head motion, else its current one."""
     s = obj.facedrive
     if s.has_pose:
@@ -40,21 +40,19 @@ def rest_of(obj) -> np.ndarray:
 def plan(obj, points, valid, neutral: int, clip, landmarks) -> HeadMotion:
     """The head motion of tracked points (F, 15, 2) for the object with these landmarks (object space)."""
     bridged, _ = bridge_gaps(points, valid)
-    w, h = clip_io.clip_size(clip)
+    _, h = clip_io.clip_size(clip)
     cam = clip.tracking.camera
     focal = float(cam.focal_length_pixels)
-    pp = np.array(cam.principal_point_pixels, dtype=np.float64)
-    centre = (pp[0], h - pp[1]) if np.all(np.isfinite(pp)) and pp.any() else (0.5 * w, 0.5 * h)
+    pp = cam.principal_point_pixels                       # from the bottom-left; the points' y runs down
     try:
-        pose = head_pose(bridged, neutral, image_size=(2 * centre[0], 2 * centre[1]),
-                         focal_px=focal if focal > 0 else None)
+        pose = head_pose(bridged, neutral, centre=(pp[0], h - pp[1]), focal_px=focal if focal > 0 else None)
         pose = smooth_pose(pose, np.arange(len(bridged), dtype=np.float64))
         frame = face_frame(landmarks)
     except ValueError as exc:
         raise FaceDriveError(f"the head's motion cannot be measured: {exc}") from None
     R, t = pose_in_object(pose, frame.axes, frame.unit)
     nose = np.asarray(landmarks["N"], dtype=np.float64)
-    rest = rest_of(obj)
+    rest = own_transform(obj)
     about = np.repeat(np.eye(4)[None], len(R), axis=0)
     about[:, :3, :3] = R
     about[:, :3, 3] = nose - R @ nose + t                # turn about the nose tip, then move with it
@@ -90,4 +88,4 @@ def put_back(obj) -> None:
         s.has_pose = False
 
 
-__all__ = ["HeadMotion", "plan", "written", "put_back", "rest_of"]
+__all__ = ["HeadMotion", "plan", "written", "put_back", "own_transform"]

@@ -120,7 +120,7 @@ class HeadPose:
         return np.degrees(np.linalg.norm(self.rotvec, axis=1))
 
 
-def head_pose(points_px, neutral: int = 0, image_size=None, focal_px: float | None = None) -> HeadPose:
+def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None = None) -> HeadPose:
     """The head's pose per frame from tracked points.
 
     Parameters
@@ -129,8 +129,9 @@ def head_pose(points_px, neutral: int = 0, image_size=None, focal_px: float | No
         Image pixels, x right, y down.
     neutral : int
         The frame taken as the head seen from the front.
-    image_size : (width, height), optional
-        Where the optical centre is (the image's middle); default: the neutral nose tip.
+    centre : (x, y), optional
+        The optical centre in the same pixels (the image's middle, or the camera's principal point);
+        default: the neutral nose tip.
     focal_px : float, optional
         The camera's focal length in pixels. Without it the head's motion toward the camera is not
         measured (0), and across the image it is taken as seen at the neutral frame's distance.
@@ -153,7 +154,7 @@ def head_pose(points_px, neutral: int = 0, image_size=None, focal_px: float | No
     e0 = float(np.linalg.norm(a[neutral, i9] - a[neutral, i10]))
     if not e0 > 0:
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
-    centre = a[neutral, P.NOSE] if image_size is None else 0.5 * np.asarray(image_size, dtype=np.float64)
+    centre = a[neutral, P.NOSE] if centre is None else np.asarray(centre, dtype=np.float64)
     y = (a - centre) * (1.0, -1.0) / e0                            # y up, origin at the optical centre
     nose0 = y[neutral, P.NOSE]
     _, rotvec, log_s, shift, ok = fit_pose(y - nose0, neutral)      # about the neutral nose tip

@@ -38,12 +38,12 @@ def test_a_head_that_moves_across_the_image_and_toward_the_camera(ict):  # noqa:
     face = turned(ict, 0.0, 0, 0)
     e = float(np.linalg.norm(face[P.index_of("P9")] - face[P.index_of("P10")]))
     frames = np.stack([face, face + (40.0, -20.0)])
-    pose = head_pose(frames, image_size=(640, 480))
+    pose = head_pose(frames, centre=(320, 240))
     np.testing.assert_allclose(pose.translation[1, :2], [40 / e, 20 / e], atol=1e-6)
     assert pose.translation[1, 2] == 0.0 and not pose.depth
     centre = np.array([320.0, 240.0])
     nearer = centre + (face - centre) * 1.25            # the same head at 0.8 of the distance (weak perspective)
-    pose = head_pose(np.stack([face, nearer]), image_size=(640, 480), focal_px=1000.0)
+    pose = head_pose(np.stack([face, nearer]), centre=(320, 240), focal_px=1000.0)
     distance = 1000.0 / e                               # eye distances from the camera at the neutral frame
     assert pose.translation[1, 2] == pytest.approx(0.2 * distance, rel=1e-6)
     np.testing.assert_allclose(pose.translation[1, :2], 0.0, atol=1e-6)
