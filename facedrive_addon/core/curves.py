@@ -21,7 +21,7 @@ reported in :class:`GapReport`; they never reach the curves as NaN.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -70,8 +70,9 @@ class CurveParams:
     brow_weights : (4,) float
         Weights of d'_11, d'_12, d'_13, d'_14 in the brow curve, a weighted mean (divided by the sum
         of the weights). Must be non-negative with a positive sum.
-    neutral : int
-        Index (0-based, into the analysed frames) of the neutral frame; the paper uses the first.
+    neutral : int or None
+        Index (0-based, into the analysed frames) of the neutral frame; the paper uses the first. None:
+        picked from the clip, where the face is most at rest (:func:`.neutral.pick_neutral`).
     stabilise : bool
         Remove in-plane rotation and scale per frame, using the eye outer corners (SPEC §1, our
         addition): head tilts and moves toward the camera then do not read as expression. The
@@ -97,7 +98,7 @@ class CurveParams:
     beta: float = 1.0
     gamma: float = 1.0
     brow_weights: tuple[float, float, float, float] = (0.25, 0.25, 0.25, 0.25)
-    neutral: int = 0
+    neutral: int | None = 0
     stabilise: bool = False
     noise_floor: float = 0.02
     scale: str = "CLIP_MAX"
@@ -112,7 +113,7 @@ class CurveParams:
         w = np.asarray(self.brow_weights, dtype=float)
         if w.shape != (4,) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(f"brow_weights must be 4 finite non-negative numbers with a positive sum, got {self.brow_weights!r}")
-        if int(self.neutral) != self.neutral or self.neutral < 0:
+        if self.neutral is not None and (int(self.neutral) != self.neutral or self.neutral < 0):
             raise ValueError(f"neutral frame index must be a non-negative integer, got {self.neutral!r}")
         dz, g = np.asarray(self.dead_zone, dtype=float), np.asarray(self.gain, dtype=float)
         if dz.shape != (N_CURVES,) or not np.all((dz >= 0) & (dz < 1)):
@@ -176,6 +177,11 @@ class CurveResult:
         The fit itself (mode, reason, coefficient table; evaluable at any frame).
     gaps : GapReport
     warnings : list of str
+    neutral : int
+        The neutral frame the curves were measured from (index into ``frames``): the parameters', or the
+        one picked (:func:`.neutral.pick_neutral`) where they leave it to the clip.
+    neutral_note : str
+        Where the neutral frame came from, in words.
     """
 
     frames: np.ndarray
@@ -184,6 +190,8 @@ class CurveResult:
     fit: CurveFit
     gaps: GapReport
     warnings: list[str] = field(default_factory=list)
+    neutral: int = 0
+    neutral_note: str = ""
 
 
 def _longest_run(mask: np.ndarray) -> int:
@@ -368,6 +376,10 @@ def still_curves(points_px, params: CurveParams = CurveParams()) -> list[str]:
 
 def _raw_curves(points_px, params):
     a = _check_points(points_px)
+    if params.neutral is None:
+        from .neutral import pick_neutral
+
+        params = replace(params, neutral=pick_neutral(a).index)
     if not (0 <= params.neutral < a.shape[0]):
         raise ValueError(f"neutral frame index {params.neutral} is outside the {a.shape[0]} analysed frames")
     local = to_local(a, params.stabilise, params.neutral)
@@ -449,13 +461,21 @@ def compute_curves(points_px, frames=None, valid=None, params: CurveParams = Cur
     n = a.shape[0]
     if n < 2:
         raise ValueError(f"the curves need at least 2 frames (the neutral frame and one more), got {n}")
-    if not (0 <= params.neutral < n):
+    if params.neutral is not None and not (0 <= params.neutral < n):
         raise ValueError(f"the neutral frame {params.neutral} is outside the {n} analysed frames "
                          f"(0 … {n - 1})")
     f = np.arange(n, dtype=np.float64) if frames is None else np.asarray(frames, dtype=np.float64)
     if f.shape != (n,):
         raise ValueError(f"frames must have shape ({n},), got {f.shape}")
     bridged, gaps = bridge_gaps(a, valid)
+    if params.neutral is None:
+        from .neutral import pick_neutral
+
+        pick = pick_neutral(bridged, bridged=gaps.bridged)
+        params = replace(params, neutral=pick.index)
+        note = f"neutral frame {f[pick.index]:g} picked ({pick.describe()})"
+    else:
+        note = f"neutral frame {f[params.neutral]:g} (set)"
     warnings = []
     if gaps.any:
         warnings.append(gaps.summary())
@@ -468,4 +488,5 @@ def compute_curves(points_px, frames=None, valid=None, params: CurveParams = Cur
                         f"{', '.join(still)}: {'that curve is' if len(still) == 1 else 'those curves are'} 0")
     result = fit_curves(f, raw, fit)
     warnings.extend(result.warnings)
-    return CurveResult(frames=f, raw=raw, fitted=result.evaluate(f), fit=result, gaps=gaps, warnings=warnings)
+    return CurveResult(frames=f, raw=raw, fitted=result.evaluate(f), fit=result, gaps=gaps, warnings=warnings,
+                       neutral=int(params.neutral), neutral_note=note)
