@@ -70,9 +70,16 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
                          description="Weight of the right eye corner P10 in the face curve (l4)")
     brow_weights: FloatVectorProperty(name="Brow weights", size=4, default=(0.25, 0.25, 0.25, 0.25), min=0.0,
                                       description="Weights of P11, P12, P13, P14 in the brow curve (l5)")
-    neutral_offset: IntProperty(name="Neutral frame", default=0, min=0,
+    neutral_mode: EnumProperty(
+        name="Neutral", default="AUTO",
+        items=(("AUTO", "Auto", "Pick the neutral frame from the clip: where the face is most at rest (lips "
+                "together, eyes open, still, no expression, facing the camera)"),
+               ("FRAME", "Frame", "The neutral frame set by hand (Neutral Frame, from the clip's first tracked "
+                "frame); the paper takes the first")),
+        description="Which frame the curves and the head's pose are measured from")
+    neutral_offset: IntProperty(name="Neutral Frame", default=0, min=0,
                                 description="The neutral (expressionless) frame, counted from the clip's first "
-                                            "frame (0 = the first)")
+                                            "tracked frame (0 = the first)")
     mirrored: BoolProperty(name="Mirrored video", default=False,
                            description="Selfie footage: the subject's left is on the image's left")
     stabilise: BoolProperty(name="Stabilise", default=False,
@@ -124,7 +131,8 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
 
     def curve_params(self) -> CurveParams:
         return CurveParams(alpha=self.alpha, beta=self.beta, gamma=self.gamma,
-                           brow_weights=tuple(self.brow_weights), neutral=self.neutral_offset,
+                           brow_weights=tuple(self.brow_weights),
+                           neutral=None if self.neutral_mode == "AUTO" else self.neutral_offset,
                            stabilise=self.stabilise, noise_floor=self.noise_floor, scale=self.curve_scale,
                            dead_zone=tuple(self.dead_zone), gain=tuple(self.gain))
 
@@ -163,6 +171,10 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
                          description="Crank speed for the crank modes, radians per second")
     gains: CollectionProperty(type=FaceDriveMuscleGain)
     clip_name: StringProperty(name="Clip", default="", description="The movie clip the curves came from")
+    neutral_frame: IntProperty(name="Neutral Frame Used", default=0,
+                               description="The scene frame the last fit measured the curves from (picked or set)")
+    neutral_offset: IntProperty(default=0, options={"HIDDEN"},
+                                description="The same, counted from the clip's first tracked frame")
     status: StringProperty(name="Status", default="", description="What FaceDrive last did to this object")
     error: StringProperty(name="Error", default="", description="Why driving stopped, if it did")
     details: StringProperty(name="Details", default="", description="The last result in full")

@@ -42,7 +42,7 @@ def plan_settings(scene, n_frames: int | None = None) -> tuple[CurveParams, FitS
         params, fit = s.curve_params(), s.fit_settings()
     except ValueError as exc:
         raise StepError(f"the FaceDrive settings of scene '{scene.name}' are not usable: {exc}") from None
-    if n_frames is not None and not (0 <= s.neutral_offset < n_frames):
+    if n_frames is not None and s.neutral_mode == "FRAME" and not (0 <= s.neutral_offset < n_frames):
         raise StepError(f"the neutral frame is {s.neutral_offset} frames after the clip's first, but the clip has "
                         f"{n_frames} frames: set Neutral Frame between 0 and {n_frames - 1}")
     return params, fit
@@ -289,8 +289,9 @@ def _crank(obj, drv, res, scene):
     return drv.crank_series(res.frames, res.fitted[:, 0], fps)
 
 
-def plan_head_motion(obj, points, valid, scene, clip, landmarks=None):
-    """The head motion to write with the curves, where the scene asks for it (else None); nothing written."""
+def plan_head_motion(obj, points, valid, scene, clip, neutral: int, landmarks=None):
+    """The head motion to write with the curves, where the scene asks for it (else None), relative to the
+    curves' neutral frame (``CurveResult.neutral``); nothing written."""
     if not scene.facedrive.head_motion:
         return None
     if landmarks is None:
@@ -299,7 +300,7 @@ def plan_head_motion(obj, points, valid, scene, clip, landmarks=None):
         except FaceDriveError as exc:
             raise StepError(f"Head Motion turns '{obj.name}' about its nose tip, and it has no usable landmarks "
                             f"({exc}): add them (Add Landmarks), or turn Head Motion off") from None
-    return head_motion.plan(obj, points, valid, scene.facedrive.neutral_offset, clip, landmarks)
+    return head_motion.plan(obj, points, valid, neutral, clip, landmarks)
 
 
 def apply_curves(obj, res, scene, clip_name: str = "", drv=None, motion=None) -> str:
@@ -316,9 +317,11 @@ def apply_curves(obj, res, scene, clip_name: str = "", drv=None, motion=None) ->
     owned.set_prop(obj, "fd_coefficients", [float(x) for x in np.asarray(res.fit.coefficients).ravel()])
     owned.set_prop(obj, "fd_fit", json.dumps(res.fit.to_dict(), default=_plain))  # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
+    obj.facedrive.neutral_frame = int(round(res.frames[res.neutral]))
+    obj.facedrive.neutral_offset = int(res.neutral)
     scale = ("calibrated scale: 1 is a real face's full expression" if scene.facedrive.curve_scale == "CALIBRATED"
              else "the paper's scale: each curve over its maximum in the clip")
-    msg = f"{len(res.frames)} frames fitted ({res.fit.reason}; {scale})"
+    msg = f"{len(res.frames)} frames fitted ({res.fit.reason}; {scale}); {res.neutral_note}"
     for w in res.warnings:                    # gaps bridged, degree lowered, no motion, …
         msg += f"; {w}"
     if motion is not None:
@@ -338,7 +341,7 @@ def fit_from_clip(obj, clip, scene) -> str:
     check_face(obj)
     pts, present, scene_frames = points_from_clip(clip)
     res = curves_from_points(pts, present, scene_frames, scene)
-    motion = plan_head_motion(obj, pts, present, scene, clip)
+    motion = plan_head_motion(obj, pts, present, scene, clip, res.neutral)
     drv = rig_io.driver_for(obj) if rig_io.has_rig(obj) else None
     with all_or_nothing(obj, scene, None, "Fit Curves"):
         return apply_curves(obj, res, scene, clip.name, drv, motion)
@@ -556,7 +559,7 @@ class TrackAndDriveJob:
         scene_frames = clip_io.scene_frame_of_clip_frame(
             clip, np.array([clip_io.clip_frame_of_index(clip, i) for i in res.frames]))
         curves = curves_from_points(res.points_or_nan(), ~res.lost, scene_frames, scene)
-        motion = plan_head_motion(obj, res.points_or_nan(), ~res.lost, scene, clip, self.rig.landmarks)
+        motion = plan_head_motion(obj, res.points_or_nan(), ~res.lost, scene, clip, curves.neutral, self.rig.landmarks)
         plan_drive(obj, self.rig.driver, curves.fitted[0])
         details = [self.track.summary()] + warnings
         with all_or_nothing(obj, scene, clip, "Track & Drive"):

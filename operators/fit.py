@@ -43,3 +43,52 @@ class FACEDRIVE_OT_fit_curves(bpy.types.Operator):
         obj.facedrive.details = msg
         self.report({"INFO"}, msg)
         return {"FINISHED"}
+
+
+class FACEDRIVE_OT_goto_neutral(bpy.types.Operator):
+    """Go to the frame the last fit measured the curves from, to see the face it took as at rest"""
+
+    bl_idname = "facedrive.goto_neutral"
+    bl_label = "Go to Neutral"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        from ..facedrive_addon import fcurves
+
+        obj = rig_io.active_face(context)
+        if obj is None or obj.type != "MESH" or fcurves.fit_action(obj) is None:
+            cls.poll_message_set("The active object has no fitted curves yet")
+            return False
+        return True
+
+    def execute(self, context):
+        context.scene.frame_set(rig_io.active_face(context).facedrive.neutral_frame)
+        return {"FINISHED"}
+
+
+class FACEDRIVE_OT_set_neutral(bpy.types.Operator):
+    """Take the current frame as the neutral one (Neutral: Frame) for the next fit: scrub to a frame where
+    the face is at rest, then fit again"""
+
+    bl_idname = "facedrive.set_neutral"
+    bl_label = "Set Neutral Here"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return FACEDRIVE_OT_goto_neutral.poll(context)
+
+    def execute(self, context):
+        st = rig_io.active_face(context).facedrive
+        first = st.neutral_frame - st.neutral_offset              # the fit's first analysed frame
+        offset = context.scene.frame_current - first
+        if offset < 0:
+            self.report({"ERROR"}, f"frame {context.scene.frame_current} is before the clip's first tracked frame "
+                                   f"({first}): go to a frame of the clip")
+            return {"CANCELLED"}
+        s = context.scene.facedrive
+        s.neutral_mode, s.neutral_offset = "FRAME", offset
+        self.report({"INFO"}, f"neutral frame set to {context.scene.frame_current} ({offset} after the clip's first "
+                              "tracked frame): fit again (Fit Curves) to measure from it")
+        return {"FINISHED"}

@@ -70,7 +70,15 @@ def draw_panel(layout, context):
         row.operator("facedrive.track_and_drive", icon="TRACKING")
 
     col = layout.column(align=True)
-    col.prop(s, "neutral_offset")
+    row = col.row(align=True)
+    row.prop(s, "neutral_mode", expand=True)
+    if s.neutral_mode == "FRAME":
+        col.prop(s, "neutral_offset")
+    if fitted:
+        row = col.row(align=True)
+        row.label(text=f"Neutral used: frame {obj.facedrive.neutral_frame}", icon="USER")
+        row.operator("facedrive.goto_neutral", text="", icon="TIME")
+        row.operator("facedrive.set_neutral", text="", icon="PINNED")
     col.prop(s, "mirrored")
     col.prop(s, "curve_scale", text="Scale")
     if s.curve_scale == "CLIP_MAX":

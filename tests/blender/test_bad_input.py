@@ -535,6 +535,7 @@ def nan_gain_drive(ctx):
          "between 0 and 74")
 def neutral_beyond(ctx):
     ctx.head()
+    ctx.bl.context.scene.facedrive.neutral_mode = "FRAME"
     ctx.bl.context.scene.facedrive.neutral_offset = 500
     return ctx.track_and_drive(clip_path=ctx.grid)
 

@@ -379,3 +379,28 @@ def test_head_motion_turns_the_object_and_clear_puts_it_back(bl, head, grid_clip
     drive_grid(bl, head, grid_clip)
     scene.frame_set(40)
     np.testing.assert_allclose(np.array(head.matrix_basis), before, atol=1e-6)
+
+
+def test_the_neutral_frame_is_picked_shown_and_can_be_set(bl, head, grid_clip):
+    """By default the fit picks the neutral frame from the clip and says which; Go to Neutral shows it;
+    Set Neutral Here takes another frame, and the next fit measures from that one."""
+    from facedrive.facedrive_addon.core.curves import CurveParams, compute_curves
+    from facedrive.facedrive_addon.workflow import points_from_clip
+
+    scene = drive_grid(bl, head, grid_clip)
+    st = head.facedrive
+    assert scene.facedrive.neutral_mode == "AUTO"
+    assert f"neutral frame {st.neutral_frame} picked" in st.details
+    pts, present, frames = points_from_clip(scene.active_clip)
+    # The same pick as the core makes on the same tracks.
+    picked = compute_curves(pts, frames=frames, valid=present, params=CurveParams(neutral=None))
+    assert st.neutral_frame == int(frames[picked.neutral])
+    assert bl.ops.facedrive.goto_neutral() == {"FINISHED"} and scene.frame_current == st.neutral_frame
+    other = 1 if st.neutral_frame > 5 else 60
+    scene.frame_set(other)
+    assert bl.ops.facedrive.set_neutral() == {"FINISHED"}
+    assert scene.facedrive.neutral_mode == "FRAME" and scene.facedrive.neutral_offset == other - int(frames[0])
+    assert bl.ops.facedrive.fit_curves() == {"FINISHED"}
+    assert st.neutral_frame == other and f"neutral frame {other} (set)" in st.details
+    scene.frame_set(other)
+    assert max(head[p] for p in CURVE_PROPS) < 0.1           # nothing moves at the neutral frame itself
