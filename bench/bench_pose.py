@@ -1,5 +1,6 @@
 """How well the head's pose is recovered from the points: ICT-FaceKit identities other than the neutral
-whose depths the fit uses, turned and nodded, as a camera in front sees them (orthographic).
+whose depths the fit uses, turned and nodded, as a camera in front sees them: far away (orthographic),
+then near an 85 mm lens (pinhole), with the focal length and without.
 
     .venv/bin/python bench/bench_pose.py
 
@@ -37,6 +38,25 @@ def main():
             errs.append(np.degrees((want.inv() * Rotation.from_rotvec(pose.rotvec[1])).magnitude()))
         rows.append([f"{yaw:+d}°", f"{pitch:+d}°", f"{np.median(errs):.2f}°", f"{max(errs):.2f}°"])
     table(rows, ["yaw", "pitch", f"median error ({len(identities)} identities)", "worst"])
+
+    # Near the camera: a pinhole view (the rendered test scene's 85 mm lens, 240 px), every turn above.
+    from tests.core.test_head_pose import CENTRE, FOCAL, pinhole
+
+    turns = [(y, p) for y in (-25, 0, 25) for p in (-15, 0, 15) if (y, p) != (0, 0)]
+    rows = []
+    for distance in (40.0, 80.0, 200.0):
+        errs = {"pinhole (focal known)": [], "scaled orthographic": []}
+        for ident in identities:
+            frames = np.stack([pinhole(ict, ident, 0, 0, distance)] + [pinhole(ict, ident, y, p, distance) for y, p in turns])
+            want = [Rotation.from_euler("yx", [y, p], degrees=True) for y, p in turns]
+            for name, focal in (("pinhole (focal known)", FOCAL), ("scaled orthographic", None)):
+                pose = head_pose(frames, centre=CENTRE, focal_px=focal)
+                errs[name] += [np.degrees((w.inv() * Rotation.from_rotvec(r)).magnitude())
+                               for r, w in zip(pose.rotvec[1:], want)]
+        for name, e in errs.items():
+            rows.append([f"{distance:.0f} cm", name, f"{np.median(e):.2f}°", f"{max(e):.2f}°"])
+    print()
+    table(rows, ["head from an 85 mm lens", "fit", f"median error ({len(identities)} identities, ±25°/±15°)", "worst"])
     return 0
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import points as P
 
-__all__ = ["FACE_DEPTH", "HeadPose", "fit_pose", "head_pose", "pose_in_object", "smooth_pose"]
+__all__ = ["FACE_DEPTH", "HeadPose", "fit_pose", "fit_pinhole", "head_pose", "pose_in_object", "smooth_pose"]
 
 FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
               -0.578, -0.578, 0.0)
@@ -74,16 +74,7 @@ def fit_pose(y, neutral: int = 0):
         return (proj - y[:, rig]).reshape(n, -1)
 
     prm[:, 4:6] = y[:, P.NOSE] - X[P.NOSE, :2]
-    for _ in range(12):
-        r0 = resid(prm)
-        J = np.empty((n, r0.shape[1], 6))
-        for k in range(6):
-            d = np.zeros(6)
-            d[k] = 1e-6
-            J[..., k] = (resid(prm + d) - r0) / 1e-6
-        H = J.transpose(0, 2, 1) @ J + 1e-9 * np.eye(6)
-        prm = prm - np.linalg.solve(H, (J.transpose(0, 2, 1) @ r0[..., None]))[..., 0]
-        prm[~np.isfinite(prm).all(axis=1)] = 0.0
+    prm = _gauss_newton(resid, prm)
     ok = np.isfinite(prm).all(axis=1) & (np.abs(resid(prm)).max(axis=1) <= MAX_RESIDUAL) \
         & (np.linalg.norm(prm[:, :3], axis=1) <= MAX_TURN)
     if not ok.all():
@@ -93,6 +84,73 @@ def fit_pose(y, neutral: int = 0):
         prm[off, 3] = np.log(np.linalg.norm(y[off, i9] - y[off, i10], axis=1))
         prm[off, 4:6] = y[off, P.NOSE] - X[P.NOSE, :2]
     return X, prm[:, :3], prm[:, 3], prm[:, 4:6], ok
+
+
+def _gauss_newton(resid, prm, steps=12):
+    """Batched Gauss–Newton on ``prm`` (F, 6): ``resid(prm)`` (F, 6) residuals, numeric Jacobians."""
+    for _ in range(steps):
+        r0 = resid(prm)
+        J = np.empty((len(prm), r0.shape[1], prm.shape[1]))
+        for k in range(prm.shape[1]):
+            d = np.zeros(prm.shape[1])
+            d[k] = 1e-6
+            J[..., k] = (resid(prm + d) - r0) / 1e-6
+        H = J.transpose(0, 2, 1) @ J + 1e-9 * np.eye(prm.shape[1])
+        prm = prm - np.linalg.solve(H, (J.transpose(0, 2, 1) @ r0[..., None]))[..., 0]
+        prm[~np.isfinite(prm).all(axis=1)] = 0.0
+    return prm
+
+
+def fit_pinhole(y, neutral: int, focal: float):
+    """Each frame's pose as a pinhole camera sees the head: the perspective counterpart of
+    :func:`fit_pose`, for a known focal length.
+
+    Parameters
+    ----------
+    y : (F, 15, 2) float
+        Points in the neutral frame's eye distances, y up, relative to the optical centre.
+    neutral : int
+    focal : float
+        The focal length in the neutral frame's eye distances (pixels over the neutral eye-corner
+        distance in pixels).
+
+    Returns
+    -------
+    rotvec : (F, 3) rotation vectors (camera frame) of the head about its neutral nose tip;
+    translation : (F, 3) how far the nose tip moved (camera frame, z toward the camera), in the head's
+    eye distances (the neutral head stands about ``focal`` of them from the camera);
+    ok : (F,) bool, False where no pose explains the three points (a tracking slip): there the
+    rotation is 0 and the translation the nose tip's.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    depth = np.asarray(FACE_DEPTH)
+    rig = list(RIGID)
+    eye = 0.5 * (depth[P.index_of("P9")] + depth[P.index_of("P10")])
+    dist = focal + eye - depth                        # each neutral point's distance from the camera
+    X = np.c_[y[neutral] * (dist / focal)[:, None], -dist]      # the neutral head in 3D (camera frame)
+    nose = X[P.NOSE]
+    n = len(y)
+
+    def project(q):
+        R = rotations(q[:, :3])
+        Xp = (X[rig] - nose) @ R.transpose(0, 2, 1) + nose + q[:, None, 3:6]
+        return focal * Xp[..., :2] / -Xp[..., 2:3]
+
+    def resid(q):
+        return (project(q) - y[:, rig]).reshape(n, -1)
+
+    # Start from the front view: the nose tip where it is seen, at the distance the eye corners' size gives.
+    i9, i10 = P.index_of("P9"), P.index_of("P10")
+    size = np.linalg.norm(y[:, i9] - y[:, i10], axis=1)
+    far = -nose[2] / np.where(size > 0, size, 1.0)
+    start = np.zeros((n, 6))
+    start[:, 3:5] = y[:, P.NOSE] * (far / focal)[:, None] - nose[:2]
+    start[:, 5] = -far - nose[2]
+    prm = _gauss_newton(resid, start.copy())
+    ok = np.isfinite(prm).all(axis=1) & (np.abs(resid(prm)).max(axis=1) <= MAX_RESIDUAL) \
+        & (np.linalg.norm(prm[:, :3], axis=1) <= MAX_TURN)
+    prm[~ok] = start[~ok]
+    return prm[:, :3], prm[:, 3:6], ok
 
 
 @dataclass
@@ -133,8 +191,10 @@ def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None =
         The optical centre in the same pixels (the image's middle, or the camera's principal point);
         default: the neutral nose tip.
     focal_px : float, optional
-        The camera's focal length in pixels. Without it the head's motion toward the camera is not
-        measured (0), and across the image it is taken as seen at the neutral frame's distance.
+        The camera's focal length in pixels: the pose is then a pinhole camera's (:func:`fit_pinhole`),
+        the motion toward the camera measured. Without it the view is scaled orthographic
+        (:func:`fit_pose`): no motion toward the camera (0), the motion across taken as seen at the
+        neutral frame's distance.
 
     Raises
     ------
@@ -156,21 +216,28 @@ def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None =
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
     centre = a[neutral, P.NOSE] if centre is None else np.asarray(centre, dtype=np.float64)
     y = (a - centre) * (1.0, -1.0) / e0                            # y up, origin at the optical centre
-    nose0 = y[neutral, P.NOSE]
-    _, rotvec, log_s, shift, ok = fit_pose(y - nose0, neutral)      # about the neutral nose tip
-    if ok.sum() >= 2 and not ok.all():                              # slips: the neighbours' pose
-        f = np.arange(len(a))
-        rotvec = np.column_stack([np.interp(f, f[ok], rotvec[ok, k]) for k in range(3)])
-        log_s = np.interp(f, f[ok], log_s[ok])
-        shift = np.column_stack([np.interp(f, f[ok], shift[ok, k]) for k in range(2)])
-    s = np.exp(log_s)
-    # Scaled orthographic: at scale s the head stands at 1/s of the neutral distance, so a point seen
-    # at u stands at u / s across (in the neutral frame's eye distances).
-    across = (nose0 + shift) / s[:, None] - nose0
-    toward = np.zeros(len(a)) if focal_px is None else (focal_px / e0) * (1.0 - 1.0 / s)
+    f = np.arange(len(a))
+    if focal_px is not None:
+        # A pinhole camera: a head that turns near the camera foreshortens as no scaled orthographic
+        # view can (that over-reads a 25° turn 85 mm from the lens by about a quarter).
+        rotvec, translation, ok = fit_pinhole(y, neutral, focal_px / e0)
+        if ok.sum() >= 2 and not ok.all():                          # slips: the neighbours' pose
+            rotvec = np.column_stack([np.interp(f, f[ok], rotvec[ok, k]) for k in range(3)])
+            translation = np.column_stack([np.interp(f, f[ok], translation[ok, k]) for k in range(3)])
+    else:
+        nose0 = y[neutral, P.NOSE]
+        _, rotvec, log_s, shift, ok = fit_pose(y - nose0, neutral)  # about the neutral nose tip
+        if ok.sum() >= 2 and not ok.all():                          # slips: the neighbours' pose
+            rotvec = np.column_stack([np.interp(f, f[ok], rotvec[ok, k]) for k in range(3)])
+            log_s = np.interp(f, f[ok], log_s[ok])
+            shift = np.column_stack([np.interp(f, f[ok], shift[ok, k]) for k in range(2)])
+        s = np.exp(log_s)
+        # Scaled orthographic: at scale s the head stands at 1/s of the neutral distance, so a point seen
+        # at u stands at u / s across (in the neutral frame's eye distances); how far toward the camera
+        # is not known without the focal length.
+        translation = np.column_stack([(nose0 + shift) / s[:, None] - nose0, np.zeros(len(a))])
     mirrored = bool(a[neutral, i9, 0] < a[neutral, i10, 0])         # the subject's left on the image's left
-    return HeadPose(rotvec=rotvec, translation=np.column_stack([across, toward]), ok=ok, mirrored=mirrored,
-                    depth=focal_px is not None)
+    return HeadPose(rotvec=rotvec, translation=translation, ok=ok, mirrored=mirrored, depth=focal_px is not None)
 
 
 def pose_in_object(pose: HeadPose, axes, unit: float):

@@ -19,8 +19,8 @@ def _truth(n=FRAMES):
     return YAW * np.sin(2 * np.pi * t), PITCH * np.sin(4 * np.pi * t)
 
 
-@pytest.mark.xfail(strict=True, reason="issues 15 and 18 open: the tracker lets the mouth corner slide in the "
-                   "turns, and the scaled-orthographic pose over-reads the turn of a head near an 85 mm camera")
+@pytest.mark.xfail(strict=True, reason="issue 15 open: the tracker lets the points slide in the turns (the "
+                   "pinhole pose from this clip's true points is within 0.5°, bench/bench_pose.py)")
 def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl, tmp_path):
     from bpy_extras.object_utils import world_to_camera_view
     from mathutils import Euler, Vector
@@ -67,6 +67,9 @@ def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl,
     rest = np.array(head.matrix_world.to_3x3())
     clip = bl.data.movieclips.load(str(tmp_path / "turn_0001.png"))
     scene.active_clip = clip
+    # The camera as a careful user sets it in the Clip Editor (Track ▸ Camera): the lens it was filmed with.
+    clip.tracking.camera.sensor_width = scene.camera.data.sensor_width
+    clip.tracking.camera.focal_length = scene.camera.data.lens
     for p in P.POINTS:
         t = clip.tracking.tracks.new(name=P.track_name(p), frame=1)
         co = world_to_camera_view(scene, scene.camera, head.matrix_world @ Vector(landmarks[p.id]))

@@ -32,22 +32,57 @@ def test_turns_and_nods_of_ten_other_faces_are_recovered_within_two_degrees(ict,
     assert worst <= 2.0, worst
 
 
+FOCAL, CENTRE = 567.0, np.array([120.0, 120.0])
+"""The rendered test scene's camera (85 mm on a 36 mm sensor, 240 px): a head close to the lens."""
+
+
+def pinhole(ict, offset, yaw, pitch, distance, move=(0.0, 0.0, 0.0)):
+    """The points of the neutral head (plus ``offset``) turned and nodded (degrees) about a point 10 cm
+    behind them, moved by ``move`` (cm; x right, y up, z toward the camera), as a pinhole camera of
+    :data:`FOCAL` px sees them with the nose tip ``distance`` cm in front of it: pixels, y down."""
+    p = ict.points(ict.neutral + offset)
+    nose = ict.points(ict.neutral)[P.NOSE]
+    c = nose - (0.0, 0.0, 10.0)
+    q = (p - c) @ Rotation.from_euler("yx", [yaw, pitch], degrees=True).as_matrix().T + c
+    q = q - nose + (0.0, 0.0, -distance) + np.asarray(move)          # camera at the origin, looking down −z
+    return CENTRE + FOCAL * np.c_[q[:, 0], -q[:, 1]] / -q[:, 2:3]
+
+
 def test_a_head_that_moves_across_the_image_and_toward_the_camera(ict):  # noqa: F811
-    """Shifted across by 40 px and up by 20 px: the nose tip moved 40/e and 20/e eye distances. Nearer the
-    camera by 25% in a pinhole view (focal 1000 px): toward it by the distance it stood × 0.2."""
+    """Shifted across by 40 px and up by 20 px (scaled orthographic, no focal length): the nose tip moved
+    40/e and 20/e eye distances. Moved 2 cm right, 1 cm up and 20 cm toward a pinhole camera it stood
+    80 cm from: the same, in its eye distances."""
     face = turned(ict, 0.0, 0, 0)
     e = float(np.linalg.norm(face[P.index_of("P9")] - face[P.index_of("P10")]))
     frames = np.stack([face, face + (40.0, -20.0)])
     pose = head_pose(frames, centre=(320, 240))
     np.testing.assert_allclose(pose.translation[1, :2], [40 / e, 20 / e], atol=1e-6)
     assert pose.translation[1, 2] == 0.0 and not pose.depth
-    centre = np.array([320.0, 240.0])
-    nearer = centre + (face - centre) * 1.25            # the same head at 0.8 of the distance (weak perspective)
-    pose = head_pose(np.stack([face, nearer]), centre=(320, 240), focal_px=1000.0)
-    distance = 1000.0 / e                               # eye distances from the camera at the neutral frame
-    assert pose.translation[1, 2] == pytest.approx(0.2 * distance, rel=1e-6)
-    np.testing.assert_allclose(pose.translation[1, :2], 0.0, atol=1e-6)
-    assert pose.degrees[1] < 1e-6
+    eye = ict.eye_distance(ict.neutral)
+    frames = np.stack([pinhole(ict, 0.0, 0, 0, 80.0), pinhole(ict, 0.0, 0, 0, 80.0, move=(2.0, 1.0, 20.0))])
+    pose = head_pose(frames, centre=CENTRE, focal_px=FOCAL)
+    assert pose.depth and pose.ok.all()
+    # The fit knows the head's size from a real face's depths only: its eye distance stands for the unit.
+    np.testing.assert_allclose(pose.translation[1], np.array([2.0, 1.0, 20.0]) / eye, rtol=0.02, atol=0.01)
+    assert pose.degrees[1] < 0.5
+
+
+def test_turns_near_the_camera_need_the_pinhole(ict, identities):  # noqa: F811
+    """The same ten identities turned and nodded 40 cm from the rendered scene's 85 mm lens (the head
+    fills a third of the frame): with the focal length the rotation is within 2° of the truth; the
+    scaled orthographic fit, without it, misses by more (the error this guards against)."""
+    worst, worst_ortho = 0.0, 0.0
+    for ident in identities:
+        frames = np.stack([pinhole(ict, ident, 0, 0, 40.0)] + [pinhole(ict, ident, y, p, 40.0) for y, p in TURNS])
+        truth = [Rotation.identity()] + [Rotation.from_euler("yx", [y, p], degrees=True) for y, p in TURNS]
+        for pose, key in ((head_pose(frames, centre=CENTRE, focal_px=FOCAL), "pin"), (head_pose(frames, centre=CENTRE), "ortho")):
+            err = max(np.degrees((want.inv() * Rotation.from_rotvec(r)).magnitude())
+                      for r, want in zip(pose.rotvec, truth))
+            if key == "pin":
+                worst = max(worst, err)
+            else:
+                worst_ortho = max(worst_ortho, err)
+    assert worst <= 2.0 < worst_ortho, (worst, worst_ortho)
 
 
 def test_mirrored_footage_moves_the_head_the_same_way(ict):  # noqa: F811
