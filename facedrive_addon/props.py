@@ -161,6 +161,9 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     driving: BoolProperty(name="Drive", default=False, update=_redrive,
                           description="Deform this mesh from its FaceDrive curves on every frame change")
     has_rig: BoolProperty(name="Has rig", default=False, options={"HIDDEN"})
+    rig_version: IntProperty(name="Rig Version", default=1, min=1, options={"HIDDEN"},
+                             description="The rig definition this object was set up with (an older one keeps "
+                                         "deforming as it did; Set Up Rig moves it to the newest)")
     show_muscles: BoolProperty(name="Show Muscles", default=False,
                                description="Draw the rig's muscles over the face in the 3D Viewport")
     jaw_mode: EnumProperty(name="Jaw", items=JAW_MODES, default="AMPLITUDE", update=_jaw_changed,

@@ -17,12 +17,15 @@ import numpy as np
 from . import owned
 from .core.drive import FaceDriver
 from .core.landmarks import LANDMARK_IDS, LANDMARK_NAMES, check_landmarks
-from .core.rigdef import DEFAULT_DEFINITION, build_rig, loose_parts_inside
+from .core.rigdef import build_rig, loose_parts_inside
 from .errors import FaceDriveError
 
 LANDMARKS_PROP = "facedrive_landmarks"
 DRIVE_KEY = "FaceDrive"
 EXCLUDE_GROUP = "FaceDrive exclude"
+JAW_GROUP = "FaceDrive jaw"
+"""A vertex group whose members follow the jaw by their weight (lower teeth, tongue), over the rig's own
+jaw weights; vertices outside it keep the rig's."""
 LANDMARK_EMPTY_PROP = "facedrive_landmark"
 
 _cache: dict = {}
@@ -157,6 +160,20 @@ def exclude_info(obj) -> tuple[np.ndarray | None, str]:
     return mask, ""
 
 
+def jaw_group_weights(obj) -> np.ndarray | None:
+    """The weights of the vertex group "FaceDrive jaw" (N,), NaN outside it; None without the group."""
+    vg = obj.vertex_groups.get(JAW_GROUP)
+    if vg is None:
+        return None
+    out = np.full(len(obj.data.vertices), np.nan)
+    gi = vg.index
+    for v in obj.data.vertices:
+        for g in v.groups:
+            if g.group == gi:
+                out[v.index] = g.weight
+    return out
+
+
 def _gain_ok(g: float) -> bool:
     return bool(np.isfinite(g)) and 0.0 <= g
 
@@ -170,7 +187,7 @@ def _cache_key(obj, lm=None):
         marks = raw.to_dict() if hasattr(raw, "to_dict") else dict(raw)   # a fresh copy, compared by value
     except (TypeError, ValueError, AttributeError):
         marks = None
-    return (obj.as_pointer(), me.as_pointer(), len(me.vertices), marks)
+    return (obj.as_pointer(), me.as_pointer(), len(me.vertices), marks, int(obj.facedrive.rig_version))
 
 
 def _jaw_settings(obj):
@@ -178,16 +195,20 @@ def _jaw_settings(obj):
     return float(s.jaw_alpha), s.jaw_mode, float(s.omega)
 
 
-def build_driver(obj, landmarks: dict, exclude=None) -> FaceDriver:
+def build_driver(obj, landmarks: dict, exclude=None, version: int | None = None) -> FaceDriver:
     """A driver for ``obj`` with these landmarks (nothing written, nothing cached): the plan of a rig.
 
-    ``exclude``: the mask of :func:`exclude_info`, where the caller has it already."""
+    ``exclude``: the mask of :func:`exclude_info`, where the caller has it already. ``version``: the rig
+    definition's (:mod:`.core.rig_versions`); default the one the object was set up with."""
+    from .core.rig_versions import definition_of
+
     rest = rest_positions(obj)
     if exclude is None:
         exclude = exclude_info(obj)[0]
     try:
-        rig = build_rig(rest, check_landmarks(landmarks), DEFAULT_DEFINITION, exclude=exclude,
-                        edges=mesh_edges(obj.data))
+        definition = definition_of(int(obj.facedrive.rig_version) if version is None else version)
+        rig = build_rig(rest, check_landmarks(landmarks), definition, exclude=exclude, edges=mesh_edges(obj.data),
+                        jaw=jaw_group_weights(obj))
         return FaceDriver(rest, rig)
     except ValueError as exc:
         raise RigError(f"the rig of '{obj.name}' cannot be built: {exc}") from None
@@ -231,16 +252,17 @@ def forget(obj=None) -> None:
 
 
 def sync_gains(obj) -> None:
-    """Make ``obj.facedrive.gains`` list the rig's muscles (keeping gains the user set)."""
+    """Make ``obj.facedrive.gains`` list the rig's muscles (keeping gains the user set; a muscle new to
+    the list starts at the rig's default gain, 0 for one that is off until the animator dials it in)."""
     drv = driver_for(obj)
     names = drv.rig.muscle_names
     gains = obj.facedrive.gains
     have = {g.name: g.gain for g in gains}
     gains.clear()
-    for n in names:
+    for n, default in zip(names, drv.rig.default_gains()):
         g = gains.add()
         g.name = n
-        g.gain = have.get(n, 1.0)
+        g.gain = have.get(n, float(default))
 
 
 def gains_of(obj, drv: FaceDriver) -> np.ndarray:
@@ -328,6 +350,6 @@ def landmark_label(lid: str) -> str:
 
 
 __all__ = ["RigError", "check_face_object", "has_rig", "landmarks_of", "store_landmarks", "rest_positions",
-           "exclude_info", "build_driver", "adopt_driver", "driver_for", "forget", "sync_gains", "gains_of", "drive_key",
+           "exclude_info", "jaw_group_weights", "build_driver", "adopt_driver", "driver_for", "forget", "sync_gains", "gains_of", "drive_key",
            "ensure_drive_key", "remove_owned_keys", "write_key",
            "DRIVE_KEY", "LANDMARKS_PROP", "EXCLUDE_GROUP", "LANDMARK_IDS", "landmark_label"]

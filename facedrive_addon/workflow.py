@@ -430,12 +430,21 @@ def plan_rig(obj, rebuild: bool = False) -> RigPlan:
     exclude, note = rig_io.exclude_info(obj)
     said = "landmarks guessed from the geometry: check them (Add Landmarks shows them), then Set Up Rig" \
         if guessed else ""
-    return RigPlan(lm, rig_io.build_driver(obj, lm, exclude), True, note, said)
+    from .core.rig_versions import RIG_VERSION
+
+    return RigPlan(lm, rig_io.build_driver(obj, lm, exclude, version=RIG_VERSION), True, note, said)
 
 
 def apply_rig(obj, plan: RigPlan) -> str:
     if plan.new:
+        import math
+
+        from .core.rig_versions import RIG_VERSION, definition_of
+
         rig_io.store_landmarks(obj, plan.landmarks)
+        obj.facedrive.rig_version = RIG_VERSION
+        if not obj.facedrive.is_property_set("jaw_alpha"):       # the animator's α stays theirs
+            obj.facedrive.jaw_alpha = math.radians(definition_of(RIG_VERSION).jaw.alpha_deg)
         rig_io.adopt_driver(obj, plan.driver)
         obj.facedrive.has_rig = True
         rig_io.sync_gains(obj)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -33,7 +34,8 @@ from .muscles import LinearMuscle, SheetMuscle, SphincterMuscle, check_rest
 from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror_id)
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
-__all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "DEFAULT_DEFINITION",
+__all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
+           "FIT_FILE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
            "Regions", "regions", "build_rig", "loose_parts_inside", "mirror_id"]
 
 
@@ -114,6 +116,10 @@ class JawDef:
     corner_weight: float = 0.15    # jaw weight at the mouth corners
     corner_reach: float = 0.5      # … reached from this share of the half mouth width inward
     corner_depth: float = 0.25     # E: and fading out this far below the slit
+    behind_fade: float = 0.12      # E: half the depth over which the weight fades out at the jaw joint
+    chin_drop: float = 0.55        # E below the lower lip where the fade down the neck ends (weight 1 above)
+    neck_fade: float = 0.35        # E: … and below which the neck does not follow at all
+    loose_parts: bool = True       # teeth, gums, tongue as parts of their own follow the jaw by side (mouth_parts)
 
 
 @dataclass(frozen=True)
@@ -125,6 +131,8 @@ class LidDef:
     meet: float = 0.3
     upper_fold_deg: float = 40.0
     lower_fold_deg: float = 30.0
+    across: tuple[float, float] = (0.6, 1.1)   # full weight within the first share of the half eye width (from the centre), none beyond the second
+    shell: tuple[float, float] = (1.35, 1.9)   # full weight out to the first multiple of the eyeball's radius, none beyond the second
 
 
 @dataclass(frozen=True)
@@ -138,7 +146,7 @@ class RigDefinition:
 
 
 A = Anchor
-DEFAULT_DEFINITION = RigDefinition(muscles=(
+BASE_DEFINITION = RigDefinition(muscles=(
     # --- face muscles, driven by l4 (the paper's seven + the virtual quadratus) ---------------
     # Origins lie on the bone, `depth` behind the skin; insertions just under the skin.
     # The zygomatic major's and the risorius' cones (30°, 35°) take in the cheek beside the mouth
@@ -174,17 +182,65 @@ DEFAULT_DEFINITION = RigDefinition(muscles=(
               A(("P9",), (0.20, -0.08, 0), depth=0.02), max_contraction=0.03, half_width=0.12,
               r_start=0.5, r_finish=1.3, depth=0.25, exclude="brows", group="cheek"),
     # --- brows, driven by l5 ------------------------------------------------------------------
-    MuscleDef("frontalis_inner", "linear", A(("P11",), (-0.02, 0.55, 0), depth=0.08), A(("P11",), depth=0.02),
-              curve="brow", max_contraction=0.06, zone_angle_deg=28, r_start=1.0, r_finish=1.15, exclude="eyes",
-              group="brow"),
-    MuscleDef("frontalis_outer", "linear", A(("P13",), (-0.04, 0.5, 0), depth=0.08), A(("P13",), depth=0.02),
-              curve="brow", max_contraction=0.05, zone_angle_deg=28, r_start=1.0, r_finish=1.15, exclude="eyes",
-              group="brow"),
+    # The frontalis is a broad sheet over the forehead (our definition; SPEC §5 has linear brow muscles,
+    # which cannot raise the forehead with the brows as the scans do: a cosine of 0.84 at best against
+    # 0.91): one over each brow and one between them (the inner brows and the skin over the nose root,
+    # which browInnerUp raises). Their fibres run up from the brows; they leave the lids to the eye curves.
+    MuscleDef("frontalis", "sheet", A(("P11", "P13"), (0.0, 0.37, 0), depth=0.10), A(("P11", "P13"), (0.0, -0.17, 0), depth=0.02),
+              curve="brow", max_contraction=0.10, half_width=0.42, r_start=0.78, r_finish=1.12, depth=0.58,
+              exclude="eyes", group="brow"),
+    MuscleDef("frontalis_medial", "sheet", A(("P11", "P12"), (0.0, 0.26, 0), depth=0.10),
+              A(("P11", "P12"), (0.0, -0.33, 0), depth=0.02), curve="brow", max_contraction=0.10, half_width=0.49,
+              r_start=0.67, r_finish=0.92, depth=0.58, bilateral=False, exclude="eyes", group="brow"),
+    # The corrugator draws the brows together and down: a frown, the opposite of the raise that the brow
+    # curve's full value is on the calibrated scale; off by default (gain 0), for the animator to dial in.
     MuscleDef("corrugator", "linear", A(("P11", "P12"), (0.04, -0.05, 0), depth=0.08), A(("P11",), depth=0.02),
-              curve="brow", max_contraction=0.025, gain=0.5, zone_angle_deg=25, r_start=0.95, r_finish=1.2,
+              curve="brow", max_contraction=0.025, gain=0.0, zone_angle_deg=25, r_start=0.95, r_finish=1.2,
               exclude="eyes", group="brow"),
 ))
+"""The rig's structure (which muscles, of which kind, anchored on which landmarks) and the starting values
+of what the calibration fits (:data:`FIT_FILE`)."""
 del A
+
+FIT_FILE = Path(__file__).with_name("rig_fit.json")
+"""The values fitted to ICT-FaceKit's light-stage scans by ``scripts/calibrate_rig.py`` (which says
+what it fitted, on which faces, and how well): per muscle by name, the lids and the jaw."""
+
+
+def _replaced(obj, changes: dict):
+    """A dataclass with ``changes`` applied; nested dicts go into nested dataclasses, lists become tuples."""
+    kw = {}
+    for key, value in changes.items():
+        if not hasattr(obj, key):
+            raise ValueError(f"the rig fit names {key!r}, which {type(obj).__name__} does not have")
+        if isinstance(value, dict):
+            value = _replaced(getattr(obj, key), value)
+        elif isinstance(value, list):
+            value = tuple(value)
+        kw[key] = value
+    return replace(obj, **kw)
+
+
+def apply_fit(definition: RigDefinition, fit: dict) -> RigDefinition:
+    """``definition`` with fitted values in place: ``fit["muscles"][name]`` (a muscle's fields),
+    ``fit["lids"]`` and ``fit["jaw"]``, as ``scripts/calibrate_rig.py`` writes them."""
+    names = {m.name for m in definition.muscles}
+    unknown = sorted(set(fit.get("muscles", {})) - names)
+    if unknown:
+        raise ValueError(f"the rig fit names muscles the definition does not have: {', '.join(unknown)}")
+    muscles = tuple(_replaced(m, fit.get("muscles", {}).get(m.name, {})) for m in definition.muscles)
+    return RigDefinition(muscles=muscles, jaw=_replaced(definition.jaw, fit.get("jaw", {})),
+                         lids=_replaced(definition.lids, fit.get("lids", {})))
+
+
+def _load_fit() -> dict:
+    import json
+
+    return json.loads(FIT_FILE.read_text()) if FIT_FILE.exists() else {}
+
+
+DEFAULT_DEFINITION = apply_fit(BASE_DEFINITION, _load_fit())
+"""The rig every mesh gets: :data:`BASE_DEFINITION` with the scans' fit (:data:`FIT_FILE`)."""
 
 
 @dataclass
@@ -205,6 +261,11 @@ class Regions:
     separate_lips : bool
         Whether the mesh has separate lips (coincident but unconnected vertices along the slit). With
         fused lips the jaw weights blend across the lips, which then stretch as the mouth opens.
+    slit, beyond : (N,) float64
+        Each vertex's height above the mouth slit, and its distance beyond the mouth corners (E): what
+        the jaw weights are made of (:func:`jaw_weights`).
+    half_mouth : float
+        Half the mouth's width (E).
     """
 
     face: np.ndarray
@@ -214,6 +275,9 @@ class Regions:
     eyeball: np.ndarray
     lids: dict
     separate_lips: bool = False
+    slit: np.ndarray | None = None
+    beyond: np.ndarray | None = None
+    half_mouth: float = 0.0
 
 
 def _slit(q: dict, u: np.ndarray) -> np.ndarray:
@@ -340,29 +404,104 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                 side = _nearer_edge(p, e, upper, lower, limit=0.12 * frame.unit)
                 near = (np.abs(rel) < 0.04) & (beyond < 0.02) & (side != 0)
                 rel = np.where(near, side * (np.abs(rel) + 0.003), rel)
-    lip_band = 0.004 if separate else definition.jaw.lip_band
-    lateral = _smoothstep(0.0, 0.3, beyond)
-    band = lip_band + (definition.jaw.cheek_band - lip_band) * lateral
-    lo = -0.5 * lip_band * (1 - lateral) - 0.05 * lateral
-    jaw_w = 1.0 - _smoothstep(lo, lo + band, rel)
-    # The mouth corners follow the jaw only a little (the lower lip stretches toward them): near the
-    # slit and the corners the weight falls to corner_weight.
-    J = definition.jaw
-    corner = _smoothstep(-J.corner_reach * half_mouth, 0.0, beyond) * (1.0 - _smoothstep(0.0, J.corner_depth, -rel))
-    jaw_w *= 1.0 - (1.0 - J.corner_weight) * corner
+    jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, definition.jaw)
     pivot_w = q["JAW"][2]
-    jaw_w *= _smoothstep(pivot_w - 0.12, pivot_w + 0.12, w)        # nothing behind the jaw joint
-    chin_v = q["P2"][1] - 0.55
-    jaw_w *= _smoothstep(chin_v - 0.35, chin_v, v)                 # fade out down the neck
+    if edges is not None and definition.jaw.loose_parts:
+        inside = mouth_parts(f, np.asarray(edges, dtype=np.int64).reshape(-1, 2), q, half_mouth)
+        jaw_w = np.where(np.isnan(inside), jaw_w, inside)
     jaw_w[eyeball] = 0.0
     near_mouth = (np.abs(u - mouth_u) < 1.35 * half_mouth) & (v > q["P2"][1] - 0.45) & (v < q["N"][1]) \
         & (w > pivot_w)
     upper_lip = near_mouth & (rel > 0)
     lower_lip = near_mouth & (rel <= 0)
 
-    # Eyelids: weights by the angle about the eyeball centre's horizontal axis.
+    lids = lid_weights(f, q, radii, eyeball, frame, definition.lids)
+    return Regions(face=f, jaw=jaw_w.astype(np.float32), upper_lip=upper_lip, lower_lip=lower_lip,
+                   eyeball=eyeball, lids=lids, separate_lips=separate, slit=rel, beyond=beyond,
+                   half_mouth=float(half_mouth))
+
+
+def mouth_parts(f, edges, q: dict, half_mouth: float) -> np.ndarray:
+    """Jaw weights of the parts inside the mouth that are not the skin (teeth, gums, tongue made as
+    pieces of their own): (N,) float, NaN for every other vertex.
+
+    The parts in the mouth (their middle within the mouth's width, between the chin and the nose tip,
+    behind the lips) are told upper from lower where their heights leave the widest gap (the teeth of
+    the two jaws); a lower part follows the jaw whole (weight 1), an upper one stays (0). A part that
+    reaches across that gap (gums and tongue in one piece) is split there, vertex by vertex.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(f)
+    out = np.full(n, np.nan)
+    if n == 0 or len(edges) == 0:
+        return out
+    count, label = connected_components(coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n)),
+                                        directed=False)
+    if count < 2:
+        return out
+    sizes = np.bincount(label, minlength=count)
+    skin = int(np.argmax(sizes))
+    centre = np.zeros((count, 3))
+    for k in range(3):
+        centre[:, k] = np.bincount(label, weights=f[:, k], minlength=count) / np.maximum(sizes, 1)
+    mouth_u = 0.5 * (q["P3"][0] + q["P4"][0])
+    lips_w = min(q["P1"][2], q["P2"][2])
+    chin_v = q["P2"][1] - 0.6
+    inside = [k for k in range(count) if k != skin and abs(centre[k, 0] - mouth_u) < 1.5 * half_mouth
+              and chin_v < centre[k, 1] < q["N"][1] and centre[k, 2] < lips_w]
+    if not inside:
+        return out
+    heights = np.sort(centre[inside, 1])
+    if len(heights) >= 2:
+        gaps = np.diff(heights)
+        split = float(heights[np.argmax(gaps)] + 0.5 * gaps.max())
+    else:                                   # one part: the gap in its own vertices' heights
+        vv = np.sort(f[label == inside[0], 1])
+        gaps = np.diff(vv)
+        split = float(vv[np.argmax(gaps)] + 0.5 * gaps.max()) if len(vv) > 1 else float(vv[0]) - 1.0
+    for k in inside:
+        member = label == k
+        lo, hi = f[member, 1].min(), f[member, 1].max()
+        if lo < split < hi and hi - lo > MOUTH_PART_SPAN:
+            out[member] = 1.0 - _smoothstep(split - 0.03, split + 0.03, f[member, 1])
+        else:
+            out[member] = 1.0 if centre[k, 1] < split else 0.0
+    return out
+
+
+MOUTH_PART_SPAN = 0.3
+"""E: a part inside the mouth taller than this that reaches across the upper/lower split (gums and tongue
+in one piece) is split vertex by vertex; smaller ones (a tooth) go whole to one side."""
+
+
+def jaw_weights(f, q: dict, rel, beyond, half_mouth: float, separate: bool, J: JawDef) -> np.ndarray:
+    """The jaw's per-vertex weights (N,) float64 from the vertices' face coordinates ``f``, their height
+    above the mouth slit ``rel`` and their distance beyond the mouth corners ``beyond`` (both in E,
+    :class:`Regions` ``slit`` and ``beyond``)."""
+    v, w = f[:, 1], f[:, 2]
+    lip_band = 0.004 if separate else J.lip_band
+    lateral = _smoothstep(0.0, 0.3, beyond)
+    band = lip_band + (J.cheek_band - lip_band) * lateral
+    lo = -0.5 * lip_band * (1 - lateral) - 0.05 * lateral
+    jaw_w = 1.0 - _smoothstep(lo, lo + band, rel)
+    # The mouth corners follow the jaw only a little (the lower lip stretches toward them): near the
+    # slit and the corners the weight falls to corner_weight.
+    corner = _smoothstep(-J.corner_reach * half_mouth, 0.0, beyond) * (1.0 - _smoothstep(0.0, J.corner_depth, -rel))
+    jaw_w *= 1.0 - (1.0 - J.corner_weight) * corner
+    pivot_w = q["JAW"][2]
+    jaw_w *= _smoothstep(pivot_w - J.behind_fade, pivot_w + J.behind_fade, w)   # nothing behind the jaw joint
+    chin_v = q["P2"][1] - J.chin_drop
+    jaw_w *= _smoothstep(chin_v - J.neck_fade, chin_v, v)                      # fade out down the neck
+    return jaw_w
+
+
+def lid_weights(f, q: dict, radii: dict, eyeball, frame: FaceFrame, L: LidDef) -> dict:
+    """The eyelids' weights by the angle about each eyeball centre's horizontal axis (see
+    :class:`Regions` ``lids``), from the vertices' face coordinates ``f`` and the landmarks'
+    ``q``, the eyeballs' radii and vertices."""
     lids = {}
-    L = definition.lids
     for side, (up_id, lo_id, corner_id, eye_id) in {"L": ("P5", "P7", "P9", "EYE_L"),
                                                     "R": ("P6", "P8", "P10", "EYE_R")}.items():
         c = q[eye_id]
@@ -374,8 +513,8 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
         a_lo = math.atan2(*(q[lo_id] - c)[[1, 2]])
         a_meet = a_lo + L.meet * (a_up - a_lo)
         half_eye = abs(q[corner_id][0] - c[0]) * 1.05
-        across = 1.0 - _smoothstep(0.6 * half_eye, 1.1 * half_eye, np.abs(d[:, 0]))
-        shell = (1.0 - _smoothstep(1.35 * r, 1.9 * r, rho)) * (rho >= 0.97 * r)
+        across = 1.0 - _smoothstep(L.across[0] * half_eye, L.across[1] * half_eye, np.abs(d[:, 0]))
+        shell = (1.0 - _smoothstep(L.shell[0] * r, L.shell[1] * r, rho)) * (rho >= 0.97 * r)
         front = d[:, 2] > -0.2 * r
         up_fold = math.radians(L.upper_fold_deg)
         lo_fold = math.radians(L.lower_fold_deg)
@@ -388,8 +527,7 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
         wu[eyeball] = 0.0
         wl[eyeball] = 0.0
         lids[side] = (wu, wl, frame.to_object(c), a_up - a_meet, a_meet - a_lo)
-    return Regions(face=f, jaw=jaw_w.astype(np.float32), upper_lip=upper_lip, lower_lip=lower_lip,
-                   eyeball=eyeball, lids=lids, separate_lips=separate)
+    return lids
 
 
 def _place(md: MuscleDef, q: dict, frame: FaceFrame, mirrored: bool, surface):
@@ -486,7 +624,7 @@ def _lip_vertices(p, lm, reg: Regions, exclude) -> tuple[int, int] | None:
 
 
 def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITION,
-              exclude=None, edges=None, regions_: Regions | None = None) -> Rig:
+              exclude=None, edges=None, regions_: Regions | None = None, jaw=None) -> Rig:
     """Fit the rig definition to one face mesh.
 
     Parameters
@@ -502,6 +640,8 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
         The mesh's edges (see :func:`regions`); needed to keep separate lips apart.
     regions_ : Regions, optional
         Precomputed :func:`regions` of this mesh and these landmarks.
+    jaw : (N,) float, optional
+        Jaw weights chosen by the user (a vertex group), NaN where the rig's own weights stay.
 
     Returns
     -------
@@ -554,7 +694,13 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
             muscles.append(RigMuscle(muscle, CURVES.index(md.curve), md.max_contraction * frame.unit,
                                      md.gain, excl, md.group))
     jd = definition.jaw
-    jaw = Jaw(pivot=lm["JAW"], axis=frame.axes[0], alpha=math.radians(jd.alpha_deg), weights=reg.jaw,
+    jaw_w = reg.jaw
+    if jaw is not None:
+        chosen = np.asarray(jaw, dtype=np.float64)
+        if chosen.shape != (p.shape[0],):
+            raise ValueError(f"jaw weights must have shape ({p.shape[0]},), got {chosen.shape}")
+        jaw_w = np.where(np.isnan(chosen), jaw_w, np.clip(chosen, 0.0, 1.0)).astype(np.float32)
+    jaw = Jaw(pivot=lm["JAW"], axis=frame.axes[0], alpha=math.radians(jd.alpha_deg), weights=jaw_w,
               mode=jd.mode, omega=jd.omega, lips=_lip_vertices(p, lm, reg, exclude), up=frame.axes[1])
     lids = []
     for side, curve in (("L", CURVES.index("eye_l")), ("R", CURVES.index("eye_r"))):

@@ -121,3 +121,27 @@ def test_the_jaw_parts_lips_that_lie_on_each_other(bl, ict_head, shared_data):
     assert drop > 0.1 * ict.eye_distance(v0)
     assert np.linalg.norm(off[inner_lower]) > 0.5 * drop                 # the lower lip goes with the jaw
     assert np.linalg.norm(off[inner_upper]) < 0.1 * drop                 # the upper lip stays
+
+
+def test_lower_teeth_and_tongue_follow_the_jaw_upper_teeth_and_eyes_stay(bl, ict_head, shared_data):
+    """ICT's teeth are one piece each, its gums and tongue one more, its eyes their own: with the jaw
+    open, the lower teeth go with the chin, the upper teeth and the eyes stay where they are (before,
+    the parts inside the mouth followed the skin's weights, and upper teeth moved with the jaw)."""
+    from ict import ICT
+
+    from facedrive.facedrive_addon import rig_io, workflow
+
+    obj, _ = ict_head
+    ict = ICT(shared_data / "ict_facekit")
+    import scan_match as S
+
+    rig_io.store_landmarks(obj, S.true_landmarks(ict, ict.neutral))
+    workflow.setup_rig(obj)
+    drv = rig_io.driver_for(obj)
+    off = np.linalg.norm(drv.offsets(np.array([1.0, 0, 0, 0, 0]), drv.rig.default_gains(), None), axis=1)
+    e = ict.eye_distance(ict.neutral)
+    chin = off[ict.landmarks68[8]]
+    lower_incisor, upper_tooth, lower_molar = slice(19814, 19952), slice(17039, 17230), slice(19247, 19426)
+    assert off[lower_incisor].min() > 0.5 * chin and off[lower_molar].min() > 0.3 * chin
+    assert off[upper_tooth].max() < 0.01 * e
+    assert off[21451:24591].max() < 1e-6 * e                       # the eyeballs

@@ -404,3 +404,49 @@ def test_the_neutral_frame_is_picked_shown_and_can_be_set(bl, head, grid_clip):
     assert st.neutral_frame == other and f"neutral frame {other} (set)" in st.details
     scene.frame_set(other)
     assert max(head[p] for p in CURVE_PROPS) < 0.1           # nothing moves at the neutral frame itself
+
+
+def test_an_older_rig_keeps_deforming_as_it_did_until_set_up_again(bl, head):
+    """An object rigged by an earlier release (rig version 1, its jaw α never touched) deforms by that
+    version's definition; Set Up Rig moves it to the newest, with that version's jaw α."""
+    import math
+
+    from facedrive.facedrive_addon import rig_io, workflow
+    from facedrive.facedrive_addon.core.rig_versions import RIG_VERSION, definition_of
+
+    workflow.setup_rig(head)
+    assert head.facedrive.rig_version == RIG_VERSION
+    assert head.facedrive.jaw_alpha == pytest.approx(math.radians(definition_of(RIG_VERSION).jaw.alpha_deg))
+    names_new = rig_io.driver_for(head).rig.muscle_names
+    head.facedrive.rig_version = 1                  # as a file from the earlier release reads
+    head.facedrive.property_unset("jaw_alpha")
+    old = rig_io.driver_for(head)
+    assert "frontalis_inner.L" in old.rig.muscle_names and "frontalis_inner.L" not in names_new
+    assert head.facedrive.jaw_alpha == pytest.approx(math.radians(10.0))
+    workflow.setup_rig(head)
+    assert head.facedrive.rig_version == RIG_VERSION and rig_io.driver_for(head).rig.muscle_names == names_new
+
+
+def test_a_jaw_vertex_group_follows_the_jaw(bl, head):
+    """Vertices in the group "FaceDrive jaw" follow the jaw by their weight, over the rig's own weights:
+    here a patch of the forehead, which the jaw never moves by itself."""
+    from facedrive.facedrive_addon import rig_io, workflow
+
+    workflow.setup_rig(head)
+    drv = rig_io.driver_for(head)
+    rest = rig_io.rest_positions(head)
+    lm = rig_io.landmarks_of(head)
+    from facedrive.facedrive_addon.core.landmarks import face_frame
+
+    frame = face_frame(lm)
+    above = frame.to_object(frame.to_face(lm["P11"]) + (0.0, 0.4, 0.0))
+    centre = rest[np.argmin(np.linalg.norm(rest - above, axis=1))]
+    forehead = np.flatnonzero(np.linalg.norm(rest - centre, axis=1) < 0.1 * frame.unit)
+    assert forehead.size and np.abs(drv.offsets(np.array([1.0, 0, 0, 0, 0]))[forehead]).max() == 0.0
+    vg = head.vertex_groups.new(name=rig_io.JAW_GROUP)
+    vg.add(forehead.tolist(), 0.5, "REPLACE")
+    workflow.setup_rig(head)
+    drv = rig_io.driver_for(head)
+    moved = np.linalg.norm(drv.offsets(np.array([1.0, 0, 0, 0, 0]))[forehead], axis=1)
+    assert moved.min() > 0.0
+    np.testing.assert_allclose(drv.rig.jaw.weights[forehead], 0.5)

@@ -1,0 +1,47 @@
+"""A scene rigged by an earlier release deforms as it did: version 1 of the rig definition is kept verbatim.
+
+The reference figures are the deformation of a small sample head (88 × 56) by the rig of commit 57ed57c
+(the last release with version 1 as its only rig), summed over the vertices: a change to version 1's
+muscles, jaw or lids changes them.
+"""
+import numpy as np
+import pytest
+
+from facedrive_addon.core.drive import FaceDriver
+from facedrive_addon.core.rig_versions import FIRST_DEFINITION, RIG_VERSION, definition_of
+from facedrive_addon.core.rigdef import DEFAULT_DEFINITION, build_rig
+from facedrive_addon.samples.head import HeadParams, make_head
+
+REFERENCE = {  # curves → (Σ|offset|, Σ offset², Σ z-offset), metres
+    (1, 0, 0, 0, 0): (33.3621801, 0.725990379, -14.6748135),
+    (0, 1, 0, 0, 0): (0.109869, 0.000382754, -0.0343053),
+    (0, 0, 0, 1, 0): (6.0360301, 0.025751859, 2.1046884),
+    (0, 0, 0, 0, 1): (4.2506811, 0.01921687, 1.5720464),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (12.9768478, 0.051402428, -1.6346344),
+}
+
+
+@pytest.fixture(scope="module")
+def small_head():
+    h = make_head(HeadParams(n_around=88, n_down=56))
+    exclude = np.zeros(len(h.vertices), bool)
+    exclude[h.groups["exclude"]] = True
+    return h, exclude
+
+
+def test_version_1_deforms_as_it_did(small_head):
+    h, exclude = small_head
+    rig = build_rig(h.vertices, h.landmarks, definition_of(1), exclude=exclude, edges=h.edges())
+    drv = FaceDriver(h.vertices, rig)
+    gains = np.ones(len(rig.muscles))          # what Blender drove version 1 with (every gain listed at 1)
+    for curves, want in REFERENCE.items():
+        o = drv.offsets(np.array(curves, float), gains).astype(np.float64)
+        got = (np.abs(o).sum(), (o ** 2).sum(), o[:, 2].sum())
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7, err_msg=str(curves))
+
+
+def test_the_newest_version_is_the_default_definition():
+    assert definition_of(RIG_VERSION) is DEFAULT_DEFINITION and definition_of(1) is FIRST_DEFINITION
+    assert definition_of(1) != DEFAULT_DEFINITION
+    with pytest.raises(ValueError, match="rig version 7 is not one this FaceDrive knows"):
+        definition_of(7)
