@@ -82,6 +82,7 @@ def jaw_angle(theta2, alpha: float):
     theta1 = np.arccos(np.clip((ob * ob + oc * oc - bc * bc) / (2.0 * ob * oc), -1.0, 1.0))    # (5)
     theta1 = np.where(np.cos(t2 - a) >= 0.0, theta1, -theta1)
     beta = a - theta1                                                                           # (6)
+    beta = np.where(beta > CLOSED, beta, 0.0)
     beta = np.clip(beta, 0.0, 2.0 * a)
     return float(beta) if beta.ndim == 0 else beta
 
@@ -97,7 +98,13 @@ def _jaw_angle_scalar(t2: float, a: float) -> float:
     theta1 = math.acos(min(1.0, max(-1.0, (ob * ob + oc * oc - bc * bc) / (2.0 * ob * oc))))
     if math.cos(t2 - a) < 0.0:
         theta1 = -theta1
-    return min(2.0 * a, max(0.0, a - theta1))
+    beta = a - theta1
+    return min(2.0 * a, beta) if beta > CLOSED else 0.0
+
+
+CLOSED = 1e-12
+"""Radians: a β below this is the closed jaw, exactly 0 (at θ2 = 0 rounding leaves ±1e-17, which would
+move the rest shape)."""
 
 
 def crank_at_widest(alpha: float) -> float:
