@@ -377,6 +377,7 @@ class RigPlan:
     new: bool
     note: str = ""                # what the rig leaves out by itself (loose parts), for the report
     guessed: str = ""             # said when the landmarks were guessed from the geometry
+    version: int = 0              # a new rig's definition version (:mod:`.core.rig_versions`)
 
 
 GUESS_NOSE_MIN = 0.25
@@ -385,10 +386,11 @@ distances) before the eye corners, as a nose does and the front of a ball does n
 (tests/blender/test_imported_head.py and test_bad_input.py check both sides)."""
 
 
-def plan_rig(obj, rebuild: bool = False) -> RigPlan:
+def plan_rig(obj, rebuild: bool = False, version: int | None = None) -> RigPlan:
     """The rig a step will use: the stored one, or one from the landmark empties; checked and built,
     nothing written. ``rebuild`` (Set Up Rig) prefers the empties where there are any and builds the
-    rig afresh (the mesh's vertex groups may have changed since)."""
+    rig afresh (the mesh's vertex groups may have changed since). A new rig is of ``version``
+    (:mod:`.core.rig_versions`; default the newest)."""
     check_face(obj)
     lm = landmarks_from_empties(obj) if (rebuild or not rig_io.has_rig(obj)) else None
     guessed = False
@@ -430,21 +432,26 @@ def plan_rig(obj, rebuild: bool = False) -> RigPlan:
     exclude, note = rig_io.exclude_info(obj)
     said = "landmarks guessed from the geometry: check them (Add Landmarks shows them), then Set Up Rig" \
         if guessed else ""
-    from .core.rig_versions import RIG_VERSION
+    from .core.rig_versions import RIG_VERSION, definition_of
 
-    return RigPlan(lm, rig_io.build_driver(obj, lm, exclude, version=RIG_VERSION), True, note, said)
+    version = RIG_VERSION if version is None else version
+    try:
+        definition_of(version)
+    except ValueError as exc:
+        raise StepError(str(exc)) from None
+    return RigPlan(lm, rig_io.build_driver(obj, lm, exclude, version=version), True, note, said, version)
 
 
 def apply_rig(obj, plan: RigPlan) -> str:
     if plan.new:
         import math
 
-        from .core.rig_versions import RIG_VERSION, definition_of
+        from .core.rig_versions import definition_of
 
         rig_io.store_landmarks(obj, plan.landmarks)
-        obj.facedrive.rig_version = RIG_VERSION
+        obj.facedrive.rig_version = plan.version
         if not obj.facedrive.is_property_set("jaw_alpha"):       # the animator's α stays theirs
-            obj.facedrive.jaw_alpha = math.radians(definition_of(RIG_VERSION).jaw.alpha_deg)
+            obj.facedrive.jaw_alpha = math.radians(definition_of(plan.version).jaw.alpha_deg)
         rig_io.adopt_driver(obj, plan.driver)
         obj.facedrive.has_rig = True
         rig_io.sync_gains(obj)
@@ -453,11 +460,12 @@ def apply_rig(obj, plan: RigPlan) -> str:
     return "; ".join(m for m in (plan.guessed, msg, plan.note) if m)
 
 
-def setup_rig(obj, scene=None) -> str:
-    """Build (or rebuild) the rig of a face object from its landmark empties or stored landmarks."""
+def setup_rig(obj, scene=None, version: int | None = None) -> str:
+    """Build (or rebuild) the rig of a face object from its landmark empties or stored landmarks, of the
+    rig definition's ``version`` (default the newest)."""
     import bpy
 
-    plan = plan_rig(obj, rebuild=True)
+    plan = plan_rig(obj, rebuild=True, version=version)
     with all_or_nothing(obj, scene or bpy.context.scene, None, "Set Up Rig"):
         return apply_rig(obj, plan)
 

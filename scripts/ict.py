@@ -41,6 +41,34 @@ class ICT:
             return {k: z[k].astype(np.float64) for k in z.files}
 
     @cached_property
+    def identities(self) -> list[np.ndarray]:
+        """The 50 identity shapes, each (26719, 3) offsets from the neutral: a face is neutral + one."""
+        with np.load(self.folder / "identities_000_049.npz") as z:
+            return [z[k].astype(np.float64) for k in sorted(z.files)]
+
+    @cached_property
+    def polygons(self) -> list[list[int]]:
+        """The mesh's polygons (vertex indices)."""
+        return [[int(t.split("/")[0]) - 1 for t in line.split()[1:]]
+                for line in open(self.folder / "generic_neutral_mesh.obj") if line.startswith("f ")]
+
+    @cached_property
+    def edges(self) -> np.ndarray:
+        """(E, 2) the mesh's unique edges (from its polygons)."""
+        e = np.array([(f[k], f[(k + 1) % len(f)]) for f in self.polygons for k in range(len(f))])
+        return np.unique(np.sort(e, axis=1), axis=0)
+
+    @cached_property
+    def face_triangles(self) -> np.ndarray:
+        """(T, 3) triangles (fans of the polygons) wholly on the narrow face area (vertices 0–6705)."""
+        tris = [(f[0], f[k], f[k + 1]) for f in self.polygons if max(f) < 6706 for k in range(1, len(f) - 1)]
+        return np.array(tris)
+
+    def face(self, identity: int | None = None) -> np.ndarray:
+        """The neutral head, or identity ``identity``'s (neutral + its offsets)."""
+        return self.neutral if identity is None else self.neutral + self.identities[identity]
+
+    @cached_property
     def landmarks68(self) -> np.ndarray:
         """The 68 landmark vertex indices (iBUG order)."""
         return np.array(json.loads((self.folder / "landmarks68.json").read_text())["vertex_indices"])

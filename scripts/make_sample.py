@@ -41,6 +41,10 @@ def main(argv=None):
     return 0
 
 
+SAMPLE_RIG_VERSION = 1
+"""The rig definition the sample head is filmed with (see :func:`build_sample`)."""
+
+
 def build_sample(out: Path, frames: int = FRAMES, size: int = SIZE, samples: int = SAMPLES,
                  jaw_mode: str = "OPENING", seed: int = 0) -> list[Path]:
     """Render the sample clip and save the sample scene into ``out`` (the add-on must be registered
@@ -82,7 +86,12 @@ def build_sample(out: Path, frames: int = FRAMES, size: int = SIZE, samples: int
                fmt=["%d"] + ["%.6f"] * 5, header="frame,fd_mouth,fd_eye_l,fd_eye_r,fd_face,fd_brow", comments="")
     bpy.context.view_layer.objects.active = head
     landmarks = rig_io.landmarks_of(head)
-    workflow.setup_rig(head)
+    # The bundled clip was filmed with rig version 1 (placed by hand so that the paper's per-clip face
+    # curve reads back the curve that drove it: the eye corners move in its smile); a sample made now
+    # keeps it, so that the closed loop measures that sample. Version 2, fitted to real faces, moves the
+    # eye corners far less in a smile, which the per-point scale stretches toward noise (the README
+    # gives the closed loop's figures with it).
+    workflow.setup_rig(head, version=SAMPLE_RIG_VERSION)
     fcurves.write_fit(head, np.arange(1, n + 1), truth, truth)
     workflow.start_driving(head, scene)
     r = scene.render
@@ -105,7 +114,7 @@ def build_sample(out: Path, frames: int = FRAMES, size: int = SIZE, samples: int
     # The ready scene: head with landmarks, nothing tracked or driven, the clip loaded (relative path).
     workflow.clear(head)
     rig_io.store_landmarks(head, landmarks, own=False)        # the sample's own: Clear keeps them
-    workflow.setup_rig(head)
+    workflow.setup_rig(head, version=SAMPLE_RIG_VERSION)
     clip = bpy.data.movieclips.load(str(clip_path))
     scene.active_clip = clip
     # The fifteen points on the first frame, as a user would place them in the Clip Editor: the

@@ -120,6 +120,9 @@ class JawDef:
     chin_drop: float = 0.55        # E below the lower lip where the fade down the neck ends (weight 1 above)
     neck_fade: float = 0.35        # E: … and below which the neck does not follow at all
     loose_parts: bool = True       # teeth, gums, tongue as parts of their own follow the jaw by side (mouth_parts)
+    lateral_reach: float = 0.3     # E beyond the mouth corners where the cheeks' band is reached
+    cheek_below: float = 0.05      # E: on the cheeks the band starts this far below the slit's height
+    weight_max: float = 1.0        # the skin's weight where it follows the jaw most (the chin)
 
 
 @dataclass(frozen=True)
@@ -482,10 +485,10 @@ def jaw_weights(f, q: dict, rel, beyond, half_mouth: float, separate: bool, J: J
     :class:`Regions` ``slit`` and ``beyond``)."""
     v, w = f[:, 1], f[:, 2]
     lip_band = 0.004 if separate else J.lip_band
-    lateral = _smoothstep(0.0, 0.3, beyond)
+    lateral = _smoothstep(0.0, J.lateral_reach, beyond)
     band = lip_band + (J.cheek_band - lip_band) * lateral
-    lo = -0.5 * lip_band * (1 - lateral) - 0.05 * lateral
-    jaw_w = 1.0 - _smoothstep(lo, lo + band, rel)
+    lo = -0.5 * lip_band * (1 - lateral) - J.cheek_below * lateral
+    jaw_w = J.weight_max * (1.0 - _smoothstep(lo, lo + band, rel))
     # The mouth corners follow the jaw only a little (the lower lip stretches toward them): near the
     # slit and the corners the weight falls to corner_weight.
     corner = _smoothstep(-J.corner_reach * half_mouth, 0.0, beyond) * (1.0 - _smoothstep(0.0, J.corner_depth, -rel))

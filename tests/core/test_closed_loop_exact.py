@@ -20,7 +20,14 @@ from facedrive_addon.samples.performance import laugh
 
 
 def _measured(sample_head, mode, n=250):
-    head, rig = sample_head
+    """The sample head driven by its own rig, version 1 (the bundled clip's; scripts/make_sample.py)."""
+    from facedrive_addon.core.rig_versions import definition_of
+    from facedrive_addon.core.rigdef import build_rig
+
+    head, _ = sample_head
+    exclude = np.zeros(len(head.vertices), bool)
+    exclude[head.groups["exclude"]] = True
+    rig = build_rig(head.vertices, head.landmarks, definition_of(1), exclude=exclude, edges=head.edges())
     rig = dataclasses.replace(rig, jaw=dataclasses.replace(rig.jaw, mode=mode))
     drv = FaceDriver(head.vertices, rig)
     V = head.vertices

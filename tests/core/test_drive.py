@@ -79,7 +79,6 @@ def test_face_and_brow_curves_move_their_regions(sample_head, driver):
     smile = driver.offsets([0, 0, 0, 1, 0])
     corner = smile[near("P3")]
     assert corner[2] > 0.002 and corner[0] > 0.002          # mouth corner up and out (subject's left, +X)
-    assert np.linalg.norm(smile[near("P9")]) > 0.0005       # the eye outer corner moves too (for F)
     brow = driver.offsets([0, 0, 0, 0, 1])
     assert brow[near("P11"), 2] > 0.003                     # brows rise
     assert np.abs(brow[near("P2")]).max() == 0              # the mouth does not

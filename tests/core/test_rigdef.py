@@ -87,13 +87,17 @@ def test_jaw_lips_are_checked(sample_head):
         dataclasses.replace(jaw, up=(0.0, 0.0, 0.0))
 
 
-def _smile(sample_head):
+def _smile(sample_head, version=None):
     """The sample head under l4 = 1 alone: (head, rest vertices, eye distance E, per-vertex offsets,
-    which vertices the rig may move)."""
+    which vertices the rig may move); the rig of ``version`` (default the newest)."""
     from facedrive_addon.core.drive import FaceDriver
+    from facedrive_addon.core.rig_versions import definition_of
 
     head, rig = sample_head
     V = head.vertices
+    if version is not None:
+        rig = build_rig(V, head.landmarks, definition_of(version), exclude=np.isin(np.arange(len(V)), head.groups["exclude"]),
+                        edges=head.edges())
     off = FaceDriver(V, rig).offsets(np.array([0.0, 0.0, 0.0, 1.0, 0.0]))
     free = np.ones(len(V), bool)
     free[head.groups["exclude"]] = False
@@ -101,9 +105,11 @@ def _smile(sample_head):
 
 
 def test_the_face_curve_moves_the_eye_corner_with_its_surroundings_and_not_the_brows(sample_head):
-    """A smile (l4 alone) draws each eye's outer corner and the skin beside it inward and up alike —
-    what a tracker following the skin around the corner can see — and leaves the brows to l5."""
-    head, V, e, off, free = _smile(sample_head)
+    """Rig version 1 (the sample's, placed by hand so that the paper's face curve reads itself back): a
+    smile (l4 alone) draws each eye's outer corner and the skin beside it inward and up alike — what a
+    tracker following the skin around the corner can see — and leaves the brows to l5. (Version 2
+    follows the scans, where a smile hardly moves the eye corners: tests/core/test_scan_match.py.)"""
+    head, V, e, off, free = _smile(sample_head, version=1)
     near = lambda p: np.flatnonzero(free)[np.argmin(np.linalg.norm(V[free] - p, axis=1))]
     for corner, brow, out in (("P9", "P13", 1.0), ("P10", "P14", -1.0)):
         c = head.landmarks[corner]

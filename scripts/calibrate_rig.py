@@ -1,0 +1,379 @@
+"""Fit the rig definition to real faces: ICT-FaceKit's light-stage scans (issue 16).
+
+    .venv/bin/python scripts/calibrate_rig.py [--channels eyes,mouth,brow,face] [--maxfev 800]
+
+One definition for every mesh (no per-face tuning): for each channel, the shape knobs of its muscles (or
+lids) are searched (bounded Nelder–Mead) for the largest mean cosine between FaceDrive's offsets at
+curve = 1 and the scan's shape of the same expression (``scripts/scan_match.py``) over the training
+faces; for each shape tried, the muscles' contractions are the non-negative least-squares fit to the
+scans, scaled so that the motion in all matches theirs (ratio 1). The jaw's weights are shaped the
+same way, with costs on folds (triangles turned over, sharp bends: :data:`FOLD_COST`, :data:`BEND_COST`)
+and on moving more or less in all than the scan (:data:`RATIO_COST`), its α half of how far
+``jawOpen`` turns the scans' lower teeth.
+
+Training faces: ICT identities :data:`TRAIN` (the neutral and the other identities are held out:
+``bench/bench_scan_match.py`` reports them). Writes ``facedrive_addon/core/rig_fit.json`` (what was
+fitted, from which start, on which faces, and the training figures), which
+:data:`facedrive_addon.core.rigdef.DEFAULT_DEFINITION` applies. Takes about half an hour on two cores.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import scan_match as S  # noqa: E402
+from ict import ICT  # noqa: E402
+
+from facedrive_addon.core import rigdef  # noqa: E402
+from facedrive_addon.core.curves import CURVES  # noqa: E402
+from facedrive_addon.core.drive import FaceDriver  # noqa: E402
+from facedrive_addon.core.landmarks import face_frame  # noqa: E402
+
+TRAIN = (0, 1, 2, 3, 4)
+"""The ICT identities the definition is fitted on."""
+
+OFF = {m.name for m in rigdef.BASE_DEFINITION.muscles if m.gain == 0}
+"""Muscles off by default in the base definition (the corrugator: a frown, not the raise that the brow
+curve's full value is): not fitted."""
+
+
+@dataclass(frozen=True)
+class Knob:
+    """One fitted number: ``path`` into the definition (``muscle.field[.sub][.index]``, ``lids.field``,
+    ``jaw.field``) and its bounds."""
+
+    path: str
+    lo: float
+    hi: float
+
+
+def _muscle_knobs(name, *fields):
+    bounds = {"zone_angle_deg": (8.0, 70.0), "r_start": (0.3, 1.5), "r_finish": (0.6, 2.5), "half_width": (0.05, 0.6),
+              "depth": (0.05, 0.6), "origin.offset.0": (-0.6, 0.6), "origin.offset.1": (-0.8, 1.0),
+              "origin.depth": (0.0, 0.3), "insertion.offset.0": (-0.3, 0.3), "insertion.offset.1": (-0.4, 0.3)}
+    return [Knob(f"{name}.{f}", *bounds[f]) for f in fields]
+
+
+SHAPE = ("zone_angle_deg", "r_start", "r_finish")
+SHEET = ("half_width", "r_start", "r_finish", "depth")
+PLACE = ("origin.offset.0", "origin.offset.1", "origin.depth")
+
+CHANNELS = {
+    "brow": ("brow", _muscle_knobs("frontalis", *SHEET, *PLACE, "insertion.offset.1")
+             + _muscle_knobs("frontalis_medial", *SHEET, "origin.offset.1", "insertion.offset.1")),
+    "face": ("face", _muscle_knobs("zygomatic_major", *SHAPE, *PLACE)
+             + _muscle_knobs("risorius", *SHAPE)
+             + _muscle_knobs("levator_labii_superioris", *SHAPE, *PLACE)),
+    "mouth": ("mouth", [Knob("jaw.cheek_band", 0.05, 1.6), Knob("jaw.cheek_below", 0.0, 0.8),
+                        Knob("jaw.lateral_reach", 0.05, 0.8), Knob("jaw.weight_max", 0.5, 1.0),
+                        Knob("jaw.corner_weight", 0.0, 0.8),
+                         Knob("jaw.corner_reach", 0.1, 1.5), Knob("jaw.corner_depth", 0.05, 0.8),
+                         Knob("jaw.behind_fade", 0.05, 0.6), Knob("jaw.chin_drop", 0.1, 1.2),
+                         Knob("jaw.neck_fade", 0.1, 1.2)]),
+    "eyes": ("eye_l", [Knob("lids.meet", 0.05, 0.6), Knob("lids.upper_fold_deg", 15.0, 70.0),
+                       Knob("lids.lower_fold_deg", 2.0, 60.0), Knob("lids.across.0", 0.1, 1.2),
+                       Knob("lids.across.1", 0.8, 3.0), Knob("lids.shell.0", 1.0, 1.8),
+                       Knob("lids.shell.1", 1.2, 2.6)]),
+}
+"""Channel → (the curve it fits, its knobs). ``eyes`` fits both eyes' curves with one set of lid knobs;
+``mouth`` the jaw weights' shape, then α (see the module docstring)."""
+
+
+# --- reading and writing knobs ------------------------------------------------------------------
+
+def _get(obj, parts):
+    for p in parts:
+        obj = obj[int(p)] if p.isdigit() else getattr(obj, p)
+    return obj
+
+
+def _set(obj, parts, value):
+    head, rest = parts[0], parts[1:]
+    if head.isdigit():
+        seq = list(obj)
+        seq[int(head)] = _set(seq[int(head)], rest, value) if rest else value
+        return tuple(seq)
+    return replace(obj, **{head: _set(getattr(obj, head), rest, value) if rest else value})
+
+
+def get_knob(definition, path: str) -> float:
+    head, *parts = path.split(".")
+    if head in ("lids", "jaw"):
+        return float(_get(getattr(definition, head), parts))
+    return float(_get(_muscle(definition, head), parts))
+
+
+def set_knob(definition, path: str, value: float):
+    head, *parts = path.split(".")
+    if head in ("lids", "jaw"):
+        return replace(definition, **{head: _set(getattr(definition, head), parts, float(value))})
+    return replace(definition, muscles=tuple(_set(m, parts, float(value)) if m.name == head else m
+                                             for m in definition.muscles))
+
+
+def _muscle(definition, name):
+    for m in definition.muscles:
+        if m.name == name:
+            return m
+    raise KeyError(f"no muscle {name!r} in the definition")
+
+
+# --- the faces and the objective ----------------------------------------------------------------
+
+@dataclass
+class Face:
+    vertices: np.ndarray
+    exclude: np.ndarray
+    landmarks: dict
+    regions: rigdef.Regions
+    q: dict
+    radii: dict
+    unit: float
+
+
+def load_face(ict: ICT, identity, definition) -> Face:
+    v = ict.face(identity)
+    exclude = np.zeros(len(v), bool)
+    exclude[S.SKIN.stop:] = True
+    lm = S.true_landmarks(ict, v)
+    frame = face_frame(lm)
+    q = {k: frame.to_face(x) for k, x in lm.items()}
+    radii = {s: 0.5 * (np.linalg.norm(q[a] - q[e]) + np.linalg.norm(q[b] - q[e]))
+             for s, (a, b, e) in {"L": ("P5", "P7", "EYE_L"), "R": ("P6", "P8", "EYE_R")}.items()}
+    reg = rigdef.regions(v, lm, definition, ict.edges)
+    return Face(v, exclude, lm, reg, q, radii, frame.unit)
+
+
+def driver(ict: ICT, face: Face, definition, lids_changed=False, jaw_changed=False) -> FaceDriver:
+    reg = face.regions
+    if lids_changed:
+        reg = replace(reg, lids=rigdef.lid_weights(reg.face, face.q, face.radii, reg.eyeball,
+                                                   face_frame(face.landmarks), definition.lids))
+    if jaw_changed:
+        jaw = rigdef.jaw_weights(reg.face, face.q, reg.slit, reg.beyond, reg.half_mouth, reg.separate_lips,
+                                 definition.jaw)
+        jaw[reg.eyeball] = 0.0
+        reg = replace(reg, jaw=jaw.astype(np.float32))
+    rig = rigdef.build_rig(face.vertices, face.landmarks, definition, exclude=face.exclude, edges=ict.edges,
+                           regions_=reg)
+    return FaceDriver(face.vertices, rig)
+
+
+def muscle_columns(drv: FaceDriver, curve: str, unit: float) -> dict[str, np.ndarray]:
+    """Per muscle definition (both sides together) its offsets over the face area per Δl of one E."""
+    ci = CURVES.index(curve)
+    c = np.zeros(len(CURVES))
+    c[ci] = 1.0
+    cols = {}
+    for m, rm in enumerate(drv.rig.muscles):
+        if rm.curve != ci or rm.muscle.name.rsplit(".", 1)[0] in OFF:
+            continue
+        g = np.zeros(len(drv.rig.muscles))
+        g[m] = 1.0
+        f = drv.offsets(c, g).astype(np.float64)[S.FACE_AREA].ravel() * (unit / rm.max_contraction)
+        name = rm.muscle.name.rsplit(".", 1)[0] if rm.muscle.name.endswith((".L", ".R")) else rm.muscle.name
+        cols[name] = cols.get(name, 0.0) + f
+    return cols
+
+
+def fit_contractions(ict, faces, definition, curve):
+    """NNLS contractions (E) of the curve's muscles over the faces, scaled to ratio 1; with the mean
+    cosine and the per-face figures."""
+    from scipy.optimize import nnls
+
+    scan = S.scan_field(ict, curve)[S.FACE_AREA].ravel()
+    blocks, targets, names = [], [], None
+    for face in faces:
+        cols = muscle_columns(driver(ict, face, definition), curve, face.unit)
+        names = list(cols)
+        blocks.append(np.column_stack([cols[n] for n in names]) / face.unit)
+        targets.append(scan / face.unit)
+    x, _ = nnls(np.vstack(blocks), np.concatenate(targets))
+    fits = [b @ x for b in blocks]
+    ratio = np.mean([np.linalg.norm(f) / np.linalg.norm(t) for f, t in zip(fits, targets)])
+    if ratio > 0:
+        x = x / ratio
+    cosines = [float(f @ t / (np.linalg.norm(f) * np.linalg.norm(t))) if np.linalg.norm(f) > 0 else 0.0
+               for f, t in zip(fits, targets)]
+    return dict(zip(names, x)), float(np.mean(cosines))
+
+
+def with_contractions(definition, contractions: dict):
+    """The definition with each muscle contracting by its fitted amount (E) at curve 1: its
+    max_contraction at gain 1; a muscle the fit leaves out (0) keeps its contraction and gets gain 0, so
+    that the animator can still dial it in."""
+    for name, x in contractions.items():
+        if x > 0:
+            definition = set_knob(set_knob(definition, f"{name}.max_contraction", x), f"{name}.gain", 1.0)
+        else:
+            definition = set_knob(definition, f"{name}.gain", 0.0)
+    return definition
+
+
+def lid_figures(ict, faces, definition):
+    cos, ratio = [], []
+    for face in faces:
+        drv = driver(ict, face, definition, lids_changed=True)
+        for curve in ("eye_l", "eye_r"):
+            c = np.zeros(len(CURVES))
+            c[CURVES.index(curve)] = 1.0
+            a, b = S.compare(drv.offsets(c).astype(np.float64), S.scan_field(ict, curve))
+            cos.append(a)
+            ratio.append(b)
+    return float(np.mean(cos)), float(np.mean(ratio))
+
+
+def jaw_figures(ict, faces, definition, bends=False):
+    """Mean cosine and ratio of the open jaw (mouth = 1) against ``jawOpen`` over the faces; with
+    ``bends``, also the mean count of face triangles turned over and the mean 99th percentile of the
+    bend between neighbouring ones (:func:`scan_match.folds`)."""
+    cos, ratio, flipped, bend = [], [], [], []
+    for face in faces:
+        off = driver(ict, face, definition, jaw_changed=True).offsets(np.array([1.0, 0, 0, 0, 0])).astype(np.float64)
+        a, b = S.compare(off, S.scan_field(ict, "mouth"))
+        cos.append(a)
+        ratio.append(b)
+        if bends:
+            n, p99, _ = S.folds(ict, face.vertices, face.vertices + off)
+            flipped.append(n)
+            bend.append(p99)
+    out = (float(np.mean(cos)), float(np.mean(ratio)))
+    return out + (float(np.mean(flipped)), float(np.mean(bend))) if bends else out
+
+
+FOLD_COST = 1e-3
+"""Mouth fit: a face triangle turned over costs this much cosine."""
+RATIO_COST = 1.0
+"""… and the log of how far the open jaw's motion in all is from the scan's (its α is the scans' own)."""
+BEND_COST, BEND_FREE = 5e-3, 12.0
+"""… and each degree of the 99th-percentile bend between neighbouring triangles beyond what the scan's
+own jawOpen bends (12° on the neutral)."""
+
+
+def jaw_alpha(ict, faces) -> float:
+    """α (degrees) from the scans: half of how far jawOpen turns the lower teeth (the linkage's widest
+    opening is 2α), averaged over the faces."""
+    return 0.5 * float(np.mean([S.jaw_opening_deg(ict, f.vertices) for f in faces]))
+
+
+def fit_channel(ict, faces, definition, channel, maxfev):
+    from scipy.optimize import minimize
+
+    curve, knobs = CHANNELS[channel]
+    extra = {}
+    if channel == "mouth":                 # the jaw turns as the scans' teeth do; its weights are fitted
+        alpha0 = get_knob(definition, "jaw.alpha_deg")
+        definition = set_knob(definition, "jaw.alpha_deg", jaw_alpha(ict, faces))
+    start = np.array([get_knob(definition, k.path) for k in knobs])
+    bounds = [(k.lo, k.hi) for k in knobs]
+    start = np.clip(start, [b[0] for b in bounds], [b[1] for b in bounds])
+
+    def shaped(x):
+        d = definition
+        for k, value in zip(knobs, x):
+            d = set_knob(d, k.path, value)
+        return d
+
+    def objective(x):
+        try:
+            d = shaped(x)
+            if channel == "eyes":
+                return -lid_figures(ict, faces, d)[0]
+            if channel == "mouth":
+                cos, ratio, flipped, bend = jaw_figures(ict, faces, d, bends=True)
+                return (-cos + FOLD_COST * flipped + BEND_COST * max(bend - BEND_FREE, 0.0)
+                        + RATIO_COST * abs(np.log(ratio)))
+            return -fit_contractions(ict, faces, d, curve)[1]
+        except ValueError:                      # an impossible shape (R_f ≤ R_s, …): the worst score
+            return 1.0
+
+    before = -objective(start) if channel != "mouth" else jaw_figures(ict, faces, shaped(start))[0]
+    res = minimize(objective, start, method="Nelder-Mead", bounds=bounds,
+                   options={"maxfev": maxfev, "xatol": 1e-3, "fatol": 1e-4})
+    d = shaped(res.x)
+    if channel == "eyes":
+        cos, ratio = lid_figures(ict, faces, d)
+        contractions = {}
+    elif channel == "mouth":
+        contractions = {}
+        cos, ratio, flipped, bend = jaw_figures(ict, faces, d, bends=True)
+        extra = {"flipped_triangles": round(flipped, 1), "bend_p99_deg": round(bend, 1)}
+    else:
+        contractions, cos = fit_contractions(ict, faces, d, curve)
+        d = with_contractions(d, contractions)
+        ratio = 1.0
+    changes = {k.path: (float(a), float(b)) for k, a, b in zip(knobs, start, res.x)}
+    if channel == "mouth":
+        changes["jaw.alpha_deg"] = (float(alpha0), float(get_knob(d, "jaw.alpha_deg")))
+    return d, {"cosine_before": round(before, 4), "cosine": round(cos, 4), "ratio": round(ratio, 4), **extra,
+               "evaluations": int(res.nfev), "knobs": changes,
+               "contractions": {k: round(float(v), 5) for k, v in contractions.items()}}
+
+
+def as_fit(definition, fitted_paths) -> dict:
+    """The fit file's ``muscles``/``lids``/``jaw`` entries: every fitted path's value in ``definition``."""
+    out: dict = {"muscles": {}, "lids": {}, "jaw": {}}
+    for path in sorted(fitted_paths):
+        head, *parts = path.split(".")
+        if head in ("lids", "jaw"):
+            node, obj = out[head], getattr(definition, head)
+        else:
+            node, obj = out["muscles"].setdefault(head, {}), _muscle(definition, head)
+        field = parts[0]
+        value = getattr(obj, field)
+        if hasattr(value, "__dataclass_fields__"):      # an Anchor: its offset and depth
+            node[field] = {"offset": [round(float(c), 4) for c in value.offset],
+                           "depth": None if value.depth is None else round(float(value.depth), 4)}
+        elif isinstance(value, tuple):
+            node[field] = [round(float(c), 4) for c in value]
+        else:
+            node[field] = round(float(value), 5)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data" / "ict_facekit")
+    # The lids first: the brow and cheek muscles leave the lids' zone alone, so their fit depends on it.
+    ap.add_argument("--channels", default="eyes,mouth,brow,face")
+    ap.add_argument("--maxfev", type=int, default=800, help="shape evaluations per channel")
+    ap.add_argument("--out", type=Path, default=rigdef.FIT_FILE)
+    a = ap.parse_args(argv)
+    ict = ICT(a.data)
+    old = json.loads(a.out.read_text()) if a.out.exists() else {}
+    definition = rigdef.apply_fit(rigdef.BASE_DEFINITION, old)
+    faces = [load_face(ict, i, definition) for i in TRAIN]
+    report = dict(old.get("report", {}))
+    fitted = set(old.get("fitted", []))
+    for channel in a.channels.split(","):
+        t0 = time.perf_counter()
+        definition, report[channel] = fit_channel(ict, faces, definition, channel, a.maxfev)
+        fitted |= set(report[channel]["knobs"])
+        fitted |= {f"{m}.{f}" for m in report[channel]["contractions"] for f in ("max_contraction", "gain")}
+        r = report[channel]
+        print(f"{channel}: training cosine {r['cosine_before']} → {r['cosine']}, ratio {r['ratio']} "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
+        for path, v in r["knobs"].items():
+            print(f"    {path:<40} {v[0]:9.4f} → {v[1]:9.4f}")
+        for name, x in r.get("contractions", {}).items():
+            print(f"    {name + '.max_contraction':<40} {x:9.4f} E")
+    fit = {"about": "Fitted by scripts/calibrate_rig.py to ICT-FaceKit's expression scans (MIT, USC ICT); "
+                    "re-run it rather than editing this file.",
+           "train_identities": list(TRAIN), "fitted": sorted(fitted), "report": report,
+           **as_fit(definition, fitted)}
+    a.out.write_text(json.dumps(fit, indent=1) + "\n")
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()

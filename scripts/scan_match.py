@@ -1,0 +1,186 @@
+"""FaceDrive's motion against real faces' (issue 16): each channel at 1 on an ICT-FaceKit face, against
+the light-stage scan's shape of the same expression on the same face.
+
+    .venv/bin/python scripts/scan_match.py [--identities 0-9]
+
+For each face (the ICT neutral, and neutral + identity k) the rig is built from the face's true
+landmarks (its 68 landmark vertices; eyeball centres from the eyeball vertices), with the one rig
+definition used on every mesh; each curve is set to 1 alone and the offsets compared with the scan's
+over the face area (ICT vertices 0–6705, the skin in front of the ears, see the data's README):
+
+- cosine: of the two offset fields, flattened (1: the same direction everywhere, in proportion);
+- ratio: |FaceDrive's field| / |the scan's| (1: as much motion in all).
+
+Which scan shape each channel is compared with: :data:`SCAN_OF`.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
+
+from ict import ICT  # noqa: E402
+
+SCAN_OF = {
+    "mouth": ("jawOpen",),
+    "eye_l": ("eyeBlink_L",),
+    "eye_r": ("eyeBlink_R",),
+    "face": ("mouthSmile_L", "mouthSmile_R"),
+    "brow": ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R"),
+}
+"""FaceDrive's curve → the scan shapes (summed) that its full expression is."""
+
+FACE_AREA = slice(0, 6706)
+"""ICT's narrow face area: the skin the muscles move (the data's README)."""
+
+SKIN = slice(0, 11248)
+"""Face, head and neck: the skin. Beyond it (mouth socket, gums, teeth, eyes, lashes) no muscle acts."""
+
+EYEBALLS = {"EYE_L": slice(21451, 23021), "EYE_R": slice(23021, 24591)}
+
+LOWER_TEETH = slice(19247, 21451)
+"""ICT's lower teeth (one piece each; jawOpen moves them 0.25–0.36 eye distances, the upper ones,
+17039–19246, not at all)."""
+
+
+def jaw_opening_deg(ict: ICT, v: np.ndarray) -> float:
+    """How far ``jawOpen`` turns the jaw on the face ``v``: the rigid rotation of the lower teeth
+    (degrees)."""
+    from scipy.spatial.transform import Rotation
+
+    a = v[LOWER_TEETH]
+    b = a + ict.expressions["jawOpen"][LOWER_TEETH]
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    u, _, vt = np.linalg.svd((b - cb).T @ (a - ca))
+    d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    return float(np.degrees(Rotation.from_matrix(u @ d @ vt).magnitude()))
+
+JAW_IN_FACE = (0.0, 0.272, -1.194)
+"""The jaw pivot in the face frame (eye distances): where the sample head has it."""
+
+
+def true_landmarks(ict: ICT, v: np.ndarray) -> dict[str, np.ndarray]:
+    """Every landmark the rig needs, on the face with vertices ``v``: the fifteen points from ICT's 68
+    landmark vertices, the eyeball centres from the eyeballs' vertices, the jaw pivot from
+    :data:`JAW_IN_FACE`."""
+    from facedrive_addon.core import points as P
+    from facedrive_addon.core.landmarks import face_frame
+
+    p = ict.points(v)
+    lm = {q.id: p[i] for i, q in enumerate(P.POINTS)}
+    for k, s in EYEBALLS.items():
+        lm[k] = v[s].mean(axis=0)
+    lm["JAW"] = face_frame(lm).to_object(JAW_IN_FACE)
+    return lm
+
+
+@dataclass
+class Match:
+    curve: str
+    cosine: float
+    ratio: float
+
+
+def channel_fields(ict: ICT, v: np.ndarray, definition=None, landmarks=None) -> dict[str, np.ndarray]:
+    """FaceDrive's offsets (N, 3) with each curve at 1 alone, on the face ``v``."""
+    from facedrive_addon.core.curves import CURVES
+    from facedrive_addon.core.drive import FaceDriver
+    from facedrive_addon.core.rigdef import DEFAULT_DEFINITION, build_rig
+
+    exclude = np.zeros(len(v), bool)
+    exclude[SKIN.stop:] = True
+    lm = true_landmarks(ict, v) if landmarks is None else landmarks
+    rig = build_rig(v, lm, definition or DEFAULT_DEFINITION, exclude=exclude, edges=ict.edges)
+    driver = FaceDriver(v, rig)
+    out = {}
+    for k, name in enumerate(CURVES):
+        c = np.zeros(len(CURVES))
+        c[k] = 1.0
+        out[name] = driver.offsets(c).astype(np.float64)
+    return out
+
+
+def scan_field(ict: ICT, curve: str) -> np.ndarray:
+    return sum(ict.expressions[s] for s in SCAN_OF[curve])
+
+
+def compare(ours: np.ndarray, scan: np.ndarray, area=FACE_AREA) -> tuple[float, float]:
+    a, b = ours[area].ravel(), scan[area].ravel()
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    return float(a @ b / (na * nb)) if na > 0 else 0.0, float(na / nb)
+
+
+def match(ict: ICT, identity: int | None = None, definition=None) -> list[Match]:
+    v = ict.face(identity)
+    fields = channel_fields(ict, v, definition)
+    return [Match(c, *compare(fields[c], scan_field(ict, c))) for c in fields]
+
+
+def _ids(text: str) -> list[int]:
+    lo, _, hi = text.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data" / "ict_facekit")
+    ap.add_argument("--identities", default="0-9", help="identity range, e.g. 0-9 (default)")
+    a = ap.parse_args(argv)
+    ict = ICT(a.data)
+    faces = [None] + _ids(a.identities)
+    rows = {f: match(ict, f) for f in faces}
+    from facedrive_addon.core.curves import CURVES
+
+    print(f"{'face':<10}" + "".join(f"{'fd_' + c:>20}" for c in CURVES))
+    print(f"{'':<10}" + "".join(f"{'cosine  ratio':>20}" for _ in CURVES))
+    for f, ms in rows.items():
+        print(f"{'neutral' if f is None else f'id {f:03d}':<10}" + "".join(f"{m.cosine:>13.2f}{m.ratio:>7.2f}" for m in ms))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
+
+
+def folds(ict: ICT, rest: np.ndarray, moved: np.ndarray) -> tuple[int, float, float]:
+    """How the face's surface bends under a deformation, over the narrow face area: the triangles that
+    turned over (their normal more than 90° from rest), and the change of the angle between two
+    neighbouring triangles (degrees), its 99th percentile and its largest (issue 16's goal for the open
+    jaw: 30)."""
+    t = ict.face_triangles
+
+    def normals(v):
+        n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+    n0, n1 = normals(rest), normals(moved)
+    flipped = int((np.einsum("ij,ij->i", n0, n1) < 0).sum())
+    pairs = _neighbour_pairs(ict)
+    bend0 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n0[pairs[:, 0]], n0[pairs[:, 1]]), -1, 1)))
+    bend1 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n1[pairs[:, 0]], n1[pairs[:, 1]]), -1, 1)))
+    turn = np.abs(bend1 - bend0)
+    return flipped, float(np.percentile(turn, 99)), float(turn.max())
+
+
+_PAIRS = {}
+
+
+def _neighbour_pairs(ict: ICT) -> np.ndarray:
+    """(P, 2) triangles of :attr:`ICT.face_triangles` that share an edge."""
+    key = id(ict)
+    if key not in _PAIRS:
+        t = ict.face_triangles
+        e = np.sort(np.stack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
+        owner = np.repeat(np.arange(len(t)), 3)
+        order = np.lexsort((e[:, 1], e[:, 0]))
+        e, owner = e[order], owner[order]
+        same = np.all(e[1:] == e[:-1], axis=1)
+        _PAIRS[key] = np.stack([owner[:-1][same], owner[1:][same]], axis=1)
+    return _PAIRS[key]

@@ -1,0 +1,87 @@
+"""The rig's motion against real faces' (issue 16): each channel at 1 on ICT-FaceKit faces the rig was not
+fitted on, against the light-stage scan of the same expression (scripts/scan_match.py measures it,
+bench/bench_scan_match.py prints every held-out face). Bounds at the issue's goals: cosine ≥ 0.90 and
+magnitude ratio within 0.8–1.25."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from facedrive_addon.core.curves import CURVES
+from facedrive_addon.core.rigdef import BASE_DEFINITION, DEFAULT_DEFINITION, FIT_FILE, apply_fit
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+
+HELD_OUT = (None, 12, 27, 44)
+"""The ICT neutral and three identities outside the calibration's training set (identities 0–4)."""
+
+NOT_MET = {
+    "mouth": "issue 16 open: the jaw's weights reach a cosine of 0.87–0.91 (0.89 median) against jawOpen",
+    "eye_l": "issue 16 open: lids turning about the eyeball reach a cosine of 0.87 against eyeBlink",
+    "eye_r": "issue 16 open: lids turning about the eyeball reach a cosine of 0.87 against eyeBlink",
+}
+"""Channels whose goal is not met yet, with the reason (strict expected failures)."""
+
+
+@pytest.fixture(scope="module")
+def figures(shared_data):
+    import scan_match as S
+    from calibrate_rig import TRAIN
+    from ict import ICT
+
+    assert not set(HELD_OUT) & set(TRAIN)
+    ict = ICT(shared_data / "ict_facekit")
+    return {face: {m.curve: m for m in S.match(ict, face)} for face in HELD_OUT}
+
+
+def _channel(curve):
+    mark = pytest.mark.xfail(strict=True, reason=NOT_MET[curve]) if curve in NOT_MET else ()
+    return pytest.param(curve, marks=mark)
+
+
+@pytest.mark.parametrize("curve", [_channel(c) for c in CURVES])
+def test_each_channel_moves_the_face_as_the_scans_do(figures, curve):
+    got = {("neutral" if f is None else f"identity {f}"): (round(m[curve].cosine, 3), round(m[curve].ratio, 3))
+           for f, m in figures.items()}
+    for face, (cos, ratio) in got.items():
+        assert cos >= 0.90 and 0.8 <= ratio <= 1.25, got
+
+
+def test_the_fit_file_is_what_the_default_rig_applies():
+    """The default definition is the base one with the fit file's values, and the file says where they
+    came from; every fitted value it lists is in the definition."""
+    fit = json.loads(FIT_FILE.read_text())
+    assert DEFAULT_DEFINITION == apply_fit(BASE_DEFINITION, fit)
+    assert "calibrate_rig.py" in fit["about"] and fit["train_identities"]
+    names = {m.name for m in DEFAULT_DEFINITION.muscles}
+    for path in fit["fitted"]:
+        head = path.split(".")[0]
+        assert head in names | {"lids", "jaw"}, path
+    assert set(fit["report"]) >= {"brow", "face", "eyes", "mouth"}
+
+
+def test_a_fit_naming_what_is_not_there_is_refused():
+    with pytest.raises(ValueError, match="muscles the definition does not have: nasalis"):
+        apply_fit(BASE_DEFINITION, {"muscles": {"nasalis": {"max_contraction": 0.1}}})
+    with pytest.raises(ValueError, match="'bend'"):
+        apply_fit(BASE_DEFINITION, {"lids": {"bend": 1.0}})
+
+
+def test_the_calibration_fits_contractions_as_least_squares(shared_data):
+    """One step of the calibration, run here: for the fitted shape, the contractions it wrote are the
+    non-negative least-squares fit to the training scans (scaled to the scans' motion), so the file is
+    the code's output and not numbers typed in."""
+    import calibrate_rig as C
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    faces = [C.load_face(ict, i, DEFAULT_DEFINITION) for i in C.TRAIN]
+    got, _ = C.fit_contractions(ict, faces, DEFAULT_DEFINITION, "brow")
+    want = {m.name: m.max_contraction * m.gain for m in DEFAULT_DEFINITION.muscles
+            if m.curve == "brow" and m.name not in C.OFF}
+    assert set(got) == set(want)
+    np.testing.assert_allclose([got[k] for k in want], list(want.values()), rtol=1e-3)
