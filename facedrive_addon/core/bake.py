@@ -17,8 +17,11 @@ from .drive import FaceDriver
 
 __all__ = ["BakedKey", "bake_keys", "bake_values", "bake_error_bound", "JAW_SAMPLES", "LID_SAMPLES"]
 
-JAW_SAMPLES = 12
-LID_SAMPLES = 8
+JAW_SAMPLES = 24
+"""Jaw keys over β ∈ [0, 2α]: a step of about 1° at the scans' 25° opening, so that the chord between
+two samples stays below 0.01 mm on a head's chin."""
+LID_SAMPLES = 16
+"""Keys per lid over its closing: a step of under 3° for a lid that turns 40° to meet the other."""
 
 
 @dataclass

@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from facedrive_addon.core.bake import bake_error_bound, bake_keys, bake_values
+from facedrive_addon.core.bake import JAW_SAMPLES, LID_SAMPLES, bake_error_bound, bake_keys, bake_values
 from facedrive_addon.core.drive import FaceDriver
 from facedrive_addon.samples.performance import laugh
 
@@ -29,4 +29,4 @@ def test_baked_blend_matches_the_driver(sample_head, mode):
         worst = max(worst, float(np.linalg.norm(baked - driven, axis=1).max()))
     assert worst <= bound + 1e-6, (worst, bound)
     assert values.min() >= 0 and values.max() <= 1
-    assert len(keys) == len(rig.muscles) + 12 + 8 * len(rig.eyelids)
+    assert len(keys) == len(rig.muscles) + JAW_SAMPLES + LID_SAMPLES * len(rig.eyelids)
