@@ -56,7 +56,10 @@ def test_track_and_drive_makes_native_data(bl, head, grid_clip):
 
 
 def test_the_papers_clip_maximum_scale_stays_selectable(bl, head, grid_clip):
+    """The paper's method whole: its per-clip scale, from its neutral, the first frame."""
     bl.context.scene.facedrive.curve_scale = "CLIP_MAX"
+    bl.context.scene.facedrive.neutral_mode = "FRAME"
+    bl.context.scene.facedrive.neutral_offset = 0
     scene = drive_grid(bl, head, grid_clip)
     raw = []
     for f in range(1, 76):
