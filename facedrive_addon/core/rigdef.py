@@ -36,7 +36,7 @@ from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
            "FIT_FILE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
-           "Regions", "regions", "build_rig", "loose_parts_inside", "mirror_id"]
+           "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "mirror_id"]
 
 
 def _smoothstep(a, b, x):
@@ -149,7 +149,7 @@ class RigDefinition:
 
 
 A = Anchor
-BASE_DEFINITION = RigDefinition(muscles=(
+FIRST_DEFINITION = RigDefinition(muscles=(
     # --- face muscles, driven by l4 (the paper's seven + the virtual quadratus) ---------------
     # Origins lie on the bone, `depth` behind the skin; insertions just under the skin.
     # The zygomatic major's and the risorius' cones (30°, 35°) take in the cheek beside the mouth
@@ -185,6 +185,22 @@ BASE_DEFINITION = RigDefinition(muscles=(
               A(("P9",), (0.20, -0.08, 0), depth=0.02), max_contraction=0.03, half_width=0.12,
               r_start=0.5, r_finish=1.3, depth=0.25, exclude="brows", group="cheek"),
     # --- brows, driven by l5 ------------------------------------------------------------------
+    MuscleDef("frontalis_inner", "linear", A(("P11",), (-0.02, 0.55, 0), depth=0.08), A(("P11",), depth=0.02),
+              curve="brow", max_contraction=0.06, zone_angle_deg=28, r_start=1.0, r_finish=1.15, exclude="eyes",
+              group="brow"),
+    MuscleDef("frontalis_outer", "linear", A(("P13",), (-0.04, 0.5, 0), depth=0.08), A(("P13",), depth=0.02),
+              curve="brow", max_contraction=0.05, zone_angle_deg=28, r_start=1.0, r_finish=1.15, exclude="eyes",
+              group="brow"),
+    MuscleDef("corrugator", "linear", A(("P11", "P12"), (0.04, -0.05, 0), depth=0.08), A(("P11",), depth=0.02),
+              curve="brow", max_contraction=0.025, gain=0.5, zone_angle_deg=25, r_start=0.95, r_finish=1.2,
+              exclude="eyes", group="brow"),
+), jaw=JawDef(loose_parts=False))
+"""Rig version 1, verbatim: the hand-placed rig of the first releases, which scenes rigged then keep
+(:mod:`.rig_versions`). Never edit it (fields added to JawDef and LidDef since default to what it did).
+Version 2 starts from its face muscles."""
+
+BASE_DEFINITION = RigDefinition(muscles=tuple(m for m in FIRST_DEFINITION.muscles if m.curve != "brow") + (
+    # --- brows, driven by l5 ------------------------------------------------------------------
     # The frontalis is a broad sheet over the forehead (our definition; SPEC §5 has linear brow muscles,
     # which cannot raise the forehead with the brows as the scans do: a cosine of 0.84 at best against
     # 0.91): one over each brow and one between them (the inner brows and the skin over the nose root,
@@ -197,9 +213,7 @@ BASE_DEFINITION = RigDefinition(muscles=(
               r_start=0.67, r_finish=0.92, depth=0.58, bilateral=False, exclude="eyes", group="brow"),
     # The corrugator draws the brows together and down: a frown, the opposite of the raise that the brow
     # curve's full value is on the calibrated scale; off by default (gain 0), for the animator to dial in.
-    MuscleDef("corrugator", "linear", A(("P11", "P12"), (0.04, -0.05, 0), depth=0.08), A(("P11",), depth=0.02),
-              curve="brow", max_contraction=0.025, gain=0.0, zone_angle_deg=25, r_start=0.95, r_finish=1.2,
-              exclude="eyes", group="brow"),
+    replace(next(m for m in FIRST_DEFINITION.muscles if m.name == "corrugator"), gain=0.0),
 ))
 """The rig's structure (which muscles, of which kind, anchored on which landmarks) and the starting values
 of what the calibration fits (:data:`FIT_FILE`)."""
