@@ -151,21 +151,18 @@ def exclude_info(obj) -> tuple[np.ndarray | None, str]:
             return None, ""
         return mask, (f"{parts} loose part(s) inside the head ({int(mask.sum())} vertices: eyes, teeth …) left "
                       f"out of the muscles; a vertex group '{EXCLUDE_GROUP}' chooses instead")
-    mask = np.zeros(len(obj.data.vertices), bool)
-    gi = vg.index
-    for v in obj.data.vertices:
-        for g in v.groups:
-            if g.group == gi and g.weight > 0.0:
-                mask[v.index] = True
-    return mask, ""
+    return group_weights(obj, vg) > 0.0, ""
 
 
 def jaw_group_weights(obj) -> np.ndarray | None:
     """The weights of the vertex group "FaceDrive jaw" (N,), NaN outside it; None without the group."""
     vg = obj.vertex_groups.get(JAW_GROUP)
-    if vg is None:
-        return None
-    out = np.full(len(obj.data.vertices), np.nan)
+    return None if vg is None else group_weights(obj, vg, outside=np.nan)
+
+
+def group_weights(obj, vg, outside: float = 0.0) -> np.ndarray:
+    """Each vertex's weight in the vertex group ``vg`` (N,), ``outside`` for vertices not in it."""
+    out = np.full(len(obj.data.vertices), outside)
     gi = vg.index
     for v in obj.data.vertices:
         for g in v.groups:
