@@ -176,8 +176,6 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     clip_name: StringProperty(name="Clip", default="", description="The movie clip the curves came from")
     neutral_frame: IntProperty(name="Neutral Frame Used", default=0,
                                description="The scene frame the last fit measured the curves from (picked or set)")
-    neutral_offset: IntProperty(default=0, options={"HIDDEN"},
-                                description="The same, counted from the clip's first tracked frame")
     status: StringProperty(name="Status", default="", description="What FaceDrive last did to this object")
     error: StringProperty(name="Error", default="", description="Why driving stopped, if it did")
     details: StringProperty(name="Details", default="", description="The last result in full")

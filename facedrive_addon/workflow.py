@@ -318,7 +318,6 @@ def apply_curves(obj, res, scene, clip_name: str = "", drv=None, motion=None) ->
     owned.set_prop(obj, "fd_fit", json.dumps(res.fit.to_dict(), default=_plain))  # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
     obj.facedrive.neutral_frame = int(round(res.frames[res.neutral]))
-    obj.facedrive.neutral_offset = int(res.neutral)
     scale = ("calibrated scale: 1 is a real face's full expression" if scene.facedrive.curve_scale == "CALIBRATED"
              else "the paper's scale: each curve over its maximum in the clip")
     msg = f"{len(res.frames)} frames fitted ({res.fit.reason}; {scale}); {res.neutral_note}"

@@ -80,8 +80,10 @@ class FACEDRIVE_OT_set_neutral(bpy.types.Operator):
         return FACEDRIVE_OT_goto_neutral.poll(context)
 
     def execute(self, context):
-        st = rig_io.active_face(context).facedrive
-        first = st.neutral_frame - st.neutral_offset              # the fit's first analysed frame
+        from ..facedrive_addon import fcurves
+
+        obj = rig_io.active_face(context)
+        first = int(round(fcurves.fitted_series(obj, 0)[0][0]))      # the fit's first analysed frame
         offset = context.scene.frame_current - first
         if offset < 0:
             self.report({"ERROR"}, f"frame {context.scene.frame_current} is before the clip's first tracked frame "
