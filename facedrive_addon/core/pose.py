@@ -178,6 +178,16 @@ class HeadPose:
         return np.degrees(np.linalg.norm(self.rotvec, axis=1))
 
 
+def _bridged(ok, *series):
+    """Each series (F,) or (F, K) with the frames where no pose was found (a slip) taken from their
+    neighbours' by linear interpolation (as they are where fewer than two frames have a pose)."""
+    if ok.sum() < 2 or ok.all():
+        return series
+    f = np.arange(len(ok))
+    return tuple(np.interp(f, f[ok], x[ok]) if x.ndim == 1 else
+                 np.column_stack([np.interp(f, f[ok], x[ok, k]) for k in range(x.shape[1])]) for x in series)
+
+
 def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None = None) -> HeadPose:
     """The head's pose per frame from tracked points.
 
@@ -216,21 +226,15 @@ def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None =
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
     centre = a[neutral, P.NOSE] if centre is None else np.asarray(centre, dtype=np.float64)
     y = (a - centre) * (1.0, -1.0) / e0                            # y up, origin at the optical centre
-    f = np.arange(len(a))
     if focal_px is not None:
         # A pinhole camera: a head that turns near the camera foreshortens as no scaled orthographic
         # view can (that over-reads a 25° turn 85 mm from the lens by about a quarter).
         rotvec, translation, ok = fit_pinhole(y, neutral, focal_px / e0)
-        if ok.sum() >= 2 and not ok.all():                          # slips: the neighbours' pose
-            rotvec = np.column_stack([np.interp(f, f[ok], rotvec[ok, k]) for k in range(3)])
-            translation = np.column_stack([np.interp(f, f[ok], translation[ok, k]) for k in range(3)])
+        rotvec, translation = _bridged(ok, rotvec, translation)
     else:
         nose0 = y[neutral, P.NOSE]
         _, rotvec, log_s, shift, ok = fit_pose(y - nose0, neutral)  # about the neutral nose tip
-        if ok.sum() >= 2 and not ok.all():                          # slips: the neighbours' pose
-            rotvec = np.column_stack([np.interp(f, f[ok], rotvec[ok, k]) for k in range(3)])
-            log_s = np.interp(f, f[ok], log_s[ok])
-            shift = np.column_stack([np.interp(f, f[ok], shift[ok, k]) for k in range(2)])
+        rotvec, log_s, shift = _bridged(ok, rotvec, log_s, shift)
         s = np.exp(log_s)
         # Scaled orthographic: at scale s the head stands at 1/s of the neutral distance, so a point seen
         # at u stands at u / s across (in the neutral frame's eye distances); how far toward the camera
