@@ -64,6 +64,17 @@ class ICT:
         tris = [(f[0], f[k], f[k + 1]) for f in self.polygons if max(f) < 6706 for k in range(1, len(f) - 1)]
         return np.array(tris)
 
+    @cached_property
+    def face_triangle_pairs(self) -> np.ndarray:
+        """(P, 2) indices into :attr:`face_triangles` of the triangles that share an edge."""
+        t = self.face_triangles
+        e = np.sort(np.stack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
+        owner = np.repeat(np.arange(len(t)), 3)
+        order = np.lexsort((e[:, 1], e[:, 0]))
+        e, owner = e[order], owner[order]
+        same = np.all(e[1:] == e[:-1], axis=1)
+        return np.stack([owner[:-1][same], owner[1:][same]], axis=1)
+
     def face(self, identity: int | None = None) -> np.ndarray:
         """The neutral head, or identity ``identity``'s (neutral + its offsets)."""
         return self.neutral if identity is None else self.neutral + self.identities[identity]

@@ -162,25 +162,9 @@ def folds(ict: ICT, rest: np.ndarray, moved: np.ndarray) -> tuple[int, float, fl
 
     n0, n1 = normals(rest), normals(moved)
     flipped = int((np.einsum("ij,ij->i", n0, n1) < 0).sum())
-    pairs = _neighbour_pairs(ict)
+    pairs = ict.face_triangle_pairs
     bend0 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n0[pairs[:, 0]], n0[pairs[:, 1]]), -1, 1)))
     bend1 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n1[pairs[:, 0]], n1[pairs[:, 1]]), -1, 1)))
     turn = np.abs(bend1 - bend0)
     return flipped, float(np.percentile(turn, 99)), float(turn.max())
 
-
-_PAIRS = {}
-
-
-def _neighbour_pairs(ict: ICT) -> np.ndarray:
-    """(P, 2) triangles of :attr:`ICT.face_triangles` that share an edge."""
-    key = id(ict)
-    if key not in _PAIRS:
-        t = ict.face_triangles
-        e = np.sort(np.stack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
-        owner = np.repeat(np.arange(len(t)), 3)
-        order = np.lexsort((e[:, 1], e[:, 0]))
-        e, owner = e[order], owner[order]
-        same = np.all(e[1:] == e[:-1], axis=1)
-        _PAIRS[key] = np.stack([owner[:-1][same], owner[1:][same]], axis=1)
-    return _PAIRS[key]
