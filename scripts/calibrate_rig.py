@@ -137,7 +137,6 @@ class Face:
     landmarks: dict
     regions: rigdef.Regions
     q: dict
-    radii: dict
     unit: float
 
 
@@ -148,16 +147,14 @@ def load_face(ict: ICT, identity, definition) -> Face:
     lm = S.true_landmarks(ict, v)
     frame = face_frame(lm)
     q = {k: frame.to_face(x) for k, x in lm.items()}
-    radii = {s: 0.5 * (np.linalg.norm(q[a] - q[e]) + np.linalg.norm(q[b] - q[e]))
-             for s, (a, b, e) in {"L": ("P5", "P7", "EYE_L"), "R": ("P6", "P8", "EYE_R")}.items()}
     reg = rigdef.regions(v, lm, definition, ict.edges)
-    return Face(v, exclude, lm, reg, q, radii, frame.unit)
+    return Face(v, exclude, lm, reg, q, frame.unit)
 
 
 def driver(ict: ICT, face: Face, definition, lids_changed=False, jaw_changed=False) -> FaceDriver:
     reg = face.regions
     if lids_changed:
-        reg = replace(reg, lids=rigdef.lid_weights(reg.face, face.q, face.radii, reg.eyeball,
+        reg = replace(reg, lids=rigdef.lid_weights(reg.face, face.q, reg.radii, reg.eyeball,
                                                    face_frame(face.landmarks), definition.lids))
     if jaw_changed:
         jaw = rigdef.jaw_weights(reg.face, face.q, reg.slit, reg.beyond, reg.half_mouth, reg.separate_lips,

@@ -278,6 +278,8 @@ class Regions:
     separate_lips : bool
         Whether the mesh has separate lips (coincident but unconnected vertices along the slit). With
         fused lips the jaw weights blend across the lips, which then stretch as the mouth opens.
+    radii : dict side → float
+        Each eyeball's radius (E), from its centre to the lid margins.
     slit, beyond : (N,) float64
         Each vertex's height above the mouth slit, and its distance beyond the mouth corners (E): what
         the jaw weights are made of (:func:`jaw_weights`).
@@ -292,6 +294,7 @@ class Regions:
     eyeball: np.ndarray
     lids: dict
     separate_lips: bool = False
+    radii: dict = field(default_factory=dict)
     slit: np.ndarray | None = None
     beyond: np.ndarray | None = None
     half_mouth: float = 0.0
@@ -434,8 +437,25 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
 
     lids = lid_weights(f, q, radii, eyeball, frame, definition.lids)
     return Regions(face=f, jaw=jaw_w.astype(np.float32), upper_lip=upper_lip, lower_lip=lower_lip,
-                   eyeball=eyeball, lids=lids, separate_lips=separate, slit=rel, beyond=beyond,
+                   eyeball=eyeball, lids=lids, separate_lips=separate, radii=radii, slit=rel, beyond=beyond,
                    half_mouth=float(half_mouth))
+
+
+def _parts(n: int, edges):
+    """The mesh's connected parts: (count, label (N,), sizes (count,), the skin = the largest), or None
+    for a mesh of one part (or none)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    if n == 0 or len(e) == 0:
+        return None
+    count, label = connected_components(coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)),
+                                        directed=False)
+    if count < 2:
+        return None
+    sizes = np.bincount(label, minlength=count)
+    return count, label, sizes, int(np.argmax(sizes))
 
 
 def mouth_parts(f, edges, q: dict, half_mouth: float) -> np.ndarray:
@@ -447,19 +467,12 @@ def mouth_parts(f, edges, q: dict, half_mouth: float) -> np.ndarray:
     the two jaws); a lower part follows the jaw whole (weight 1), an upper one stays (0). A part that
     reaches across that gap (gums and tongue in one piece) is split there, vertex by vertex.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     n = len(f)
     out = np.full(n, np.nan)
-    if n == 0 or len(edges) == 0:
+    parts = _parts(n, edges)
+    if parts is None:
         return out
-    count, label = connected_components(coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n)),
-                                        directed=False)
-    if count < 2:
-        return out
-    sizes = np.bincount(label, minlength=count)
-    skin = int(np.argmax(sizes))
+    count, label, sizes, skin = parts
     centre = np.zeros((count, 3))
     for k in range(3):
         centre[:, k] = np.bincount(label, weights=f[:, k], minlength=count) / np.maximum(sizes, 1)
@@ -581,21 +594,13 @@ def loose_parts_inside(rest, edges) -> tuple[np.ndarray, int]:
     The skin is the largest connected part; every other part that is smaller than a quarter of the
     mesh and lies wholly within the skin's bounding box counts. Returns ``(mask (N,) bool, parts)``.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     p = check_rest(rest)
     n = len(p)
-    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
     mask = np.zeros(n, bool)
-    if n == 0 or len(e) == 0:
+    found = _parts(n, edges)
+    if found is None:
         return mask, 0
-    graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
-    count, label = connected_components(graph, directed=False)
-    if count < 2:
-        return mask, 0
-    sizes = np.bincount(label, minlength=count)
-    skin = int(np.argmax(sizes))
+    count, label, sizes, skin = found
     lo, hi = p[label == skin].min(axis=0), p[label == skin].max(axis=0)
     parts = 0
     for k in np.flatnonzero((np.arange(count) != skin) & (sizes < 0.25 * n)):
