@@ -62,9 +62,10 @@ def test_a_head_that_moves_across_the_image_and_toward_the_camera(ict):  # noqa:
     frames = np.stack([pinhole(ict, 0.0, 0, 0, 80.0), pinhole(ict, 0.0, 0, 0, 80.0, move=(2.0, 1.0, 20.0))])
     pose = head_pose(frames, centre=CENTRE, focal_px=FOCAL)
     assert pose.depth and pose.ok.all()
-    # The fit knows the head's size from a real face's depths only: its eye distance stands for the unit.
-    np.testing.assert_allclose(pose.translation[1], np.array([2.0, 1.0, 20.0]) / eye, rtol=0.02, atol=0.01)
-    assert pose.degrees[1] < 0.5
+    # The neutral's own depths are the fit's (FACE_DEPTH): the motion comes back to the fit's precision, in
+    # its eye distances (a slip of the units or of the depth model is a percent or more).
+    np.testing.assert_allclose(pose.translation[1], np.array([2.0, 1.0, 20.0]) / eye, rtol=1e-3)
+    assert pose.degrees[1] < 0.01
 
 
 def test_turns_near_the_camera_need_the_pinhole(ict, identities):  # noqa: F811
