@@ -29,6 +29,13 @@ keeps points honest with four mechanisms, each cheap:
    (:data:`SCAN_REACH`). The search runs at one canonical scale whatever the frame size. A lid found
    there comes back after every blink; where the match is poor (a lid in the middle of a blink) flow
    carries the point, kept within its reach.
+6. **The shape of a real face.** Each frame the points are fitted (robustly) with the ways ICT-FaceKit's
+   expression scans move them, seen turned and scaled (:mod:`.shape`); a lid, eye corner or brow that sits
+   away from that shape has slid off its feature and is reported where the shape puts it. The flow
+   goes on from the tracked place (a correction of a point that was right would otherwise be carried
+   on), so the report follows the image again as soon as the point agrees with the face. The lips,
+   mouth corners and nose tip are left as tracked: a real expression can move them as far with the rest
+   of the face still, so the shape cannot tell their slides.
 
 Every point in every frame has a confidence (the share of its patches that voted); a point whose
 confidence is too low, that leaves the image, or whose frame failed to decode or carries no image
@@ -46,6 +53,7 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from . import points as P
+from .shape import FaceShape
 from .video import read_ahead
 
 __all__ = ["TrackerSettings", "FaceTracker", "FrameTrack", "TrackResult", "track_clip", "track_frames",
@@ -128,6 +136,14 @@ class TrackerSettings:
         from flow is taken (a lid's margin and its crease can look alike).
     reach_margin : float
         Added to the scans' reach (:data:`SCAN_REACH`) up and down: room for the rest place's own error.
+    shape_miss : float
+        A point of ``shape_points`` farther than this from the fitted face shape (mechanism 6) is reported
+        where the shape puts it; 0 turns the check off.
+    shape_follow : bool
+        Each frame's shape fit starts from the last frame's (one reweighting step instead of a fresh fit's
+        four: the same answer on a clip, at a quarter of the cost).
+    shape_points : tuple of str
+        The points the shape check may move (those whose slides it tells, tests/core/test_shape.py).
     """
 
     work_eye_px: float = 100.0
@@ -154,6 +170,9 @@ class TrackerSettings:
     edge_min_score: float = 0.6
     reach_margin: float = 0.03
     edge_peak_margin: float = 0.1
+    shape_miss: float = 0.05
+    shape_follow: bool = True
+    shape_points: tuple = ("P5", "P6", "P7", "P8", "P9", "P10", "P11", "P12", "P13", "P14")
 
 
 CHOSEN_ON = {
@@ -168,6 +187,11 @@ CHOSEN_ON = {
     "away_lost": "dev (the face is always in view there); tests/core/test_face_away.py checks it on dev2",
     "SCAN_REACH": "ICT-FaceKit's 53 expression scans (scripts/derive_scan_reach.py), no footage",
     "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip)",
+    "shape_miss": "ICT-FaceKit's scans: every point of every scan expression in full, on identities the shape "
+                  "was not made from, sits nearer the fitted shape (tests/core/test_shape.py); dev: 0.001–0.066 "
+                  "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
+    "shape_points": "ICT-FaceKit's scans (tests/core/test_shape.py: the points whose slides the shape tells); on "
+                    "dev, moving the mouth points too costs the mouth curve (r against the annotation's)",
 }
 """Which split each of :class:`TrackerSettings`' constants (and the edge tables) was chosen on; the rest
 on ``dev`` (FGNet frames 0–999, 720×576). ``bench/bench_tracking.py`` prints it beside the figures of the
@@ -254,6 +278,8 @@ class _Frame:
     conf: np.ndarray | None = None         # (15,)
     lost: np.ndarray | None = None         # (15,)
     edge_found: np.ndarray | None = None   # (15,) placed by their edge's match this frame
+    report: np.ndarray | None = None       # (15, 2) the points reported: est, where the face's shape holds
+    report_conf: np.ndarray | None = None
 
 
 class FaceTracker:
@@ -373,6 +399,9 @@ class FaceTracker:
             tmpl = cv2.warpAffine(g0, M, (2 * hw + 1, bottom - top + 1),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
             self._edges[i] = (tmpl, hw, top, lo, hi, c(spec.side), ix(spec.ref))
+        self._shape = FaceShape(x0)
+        self._told = np.zeros(P.N_POINTS, bool)
+        self._told[[ix(c) for c in settings.shape_points]] = True
         self._lid_pairs = [(ix(a), ix(b)) for a, b in (("P5", "P7"), ("P6", "P8"))]
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
         self._prev = g0
@@ -488,8 +517,9 @@ class FaceTracker:
         self._return_to_rest(f)
         self._measure_edges(f)
         self._constrain(f)
+        self._check_shape(f)
         self._reseed(f)
-        return FrameTrack(f.est.copy(), f.conf, f.lost, anchored=float(f.anchored[self.n_helpers:].mean()))
+        return FrameTrack(f.report, f.report_conf, f.lost, anchored=float(f.anchored[self.n_helpers:].mean()))
 
     # ---- the stages of step ------------------------------------------------------------------
     def _flow(self, f: "_Frame") -> None:
@@ -660,6 +690,21 @@ class FaceTracker:
         good = ~lost
         self._aligned[good] = (est[good] - self._head[:, 2]) @ Ainv.T
         f.lost = lost
+
+    def _check_shape(self, f: "_Frame") -> None:
+        """A point the face's shape cannot explain (:mod:`.shape`: farther than ``shape_miss`` from the
+        robust fit of the scans' expressions to all the points) has slid off its feature: it is reported
+        where the shape has it. The tracker's own state is left as it is (a correction of a point that
+        was right would otherwise be carried on by the flow), so the report follows the image again as
+        soon as the point's patches agree with the face."""
+        f.report, f.report_conf = f.est.copy(), f.conf.copy()
+        tau = self.settings.shape_miss
+        if not tau:
+            return
+        fitted, miss = self._shape.fit(f.est, np.where(f.lost, 0.0, 1.0), follow=self.settings.shape_follow)
+        off = ~f.lost & (miss > tau) & self._told
+        f.report[off] = fitted[off]
+        f.report_conf[off] = np.minimum(f.conf[off], 0.5)
 
     def _reseed(self, f: "_Frame") -> None:
         """The patches for the next frame: those that did not vote (or voted far off) re-seeded on their

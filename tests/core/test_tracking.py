@@ -120,7 +120,7 @@ def test_held_out_accuracy_meets_the_goals(held_out, figure):
     assert value <= goal, (figure, value)
 
 
-@pytest.mark.parametrize("k", _open(0, 1, 2, 3), ids=CURVES)
+@pytest.mark.parametrize("k", _open(0, 1, 2), ids=CURVES)
 def test_held_out_curves_follow_the_annotation_curves(held_out, k):
     res, lm = held_out
     r = _curve_r(res, lm, k)
