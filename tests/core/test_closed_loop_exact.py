@@ -3,10 +3,10 @@ fifteen points straight from the driven mesh (seen from the front), compute the 
 get the driving curves back. This is what the rendered closed loop (tests/blender/test_closed_loop.py)
 can at best reach; what it loses beyond this is the tracker's.
 
-Measured: RMSE 0.017, 0.009, 0.009, 0.009, 0.001 (l1 … l5) with the sample's "OPENING" jaw (the
-front view sees the lips part a little less than the face's own up direction, along which the jaw
-matches them); with the default "AMPLITUDE" jaw the mouth curve comes back S-shaped (RMSE 0.054),
-by design (SPEC §4).
+With the sample's "OPENING" jaw the curves come back nearly as they went in (the front view sees the
+lips part a little less than the face's own up direction, along which the jaw matches them); with the
+default "AMPLITUDE" jaw the mouth curve comes back S-shaped, by design (SPEC §4). The assertion messages
+carry the measured figures.
 """
 import dataclasses
 
