@@ -190,6 +190,8 @@ CHOSEN_ON = {
     "shape_miss": "ICT-FaceKit's scans: every point of every scan expression in full, on identities the shape "
                   "was not made from, sits nearer the fitted shape (tests/core/test_shape.py); dev: 0.001–0.066 "
                   "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
+    "shape_follow": "speed: a fresh fit each frame gives the same figures (compared on dev2, where the check "
+                    "acts) at four times the cost",
     "shape_points": "ICT-FaceKit's scans (tests/core/test_shape.py: the points whose slides the shape tells); on "
                     "dev, moving the mouth points too costs the mouth curve (r against the annotation's)",
 }
