@@ -4,8 +4,10 @@ No model file is downloaded: the face and the eyes are found with the Haar casca
 ``cv2.data.haarcascades``; a proportional face template placed on the eyes gives every point; then
 local image evidence refines what it can — the pupils (darkest blob in each eye box), the lids
 (grey-level edges above and below the pupil), the brows (darkest band above each eye), the lips
-(the red-chroma blob of the mouth: its top, bottom and ends). Each point carries a confidence saying
-how it was found (1 refined by evidence, 0.5 template on detected eyes, 0.25 template on the face box).
+(the red-chroma blob of the mouth: its top, bottom and ends). Where the eye cascade finds no pair, the
+pupils are looked for as the darkest spots where a face box has its eyes. Each point carries a
+confidence saying how it was found (1 refined by evidence, 0.5 template on the eyes, 0.25 template on
+the face box).
 
 Template proportions are anthropometric averages in units of the distance D between the eye
 centres, y down from the eye line (Farkas, *Anthropometry of the Head and Face*, adult means:
@@ -193,10 +195,17 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
         eye_a = _pupil(grey, eye_a, a[2])
         eye_b = _pupil(grey, eye_b, b[2])
     else:
-        notes.append("the eyes were not found separately: points placed from the face box")
-        base_conf = 0.25
-        eye_a = np.array([x + 0.30 * w, y + 0.40 * h])
-        eye_b = np.array([x + 0.70 * w, y + 0.40 * h])
+        # No eye boxes: the pupils looked for where a face box has its eyes.
+        eye_a = _pupil(grey, np.array([x + 0.30 * w, y + 0.40 * h]), w / 4)
+        eye_b = _pupil(grey, np.array([x + 0.70 * w, y + 0.40 * h]), w / 4)
+        sep = eye_b - eye_a
+        if 0.3 * w <= sep[0] <= 0.55 * w and abs(sep[1]) <= 0.15 * w:
+            notes.append("the eyes were found as the darkest spots where the face box has them")
+        else:
+            notes.append("the eyes were not found separately: points placed from the face box")
+            base_conf = 0.25
+            eye_a = np.array([x + 0.30 * w, y + 0.40 * h])
+            eye_b = np.array([x + 0.70 * w, y + 0.40 * h])
     # Eye frame: origin between the eyes, u toward the image right, v down; unit D.
     mid = (eye_a + eye_b) / 2
     ux = eye_b - eye_a

@@ -141,6 +141,27 @@ def test_automatic_initialisation_on_frame_0(fgnet):
     assert det.confidence.shape == (15,) and np.all((det.confidence >= 0) & (det.confidence <= 1))
 
 
+def test_eyes_the_cascade_misses_are_found_as_pupils(fgnet):
+    """Frame 200 of dev: OpenCV's eye cascade finds no pair there; the pupils found where the face box has
+    its eyes place the face, not the face box alone (the template on it sits farther off)."""
+    import cv2
+
+    from facedrive_addon.core.detect import TEMPLATE, _face_and_eyes
+
+    frames, lm = fgnet
+    img = cv2.imread(str(frames[200]))
+    found = _face_and_eyes(cv2.equalizeHist(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)))
+    assert found is not None and not (found[1] and found[2])
+    det = detect_points(img)
+    assert any("darkest spots" in n for n in det.notes), det.notes
+    assert det.confidence[P.index_of("P9")] == 0.5
+    gt = fgnet_to_points(lm)[200]
+    x, y, w, h = det.face_box                  # the face-box fallback: eyes at 30% and 70% across, 40% down
+    mid, d = np.array([x + 0.5 * w, y + 0.4 * h]), 0.4 * w
+    on_box = np.array([mid + np.array(TEMPLATE[p.id]) * d for p in P.POINTS])
+    assert np.median(np.linalg.norm(det.points - gt, axis=1)) < np.median(np.linalg.norm(on_box - gt, axis=1))
+
+
 @pytest.mark.xfail(strict=True, reason=OPEN_15)
 @pytest.mark.parametrize("split", ["dev", "dev2"])
 def test_automatic_start_anywhere_in_a_clip(shared_data, split):
