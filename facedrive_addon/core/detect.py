@@ -196,10 +196,11 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
         eye_b = _pupil(grey, eye_b, b[2])
     else:
         # No eye boxes: the pupils looked for where a face box has its eyes.
-        eye_a = _pupil(grey, np.array([x + 0.30 * w, y + 0.40 * h]), w / 4)
-        eye_b = _pupil(grey, np.array([x + 0.70 * w, y + 0.40 * h]), w / 4)
+        guess_a, guess_b = np.array([x + 0.30 * w, y + 0.40 * h]), np.array([x + 0.70 * w, y + 0.40 * h])
+        eye_a, eye_b = _pupil(grey, guess_a, w / 4), _pupil(grey, guess_b, w / 4)
         sep = eye_b - eye_a
-        if 0.3 * w <= sep[0] <= 0.55 * w and abs(sep[1]) <= 0.15 * w:
+        looked = eye_a is not guess_a and eye_b is not guess_b          # (_pupil gives the guess back)
+        if looked and 0.3 * w <= sep[0] <= 0.55 * w and abs(sep[1]) <= 0.15 * w:
             notes.append("the eyes were found as the darkest spots where the face box has them")
         else:
             notes.append("the eyes were not found separately: points placed from the face box")
