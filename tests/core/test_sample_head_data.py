@@ -5,21 +5,25 @@ import numpy as np
 
 from facedrive_addon.samples.head import SHIPPED, load_head, sample_head, source_digest
 
+ROUNDING = 1e-12
+"""Metres. The same code gives positions a rounding step apart on another CPU (numpy picks its SIMD
+kernels by the machine); a stale file differs by far more."""
+
 
 def test_the_shipped_head_is_what_the_code_builds(sample_head):
     built, _ = sample_head                                   # tests/conftest.py: make_head()
     with np.load(SHIPPED, allow_pickle=False) as d:
         assert str(d["digest"]) == source_digest(), "stale: run .venv/bin/python scripts/make_sample_head_data.py"
     shipped = load_head(SHIPPED)
-    np.testing.assert_array_equal(shipped.vertices, built.vertices)
-    np.testing.assert_array_equal(shipped.colors, built.colors)
+    np.testing.assert_allclose(shipped.vertices, built.vertices, rtol=0, atol=ROUNDING)
+    np.testing.assert_allclose(shipped.colors, built.colors, rtol=0, atol=ROUNDING)
     assert shipped.faces == [tuple(f) for f in built.faces]
     assert shipped.groups.keys() == built.groups.keys()
     for k in built.groups:
         np.testing.assert_array_equal(shipped.groups[k], built.groups[k])
     assert shipped.landmarks.keys() == built.landmarks.keys()
     for k in built.landmarks:
-        np.testing.assert_array_equal(shipped.landmarks[k], built.landmarks[k])
+        np.testing.assert_allclose(shipped.landmarks[k], built.landmarks[k], rtol=0, atol=ROUNDING)
     assert shipped.notes == list(built.notes)
 
 

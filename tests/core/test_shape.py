@@ -65,9 +65,16 @@ def faces(shared_data):
 
 
 def test_shape_file_is_the_scans(shared_data):
+    """The shipped modes are the script's, to their rounding (a mode's sign is the SVD's choice, which
+    another LAPACK may make the other way; the fit does not depend on it)."""
     from derive_face_shape import face_shape
 
-    assert face_shape(shared_data / "ict_facekit") == json.loads(SHAPE_FILE.read_text())
+    ours, shipped = face_shape(shared_data / "ict_facekit"), json.loads(SHAPE_FILE.read_text())
+    assert ours.keys() == shipped.keys() and ours["source"] == shipped["source"]
+    np.testing.assert_allclose(ours["spread"], shipped["spread"], rtol=0, atol=2e-5)
+    a, b = np.array(ours["modes"]), np.array(shipped["modes"])
+    sign = np.sign((a * b).sum(axis=(1, 2)))[:, None, None]
+    np.testing.assert_allclose(a * sign, b, rtol=0, atol=2e-5)
 
 
 def test_real_expressions_are_explained(faces):
