@@ -176,9 +176,8 @@ class TrackerSettings:
 
 
 CHOSEN_ON = {
-    "work_eye_px": "dev (over 4 starts 160 has the lower median NME, 0.0277 against 0.0288, and 100 the lower "
-                   "p95, 0.0351 against 0.0369, and the eye curves nearer the annotation's, r 0.81/0.73 "
-                   "against 0.76/0.66, at twice the speed)",
+    "work_eye_px": "dev (over 4 starts 160 has the slightly lower median NME, 100 the lower p95 and eye curves "
+                   "nearer the annotation's, at twice the speed)",
     "near_anchor_max_px": "dev, and the sample's closed loop (a wider reach misses its face-curve goal)",
     "anchor_residual": "dev, and the sample's closed loop (ungated, its eye curves held at rest in blinks)",
     "edge_min_score": "dev (0.5 and 0.6 tie) and the sample's closed loop (at 0.5 a lid sticks to its crease "
