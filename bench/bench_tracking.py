@@ -19,7 +19,8 @@ draw: ``--jitter`` extra FaceDrive runs start from the annotation moved by 0.3 p
 and their spread is printed.
 
 Speed: frames per second at 360×288, 720×576 and 1920×1080 (frames 0–299 rescaled, a JPEG sequence),
-FaceDrive against libmv (LocScale) on the same frames, best of --repeat alternating runs.
+FaceDrive against libmv (LocScale) on the same frames, best of --repeat alternating runs, and FaceDrive's
+time against its own without the face-shape check (``shape_miss=0``), what the check costs.
 Goals (issue 15): median NME ≤ 0.030, p95 ≤ 0.050, ≤ 2 % lost, no point's median above 0.05, drift
 ≤ 1.3, curves r ≥ 0.9 (mouth, face, brow) and ≥ 0.8 (eyes), on every split; ≥ 2× libmv at 720×576 and
 ≥ 25 fps at 1080p.
@@ -27,6 +28,7 @@ Goals (issue 15): median NME ≤ 0.030, p95 ≤ 0.050, ≤ 2 % lost, no point's 
 from _common import shared_data_dir, table  # noqa: E402  (sets the thread count first)
 
 import argparse
+import dataclasses
 import sys
 import tempfile
 import time
@@ -108,8 +110,10 @@ def libmv(first_file, n, init, model, pattern=21, search=71):
     return pts, lost, dt
 
 
-def ours(first_file, n, init):
-    res = track_clip(open_source(first_file), init, stop=n)
+def ours(first_file, n, init, settings=None):
+    from facedrive_addon.core.tracking import TrackerSettings
+
+    res = track_clip(open_source(first_file), init, stop=n, settings=settings or TrackerSettings())
     return res.points, res.lost, res.seconds
 
 
@@ -277,17 +281,21 @@ def main(argv=None):
     files = [str(f) for f in sorted((dev / "frames").glob("franck_*.jpg"))][:args.speed_frames]
     init = fgnet_to_points(np.load(dev / "landmarks68_frames0000-0999.npy"))[0]
     print(f"\nSpeed, {len(files)} frames (FGNet rescaled, JPEG sequence), one process")
+    no_shape = dataclasses.replace(TrackerSettings(), shape_miss=0.0)
     rows = []
     for size in ((360, 288), (720, 576), (1920, 1080)):
         seq = scaled_sequence(files, size, folder / f"{size[0]}x{size[1]}")
         x0 = init * np.array([size[0] / 720.0, size[1] / 576.0])
         m = len(seq)
-        t_ours = t_libmv = float("inf")
+        t_ours = t_libmv = t_plain = float("inf")
         for _ in range(args.repeat):        # alternating, best of each: this machine's timing is noisy
             t_ours = min(t_ours, ours(seq[0], m, x0)[2])
+            t_plain = min(t_plain, ours(seq[0], m, x0, no_shape)[2])
             t_libmv = min(t_libmv, libmv(seq[0], m, x0, "LocScale")[2])
-        rows.append([f"{size[0]}×{size[1]}", f"{m / t_ours:.0f}", f"{m / t_libmv:.0f}", f"{t_libmv / t_ours:.2f}×"])
-    table(rows, ["frame size", "FaceDrive fps", "libmv LocScale fps", "FaceDrive / libmv speed"])
+        rows.append([f"{size[0]}×{size[1]}", f"{m / t_ours:.0f}", f"{m / t_libmv:.0f}", f"{t_libmv / t_ours:.2f}×",
+                     f"{t_ours / t_plain:.2f}×"])
+    table(rows, ["frame size", "FaceDrive fps", "libmv LocScale fps", "FaceDrive / libmv speed",
+                 "time against no shape check"])
     tmp.cleanup()
     return 0
 

@@ -139,7 +139,7 @@ class FaceShape:
             # The weights given the view: linear least squares with the prior, by normal equations.
             J = (self.modes @ M.T).reshape(K, -1)                           # (K, 30)
             Jw = J * np.repeat(w, 2)
-            c = c + _posv(Jw @ J.T + prior2, Jw @ miss.ravel() - prior2 @ c)
+            c = c + np.linalg.solve(Jw @ J.T + prior2, Jw @ miss.ravel() - prior2 @ c)
         fitted = (self.X0 + (c @ flat).reshape(-1, 3)) @ M.T + t
         self._last = (c, 1.0 / (1.0 + ((yy - fitted) ** 2).sum(axis=1) / self.scale ** 2))
         miss = np.where(have, np.linalg.norm(y - fitted, axis=1), np.nan)
@@ -148,13 +148,13 @@ class FaceShape:
 
 def _camera(X, y, w):
     """The weighted scaled-orthographic view ``(M (2, 3), t (2,))`` taking 3D points ``X`` to ``y``: the
-    affine least-squares view, made the nearest scaled rotation (polar decomposition, in closed form
-    for its 2 × 2 part)."""
+    affine least-squares view, made the nearest scaled rotation (polar decomposition), both in closed
+    form."""
     sw = w * (1.0 / max(float(w.sum()), 1e-12))
     cx, cy = sw @ X, sw @ y
     Xc = X - cx
     Xw = Xc.T * w
-    A = _gesv(Xw @ Xc + _TINY, Xw @ (y - cy)).T                             # (2, 3)
+    A = (_inverse3(Xw @ Xc) @ (Xw @ (y - cy))).T                            # (2, 3)
     (a, b), (_, d) = (A @ A.T).tolist()
     r = math.sqrt(max(a * d - b * b, 0.0))
     k = 1.0 / math.sqrt(a + d + 2.0 * r)
@@ -164,20 +164,16 @@ def _camera(X, y, w):
     return M, cy - M @ cx
 
 
-_TINY = 1e-9 * np.eye(3)
-
-
-def _gesv(a, b):
-    """``solve(a, b)`` by LAPACK directly (numpy's wrapper costs several times the solve of a 3 × 3)."""
-    from scipy.linalg import lapack
-
-    _, _, x, info = lapack.dgesv(a, b)
-    return x if info == 0 else np.linalg.lstsq(a, b, rcond=None)[0]
-
-
-def _posv(a, b):
-    """``solve(a, b)`` for a symmetric positive definite ``a``, by LAPACK directly."""
-    from scipy.linalg import lapack
-
-    _, x, info = lapack.dposv(a, b)
-    return x if info == 0 else np.linalg.lstsq(a, b, rcond=None)[0]
+def _inverse3(g):
+    """The inverse of a 3 × 3 matrix by its adjugate, in plain floats. A LAPACK call costs far more than the
+    work at this size (in the tracker, SciPy's BLAS threads woke for each one: bench/bench_tracking.py
+    prints what the check costs)."""
+    (a, b, c), (d, e, f), (g_, h, i) = g.tolist()
+    A, B, C = e * i - f * h, f * g_ - d * i, d * h - e * g_
+    det = a * A + b * B + c * C
+    if abs(det) < 1e-18:
+        return np.linalg.pinv(g)
+    k = 1.0 / det
+    return np.array([[A * k, (c * h - b * i) * k, (b * f - c * e) * k],
+                     [B * k, (a * i - c * g_) * k, (c * d - a * f) * k],
+                     [C * k, (b * g_ - a * h) * k, (a * e - b * d) * k]])
