@@ -77,11 +77,10 @@ class FaceShape:
         self.X0 = np.c_[y0, np.asarray(FACE_DEPTH)]
         modes, spread = load_modes()
         self.modes = modes * np.array([self.flip, 1.0, 1.0])   # the model's x is the image's x (flipped)
-        self.prior_rows = prior / spread
         self.scale = scale
         self.iterations = iterations
         self.follow_iterations = follow_iterations
-        self._prior2 = np.diag(self.prior_rows ** 2)
+        self._prior2 = np.diag((prior / spread) ** 2)
         self._last = None
         self._flat = self.modes.reshape(len(self.modes), -1)
 

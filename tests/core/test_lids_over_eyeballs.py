@@ -25,9 +25,9 @@ straight down the face by the same amounts, instead of turned about the eyeball,
 this."""
 
 
-def _depths(ict, v, ball_range, points):
-    """How far each of ``points`` lies inside the eyeball mesh (> 0 inside), from the nearest eyeball
-    vertex along its outward normal."""
+def _eyeball(ict, v, ball_range):
+    """``depth(points)``: how far each point lies inside the eyeball mesh (> 0 inside), from the nearest
+    eyeball vertex along its outward normal (the normals and the search tree built once)."""
     ball = v[ball_range]
     tris = np.array([(f[0], f[k], f[k + 1]) for f in ict.polygons
                      if ball_range.start <= f[0] < ball_range.stop for k in range(1, len(f) - 1)])
@@ -38,8 +38,12 @@ def _depths(ict, v, ball_range, points):
     n = n[ball_range]
     n /= np.linalg.norm(n, axis=1)[:, None]
     n *= np.sign(((ball - ball.mean(axis=0)) * n).sum(axis=1))[:, None]       # outward
-    _, j = cKDTree(ball).query(points)
-    return -((points - ball[j]) * n[j]).sum(axis=1)
+    tree = cKDTree(ball)
+
+    def depth(points):
+        _, j = tree.query(points)
+        return -((points - ball[j]) * n[j]).sum(axis=1)
+    return depth
 
 
 @pytest.mark.parametrize("identity", [None, 12, 27])
@@ -56,7 +60,8 @@ def test_a_closing_lid_stays_on_the_eyeball(shared_data, identity):
         lid = np.flatnonzero(np.linalg.norm(off, axis=1) > 1e-4 * e)
         lid = lid[lid < S.SKIN.stop]
         assert len(lid) > 100, (side, len(lid))
-        rest = _depths(ict, v, S.EYEBALLS[side], v[lid])
+        depth_in = _eyeball(ict, v, S.EYEBALLS[side])
+        rest = depth_in(v[lid])
         for w in (0.25, 0.5, 0.75, 1.0):
-            depth = _depths(ict, v, S.EYEBALLS[side], v[lid] + w * off[lid])
+            depth = depth_in(v[lid] + w * off[lid])
             assert (depth.max() - max(rest.max(), 0.0)) / e <= DEEPER, (side, w, depth.max() / e, rest.max() / e)

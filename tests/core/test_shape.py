@@ -37,7 +37,7 @@ SLID = 2 * EXPLAINED
 
 @pytest.fixture(scope="module")
 def faces(shared_data):
-    """(neutral (15, 2) image px, [(frame (15, 2) image px, its true points)] ...) per identity."""
+    """Per identity: (its neutral's points, [each expression's points, turned and nodded]), image px."""
     from derive_scan_reach import NOT_A_FACE
     from ict import ICT
 
@@ -71,10 +71,11 @@ def test_shape_file_is_the_scans(shared_data):
 
     ours, shipped = face_shape(shared_data / "ict_facekit"), json.loads(SHAPE_FILE.read_text())
     assert ours.keys() == shipped.keys() and ours["source"] == shipped["source"]
-    np.testing.assert_allclose(ours["spread"], shipped["spread"], rtol=0, atol=2e-5)
+    step = 1.000001e-5                         # one rounding step of the file's five decimals
+    np.testing.assert_allclose(ours["spread"], shipped["spread"], rtol=0, atol=step)
     a, b = np.array(ours["modes"]), np.array(shipped["modes"])
     sign = np.sign((a * b).sum(axis=(1, 2)))[:, None, None]
-    np.testing.assert_allclose(a * sign, b, rtol=0, atol=2e-5)
+    np.testing.assert_allclose(a * sign, b, rtol=0, atol=step)
 
 
 def test_real_expressions_are_explained(faces):
