@@ -205,8 +205,7 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
         else:
             notes.append("the eyes were not found separately: points placed from the face box")
             base_conf = 0.25
-            eye_a = np.array([x + 0.30 * w, y + 0.40 * h])
-            eye_b = np.array([x + 0.70 * w, y + 0.40 * h])
+            eye_a, eye_b = guess_a, guess_b
     # Eye frame: origin between the eyes, u toward the image right, v down; unit D.
     mid = (eye_a + eye_b) / 2
     ux = eye_b - eye_a
