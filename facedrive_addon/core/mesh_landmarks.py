@@ -1,0 +1,433 @@
+"""Landmarks found on a head mesh, whatever its axes, size and turn (no bpy).
+
+Two stages:
+
+1. **Place a face on it.** A real face's surface (ICT-FaceKit's, :data:`TEMPLATE_FILE`, written by
+   ``scripts/derive_face_template.py``: its mean over the training identities and their main modes, in
+   the face frame) is fitted to the mesh's vertices by point-to-plane ICP with a similarity transform,
+   from each of the 24 axis-aligned orientations at three sizes, so a head facing −Y with Z up, +Z with
+   Y up, or turned, is found alike; the best start is refined, then the identity modes are fitted. The
+   placed face gives every landmark to within the mesh's difference from a real face, and the face
+   frame in which the second stage looks.
+2. **Read the features** from the skin's front view in that frame (a depth image of the mesh's largest
+   part, :data:`PIXEL` eye distances per pixel):
+
+   - each eye's opening is where the skin is missing or falls away behind the lids (a hole, or a socket
+     behind an eyeball): its outer end is the eye corner, its top and bottom at a third and two thirds
+     across the lid middles (ICT's and FGNet's lid points);
+   - a loose part behind an opening that is a sphere is the eyeball: its centre; otherwise the
+     eyeball centre moves with the eye's points;
+   - the nose tip is the frontmost skin near the placed one;
+   - brows are hair, not shape: the placed face's brows stay (and are named as not confirmed);
+   - the lips keep the placed face's points, put onto the skin.
+
+   Every point read is put onto the nearest skin vertex (the one nearest the placed face's depth among
+   those within :data:`SNAP` of the point in the front view).
+
+The jaw pivot is where the sample head has it in the face frame (:data:`JAW_IN_FACE`).
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from .landmarks import LANDMARK_IDS, face_frame
+
+__all__ = ["FoundLandmarks", "TEMPLATE_FILE", "find_landmarks"]
+
+TEMPLATE_FILE = Path(__file__).with_name("face_template.npz")
+PIXEL = 0.01
+"""Front-view pixel size, eye distances."""
+VIEW_LO, VIEW_HI = np.array([-1.2, -1.1]), np.array([1.2, 1.3])
+"""The front view's extent (u, v), eye distances about the nose tip."""
+SNAP = 0.03
+"""Radius in the front view within which a point is put onto a skin vertex, eye distances."""
+SNAP_DEPTH = 0.3
+"""… and within this of the placed face's depth (not a vertex behind it, at the back of the head)."""
+OPENING_DEPTH = 0.15
+"""Skin this far behind the skin around an eye (eye distances), or none, is the eye's opening."""
+NOT_A_FACE = 0.15
+"""A placed face farther from the mesh's vertices than this (median over its points, eye distances) is no
+fit at all (bench/bench_landmarks.py prints it for every head); a ball or an egg fits closer, and is told
+by its nose (:data:`NOSE_OUT`)."""
+JAW_IN_FACE = (0.0, 0.272, -1.194)
+"""The jaw pivot in the face frame: where the sample head has it (in front of the ear, below the eyes)."""
+EYES = {"L": ("P5", "P7", "P9", "EYE_L", ("P11", "P13")), "R": ("P6", "P8", "P10", "EYE_R", ("P12", "P14"))}
+STRETCH_MAX = 1.3
+"""The most a face's axes may stretch against each other in the placement."""
+YAWS = (0.0, -0.5, 0.5)
+"""Starting turns about the face's up axis, radians (a head turned 25° or more to either side)."""
+KEEP_STARTS = 4
+"""The best starts that are refined in full (a turned head can rank its right start second)."""
+NOSE_OUT = 0.06
+"""A face's nose tip stands out at least this far from the smooth surface around it (eye distances); a
+ball's or an egg's "nose" does not."""
+SIZES = (0.30, 0.36, 0.42)
+"""Starting sizes: the eye distance as a share of the mesh's width across the face."""
+
+
+@dataclass(frozen=True)
+class FoundLandmarks:
+    """What :func:`find_landmarks` found.
+
+    Attributes
+    ----------
+    landmarks : dict id → (3,) float, every id of :data:`.landmarks.LANDMARK_IDS`, in the mesh's space.
+    unsure : tuple of str
+        Ids placed from the template alone (no feature of the mesh confirmed them): check these first.
+    fit_error : float
+        Median distance of the placed face from the mesh, eye distances.
+    notes : tuple of str
+        What a user should know (which feature was not found, and why).
+    """
+
+    landmarks: dict
+    unsure: tuple
+    fit_error: float
+    notes: tuple
+
+
+@lru_cache(maxsize=1)
+def _template():
+    with np.load(TEMPLATE_FILE) as z:
+        ids = [str(k) for k in z["landmark_ids"]]
+        return (z["points"].astype(np.float64), z["normals"].astype(np.float64), z["modes"].astype(np.float64),
+                dict(zip(ids, z["landmarks"].astype(np.float64))), ids)
+
+
+def _rotations() -> list[np.ndarray]:
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            r = np.zeros((3, 3))
+            r[range(3), perm] = signs
+            if np.linalg.det(r) > 0:
+                out.append(r)
+    return out
+
+
+def _axis_angle(w: np.ndarray) -> np.ndarray:
+    a = float(np.linalg.norm(w))
+    if a < 1e-12:
+        return np.eye(3)
+    k = w / a
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * kx @ kx
+
+
+class _Placement:
+    """``y = s R (a ⊙ x) + t`` from the template's face frame into the mesh's space: a similarity after a
+    stretch ``a`` along the face's own axes (across, up, out), for faces longer, wider or flatter than
+    the template's."""
+
+    def __init__(self, s, r, t, a=(1.0, 1.0, 1.0)):
+        self.s, self.r, self.t, self.a = float(s), np.asarray(r, float), np.asarray(t, float), np.asarray(a, float)
+
+    def apply(self, x):
+        return self.s * (np.asarray(x) * self.a) @ self.r.T + self.t
+
+    def normals(self, n):
+        m = (np.asarray(n) / self.a) @ self.r.T
+        return m / np.linalg.norm(m, axis=-1, keepdims=True)
+
+
+def _icp(tree, verts, x, normals, pl: _Placement, iterations: int, stretch: bool = False, keep: float = 0.8):
+    """Point-to-plane ICP of template points ``x`` (normals ``normals``) onto the mesh, the worst fifth
+    of the pairs left out at each step; with ``stretch`` the face's axes scale apart (else together).
+    Returns the refined placement and the median distance left, in eye distances (inf if it
+    collapsed)."""
+    for _ in range(iterations):
+        y = pl.apply(x)
+        d, k = tree.query(y)
+        m = d <= np.quantile(d, keep)
+        z, ym, n = verts[k[m]], y[m], pl.normals(normals[m])
+        c = ym.mean(axis=0)
+        axes = pl.s * x[m] * pl.a                                  # (M, 3): each axis's part of y − t
+        along = np.einsum("mj,ij,mi->mj", axes, pl.r, n)           # n · (s a_j x_j R[:, j])
+        grow = along if stretch else along.sum(axis=1, keepdims=True)
+        a = np.concatenate([np.cross(ym - c, n), n, grow], axis=1)
+        step = np.linalg.lstsq(a, ((z - ym) * n).sum(axis=1), rcond=None)[0]
+        if not (np.all(np.isfinite(step)) and np.all(np.abs(step[6:]) < 0.5)):
+            return pl, np.inf
+        rw = _axis_angle(step[:3])
+        if stretch:                      # the axes apart, their ratios held within STRETCH_MAX
+            a_new = pl.a * (1.0 + step[6:])
+            size = np.cbrt(np.prod(a_new))
+            s_new, a_new = pl.s, size * np.clip(a_new / size, 1 / STRETCH_MAX, STRETCH_MAX)
+        else:
+            s_new, a_new = pl.s * (1.0 + step[6]), pl.a
+        pl = _Placement(s_new, rw @ pl.r, rw @ (pl.t - c) + c + step[3:6], a_new)
+    d, _ = tree.query(pl.apply(x))
+    return pl, float(np.median(d) / (pl.s * np.cbrt(np.prod(pl.a))))
+
+
+def _place(verts: np.ndarray, tree):
+    """The template placed on the mesh: (placement, fitted template points, fitted landmarks, error)."""
+    pts, nrm, modes, lms, ids = _template()
+    centre = np.median(verts, axis=0)
+    coarse = slice(None, None, 8)
+    starts = []
+    for r in (a @ _axis_angle(np.array([0.0, yaw, 0.0])) for a in _rotations() for yaw in YAWS):
+        across, out = r @ [1.0, 0.0, 0.0], r @ [0.0, 0.0, 1.0]
+        width = float(np.ptp(verts @ across))
+        front = float((verts @ out).max())
+        for share in SIZES:
+            s = share * width
+            t = centre - (centre @ out) * out + front * out - s * r @ [*pts[:, :2].mean(axis=0), pts[:, 2].max()]
+            starts.append(_icp(tree, verts, pts[coarse], nrm[coarse], _Placement(s, r, t), 5))
+    # The starts that came nearest go on, fewer and longer at each round, the last with every point.
+    for keep, every, steps in ((12, 4, 12), (KEEP_STARTS, 1, 20)):
+        starts = sorted(starts, key=lambda se: se[1])[:keep]
+        starts = [_icp(tree, verts, pts[::every], nrm[::every], pl, steps) for pl, _ in starts]
+    # Only the winner's axes stretch apart: stretched, wrong starts on a smooth head can come as near as
+    # the right one.
+    pl, err = _icp(tree, verts, pts, nrm, min(starts, key=lambda se: se[1])[0], 10, stretch=True)
+    n = len(pts)
+    b = np.zeros(len(modes))
+    x = pts
+    for _ in range(6):                 # identity modes, then the pose again
+        d, k = tree.query(pl.apply(x))
+        m = d <= np.quantile(d, 0.8)
+        target = ((verts[k] - pl.t) @ pl.r) / (pl.s * pl.a)
+        a = modes[:, :n][:, m].reshape(len(modes), -1).T
+        rhs = (target - pts)[m].ravel()
+        b = np.linalg.solve(a.T @ a + 1e-3 * np.eye(len(b)) * len(rhs), a.T @ rhs)
+        x = pts + np.tensordot(b, modes[:, :n], 1)
+        pl, err = _icp(tree, verts, x, nrm, pl, 3, stretch=True)
+    lm = {k: lms[k] + np.tensordot(b, modes[:, n + i], 1) for i, k in enumerate(ids)}
+    return pl, x, lm, err
+
+
+def _triangle_samples(q, tris, step):
+    """Points on every triangle of ``tris`` (vertices ``q``), at most ``step`` apart in (u, v), in batches
+    of triangles cut alike."""
+    a, b, c = q[tris[:, 0]], q[tris[:, 1]], q[tris[:, 2]]
+    ext = np.max([np.linalg.norm((b - a)[:, :2], axis=1), np.linalg.norm((c - a)[:, :2], axis=1),
+                  np.linalg.norm((c - b)[:, :2], axis=1)], axis=0)
+    n = np.clip(np.ceil(ext / step).astype(int), 1, 64)
+    for m in np.unique(n):
+        sel = np.nonzero(n == m)[0]
+        i, j = np.meshgrid(np.arange(m + 1), np.arange(m + 1), indexing="ij")
+        ok = i + j <= m
+        bary = np.stack([1 - (i[ok] + j[ok]) / m, i[ok] / m, j[ok] / m], axis=1)        # (K, 3)
+        p = np.einsum("kc,tcd->tkd", bary, np.stack([a[sel], b[sel], c[sel]], axis=1))
+        yield p.reshape(-1, 3)
+
+
+class _FrontView:
+    """The skin seen from the front of the placed face: its depth w (the frontmost in each pixel; −inf
+    where there is none)."""
+
+    def __init__(self, q, tris):
+        self.w = int(np.ceil((VIEW_HI[0] - VIEW_LO[0]) / PIXEL))
+        self.h = int(np.ceil((VIEW_HI[1] - VIEW_LO[1]) / PIXEL))
+        lo, hi = np.minimum(np.minimum(q[tris[:, 0]], q[tris[:, 1]]), q[tris[:, 2]]), \
+            np.maximum(np.maximum(q[tris[:, 0]], q[tris[:, 1]]), q[tris[:, 2]])
+        tris = tris[np.all((lo[:, :2] < VIEW_HI) & (hi[:, :2] > VIEW_LO), axis=1)]
+        depth = np.full(self.w * self.h, -np.inf)
+        for p in _triangle_samples(q, tris, 0.5 * PIXEL):
+            x = ((p[:, 0] - VIEW_LO[0]) / PIXEL).astype(int)
+            y = ((VIEW_HI[1] - p[:, 1]) / PIXEL).astype(int)
+            ok = np.nonzero((x >= 0) & (x < self.w) & (y >= 0) & (y < self.h))[0]
+            ok = ok[np.argsort(p[ok, 2])]                # the last write of a pixel wins: the frontmost
+            flat, z = y[ok] * self.w + x[ok], p[ok, 2]
+            nearer = z > depth[flat]
+            depth[flat[nearer]] = z[nearer]
+        self.depth = depth.reshape(self.h, self.w)
+
+    @staticmethod
+    def pixel(q):
+        return (q[0] - VIEW_LO[0]) / PIXEL, (VIEW_HI[1] - q[1]) / PIXEL
+
+    @staticmethod
+    def face(col, row):
+        return np.array([VIEW_LO[0] + (col + 0.5) * PIXEL, VIEW_HI[1] - (row + 0.5) * PIXEL])
+
+    def window(self, centre, half_w, half_h):
+        cx, cy = self.pixel(centre)
+        c0, r0 = max(0, int(cx - half_w / PIXEL)), max(0, int(cy - half_h / PIXEL))
+        c1, r1 = min(self.w, int(cx + half_w / PIXEL)), min(self.h, int(cy + half_h / PIXEL))
+        return slice(r0, r1), slice(c0, c1)
+
+
+def _parts(n: int, tris: np.ndarray) -> np.ndarray:
+    """The connected part of each vertex."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]]])
+    return connected_components(coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False)[1]
+
+
+def _sphere(p: np.ndarray):
+    """Least-squares sphere through points: (centre, radius, spread of the distances / radius)."""
+    a = np.c_[2 * p, np.ones(len(p))]
+    sol = np.linalg.lstsq(a, (p ** 2).sum(axis=1), rcond=None)[0]
+    c = sol[:3]
+    r = float(np.sqrt(max(sol[3] + c @ c, 1e-30)))
+    return c, r, float(np.std(np.linalg.norm(p - c, axis=1)) / r)
+
+
+def _eye(view: _FrontView, q, parts, skin, placed, side, notes):
+    """The eye's points read from its opening in the front view (face coordinates), or {} if none."""
+    from scipy import ndimage
+
+    up, low, corner, ball, _ = EYES[side]
+    rows, cols = view.window(0.5 * (placed[up] + placed[low]), 0.35, 0.2)
+    d = view.depth[rows, cols]
+    around = d[np.isfinite(d)]
+    if around.size == 0:
+        notes.append(f"no skin around the {'left' if side == 'L' else 'right'} eye")
+        return {}
+    opening = ~np.isfinite(d) | (d < _smooth_skin(view, rows, cols) - OPENING_DEPTH)
+    opening = ndimage.binary_opening(opening)
+    blobs, n = ndimage.label(opening)
+    if n == 0:
+        notes.append(f"no opening of the {'left' if side == 'L' else 'right'} eye (closed lids?)")
+        return {}
+    idx = range(1, n + 1)
+    sizes = np.asarray(ndimage.sum(opening, blobs, idx))
+    centres = np.array(ndimage.center_of_mass(opening, blobs, idx))
+    mid = np.array([0.5 * d.shape[0], 0.5 * d.shape[1]])
+    score = np.linalg.norm(centres - mid, axis=1) / mid[0] - np.log(sizes / sizes.max())
+    r, c = np.nonzero(blobs == int(np.argmin(score)) + 1)
+    r, c = r + rows.start, c + cols.start
+    outward = 1 if side == "L" else -1                    # the subject's left is +u
+    inner, outer = (c.min(), c.max()) if side == "L" else (c.max(), c.min())
+    at = r[c == outer]
+    got = {corner: view.face(outer + 0.5 * outward, 0.5 * (at.min() + at.max()))}
+    tops, bottoms = [], []
+    for f in (1 / 3, 2 / 3):
+        col = int(round(inner + f * (outer - inner)))
+        at = r[c == col]
+        if at.size:
+            tops.append(view.face(col, at.min() - 0.5))
+            bottoms.append(view.face(col, at.max() + 0.5))
+    if tops:
+        got[up], got[low] = np.mean(tops, axis=0), np.mean(bottoms, axis=0)
+    got = {k: np.r_[v, placed[k][2]] for k, v in got.items()}
+    lo, hi = view.face(c.min(), r.max()), view.face(c.max(), r.min())
+    for part in np.unique(parts):
+        if part == skin:
+            continue
+        pv = q[parts == part]
+        if len(pv) < 20 or np.ptp(pv, axis=0).max() > 0.6:
+            continue
+        centre, radius, spread = _sphere(pv)
+        if spread < 0.1 and np.all(centre[:2] > lo) and np.all(centre[:2] < hi) and centre[2] < got[corner][2]:
+            got[ball] = pv.mean(axis=0)
+    return got
+
+
+def _quadric(uv):
+    return np.c_[np.ones(len(uv)), uv, uv ** 2, uv[:, 0] * uv[:, 1]]
+
+
+def _smooth_skin(view: _FrontView, rows, cols) -> np.ndarray:
+    """A quadric fitted to the front view's depth in a window, the pixels far behind it left out (twice),
+    evaluated at every pixel: the skin as it would be without the openings."""
+    yy, xx = np.mgrid[rows, cols]
+    a = _quadric(np.stack(view.face(xx.ravel(), yy.ravel()), axis=1))
+    d = view.depth[rows, cols].ravel()
+    use = np.isfinite(d)
+    fit = np.zeros(a.shape[1])
+    for _ in range(3):
+        if use.sum() < a.shape[1]:
+            break
+        fit = np.linalg.lstsq(a[use], d[use], rcond=None)[0]
+        use = np.isfinite(d) & (d > a @ fit - 0.5 * OPENING_DEPTH)
+    return (a @ fit).reshape(yy.shape)
+
+
+def _standing_out(view: _FrontView, centre, inner: float = 0.3, outer: float = 0.6) -> float:
+    """How far ``centre`` (face coordinates) stands in front of a quadric fitted to the front view in a
+    ring around it (eye distances)."""
+    rows, cols = view.window(centre, outer, outer)
+    yy, xx = np.mgrid[rows, cols]
+    uv = np.stack(view.face(xx.ravel(), yy.ravel()), axis=1) - centre[:2]
+    d = view.depth[rows, cols].ravel()
+    r = np.linalg.norm(uv, axis=1)
+    ring = np.isfinite(d) & (r > inner) & (r < outer)
+    if ring.sum() < 20:
+        return float("nan")                   # no skin around it: nothing to stand out of
+    a = _quadric(uv)
+    fit = np.linalg.lstsq(a[ring], d[ring], rcond=None)[0]
+    return float(centre[2] - fit[0])
+
+
+def find_landmarks(vertices, triangles) -> FoundLandmarks:
+    """Every landmark of a head mesh (see the module docstring).
+
+    Parameters
+    ----------
+    vertices : (N, 3) float
+        Vertex positions; any axes, units and turn.
+    triangles : (T, 3) int
+        The mesh's triangles (its polygons split into triangles).
+
+    Raises
+    ------
+    ValueError
+        Not finite (N, 3) positions, triangles out of range, a flat mesh, or no face shape on it.
+    """
+    from scipy.spatial import cKDTree
+
+    v = np.asarray(vertices, dtype=np.float64)
+    if v.ndim != 2 or v.shape[1] != 3 or len(v) < 4 or not np.all(np.isfinite(v)):
+        raise ValueError(f"the vertices must be finite (N, 3) positions with N ≥ 4, got {v.shape}")
+    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if len(tris) == 0 or tris.min() < 0 or tris.max() >= len(v):
+        raise ValueError("the mesh has no faces, or faces that name vertices it does not have")
+    spread = np.linalg.svd(v - v.mean(axis=0), compute_uv=False)
+    if not spread[2] > 1e-6 * spread[0]:
+        raise ValueError("the mesh is flat: no head to place landmarks on")
+    pl, _, lm, err = _place(v, cKDTree(v))
+    if not np.isfinite(err):
+        raise ValueError(f"no face shape on the mesh: a face fitted to its {len(v)} vertices collapses")
+    if not err <= NOT_A_FACE:
+        raise ValueError(f"no face shape on the mesh: the closest real face stays {err:.2f} eye distances from "
+                         f"it (a head is within {NOT_A_FACE})")
+    placed_world = {k: pl.apply(x) for k, x in lm.items()}
+    frame = face_frame(placed_world)
+    q = frame.to_face(v)
+    placed = {k: frame.to_face(x) for k, x in placed_world.items()}
+    parts = _parts(len(v), tris)
+    skin = int(np.bincount(parts).argmax())
+    skin_tris = tris[parts[tris[:, 0]] == skin]
+    view = _FrontView(q, skin_tris)
+    notes: list[str] = []
+    got: dict = {}
+    for side in EYES:
+        eye = _eye(view, q, parts, skin, placed, side, notes)
+        got.update(eye)
+        up, low, corner, ball, _ = EYES[side]
+        if ball not in got and eye:
+            got[ball] = placed[ball] + np.mean([eye[k] - placed[k] for k in (up, low, corner) if k in eye], axis=0)
+    rows, cols = view.window(placed["N"], 0.15, 0.15)
+    d = np.where(np.isfinite(view.depth[rows, cols]), view.depth[rows, cols], -np.inf)
+    if np.isfinite(d).any():
+        r, c = np.unravel_index(int(np.argmax(d)), d.shape)
+        got["N"] = np.r_[view.face(c + cols.start, r + rows.start), d[r, c]]
+    out = {**placed, **got}
+    bump = _standing_out(view, out["N"])
+    if not bump >= NOSE_OUT:
+        raise ValueError(f"no face shape on the mesh: nothing stands out of it where a nose would be ({bump:.2f} "
+                         f"eye distances from the surface around; a nose at least {NOSE_OUT})")
+    skin_v = np.unique(skin_tris)
+    flat = cKDTree(q[skin_v, :2])
+    for k in LANDMARK_IDS:
+        if k in ("EYE_L", "EYE_R", "JAW"):
+            continue
+        cand = q[skin_v[flat.query_ball_point(out[k][:2], SNAP)]].reshape(-1, 3)
+        cand = cand[np.abs(cand[:, 2] - out[k][2]) < SNAP_DEPTH]      # not a vertex at the back of the head
+        if len(cand):
+            out[k] = cand[np.argmin(np.abs(cand[:, 2] - out[k][2]))]
+    out["JAW"] = np.asarray(JAW_IN_FACE, dtype=np.float64)
+    unsure = tuple(k for k in LANDMARK_IDS if k not in got and k not in ("P1", "P2", "P3", "P4", "JAW"))
+    notes.append("the brows follow a real face's proportions (brows are hair, not shape): check them")
+    world = {k: frame.to_object(x) for k, x in out.items()}
+    return FoundLandmarks(world, unsure, float(err), tuple(notes))

@@ -1,0 +1,162 @@
+"""Landmarks found on head meshes (issue 16, item 1): whatever the mesh's axes, size and turn, on faces the
+template did not learn from. Bounds at the issue's goals: mean ≤ 0.05 and max ≤ 0.10 eye-corner
+distances from the true landmarks over the fifteen points. bench/bench_landmarks.py prints every face."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from facedrive_addon.core import points as P
+from facedrive_addon.core.landmarks import LANDMARK_IDS
+from facedrive_addon.core.mesh_landmarks import TEMPLATE_FILE, find_landmarks
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+
+GOAL_MEAN, GOAL_MAX = 0.05, 0.10
+HELD_OUT = (25, 29, 33, 37, 41, 45, 49)
+"""Identities outside the template's (derive_face_template.TRAIN: 0–24); the bench runs all 50."""
+
+
+@pytest.fixture(scope="module")
+def ict(shared_data):
+    from ict import ICT
+
+    return ICT(shared_data / "ict_facekit")
+
+
+@pytest.fixture(scope="module")
+def ict_triangles(ict):
+    return np.array([(f[0], f[k], f[k + 1]) for f in ict.polygons for k in range(1, len(f) - 1)])
+
+
+def errors(found, truth) -> np.ndarray:
+    """The fifteen points' distances from the truth, in the truth's eye-corner distances."""
+    e = np.linalg.norm(truth["P9"] - truth["P10"])
+    return np.array([np.linalg.norm(found.landmarks[k] - truth[k]) / e for k in P.POINT_IDS])
+
+
+def _moved(lm: dict, m: np.ndarray, scale: float) -> dict:
+    return {k: scale * m @ v for k, v in lm.items()}
+
+
+ORIENTATIONS = {
+    "as in the file (Y up, facing +Z, cm)": (np.eye(3), 1.0),
+    "as Blender's OBJ import leaves it (Z up, facing -Y, m)": (Rotation.from_euler("x", 90, degrees=True).as_matrix(), 0.01),
+    "turned 25°, nodding 10°, tilted 8°": (Rotation.from_euler("yxz", [25, -10, 8], degrees=True).as_matrix(), 1.0),
+    "upside down, facing +X": (Rotation.from_euler("zy", [180, 90], degrees=True).as_matrix(), 1.0),
+}
+
+
+@pytest.mark.parametrize("name", ORIENTATIONS)
+def test_found_on_the_ict_neutral_however_it_lies(ict, ict_triangles, name):
+    import scan_match as S
+
+    m, scale = ORIENTATIONS[name]
+    truth = _moved(S.true_landmarks(ict, ict.neutral), m, scale)
+    found = find_landmarks(scale * ict.neutral @ m.T, ict_triangles)
+    err = errors(found, truth)
+    assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, dict(zip(P.POINT_IDS, err.round(3)))
+    assert set(found.landmarks) == set(LANDMARK_IDS)
+    for k in ("EYE_L", "EYE_R"):                  # the eyeballs are loose spheres: their centres are found
+        assert np.linalg.norm(found.landmarks[k] - truth[k]) / np.linalg.norm(truth["P9"] - truth["P10"]) <= GOAL_MAX
+
+
+@pytest.mark.parametrize("identity", HELD_OUT)
+def test_found_on_identities_the_template_did_not_learn(ict, ict_triangles, identity):
+    import scan_match as S
+    from derive_face_template import TRAIN
+
+    assert identity not in TRAIN
+    v = ict.face(identity)
+    err = errors(find_landmarks(v, ict_triangles), S.true_landmarks(ict, v))
+    assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, dict(zip(P.POINT_IDS, err.round(3)))
+
+
+STRETCHES = {"15% wider": (1.15, 1.0, 1.0), "8% longer": (1.0, 1.08, 1.0), "flatter and narrower": (0.92, 1.0, 0.85),
+             "15% longer": (1.0, 1.15, 1.0)}
+LONG = pytest.mark.xfail(strict=True, reason="issue 16 open: on a face 15% longer the placement's similarity "
+                                             "stage picks a start with the mouth 0.15 eye distances high")
+
+
+@pytest.mark.parametrize("name", [pytest.param(k, marks=LONG) if k == "15% longer" else k for k in STRETCHES])
+def test_found_on_faces_stretched_out_of_the_identities(ict, ict_triangles, name):
+    """No identity is 15% wider than the generic face: the placement's own stretch along the face's axes
+    takes it (a similarity alone put the eye corners 0.11 eye distances off on the wider face)."""
+    import scan_match as S
+
+    v = (ict.neutral - ict.neutral[ict.landmarks68[30]]) * STRETCHES[name]
+    err = errors(find_landmarks(v, ict_triangles), S.true_landmarks(ict, v))
+    assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, dict(zip(P.POINT_IDS, err.round(3)))
+
+
+@pytest.fixture(scope="module", params=["latlong", "ico"])
+def sample_mesh(request):
+    from facedrive_addon.samples.head import HeadParams, make_head
+
+    h = make_head(HeadParams(topology=request.param))
+    tris = np.array([(f[0], f[k], f[k + 1]) for f in h.faces for k in range(1, len(f) - 1)])
+    return request.param, h, find_landmarks(h.vertices, tris)
+
+
+def test_found_on_the_sample_head_and_the_second_mesh(sample_mesh):
+    """Meshes not made from ICT (a signed-distance head: quads with split lips and holes for eyes, or
+    triangles with fused lips): the eye openings, nose and lips are found (mean within the goal)."""
+    name, h, found = sample_mesh
+    err = errors(found, h.landmarks)
+    assert err.mean() <= GOAL_MEAN, (name, dict(zip(P.POINT_IDS, err.round(3))))
+    eyes = [P.index_of(k) for k in ("P5", "P6", "P7", "P8", "P9", "P10")]
+    assert err[eyes].max() <= GOAL_MEAN, (name, dict(zip(P.POINT_IDS, err.round(3))))
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 open: brows are hair, not shape; the sample's brow outer "
+                                       "ends (P13/P14) lie at its eye corners' height, a real face's 0.2 "
+                                       "eye distances higher, and are placed 0.11 off")
+def test_every_point_within_the_goal_on_the_sample_meshes(sample_mesh):
+    name, h, found = sample_mesh
+    err = errors(found, h.landmarks)
+    assert err.max() <= GOAL_MAX, (name, dict(zip(P.POINT_IDS, err.round(3))))
+
+
+def test_what_is_not_confirmed_is_named(sample_mesh):
+    _, _, found = sample_mesh
+    assert set(found.unsure) == {"P11", "P12", "P13", "P14"}
+    assert any("brows" in n for n in found.notes)
+    assert found.fit_error < 0.08
+
+
+def test_a_sphere_is_no_face():
+    from facedrive_addon.samples.head import _icosphere
+
+    v, f = _icosphere(4)
+    with pytest.raises(ValueError, match="no face shape on the mesh"):
+        find_landmarks(np.asarray(v) * 0.1, np.asarray(f))
+
+
+def test_bad_meshes_are_refused_with_the_reason():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float)
+    with pytest.raises(ValueError, match="flat"):
+        find_landmarks(v, [[0, 1, 2], [1, 3, 2]])
+    with pytest.raises(ValueError, match="finite"):
+        find_landmarks(np.full((4, 3), np.nan), [[0, 1, 2]])
+    with pytest.raises(ValueError, match="vertices it does not have"):
+        find_landmarks(v + [[0, 0, 0], [0, 0, 1], [0, 0, 2], [0, 0, 3]], [[0, 1, 9]])
+
+
+def test_the_template_file_is_what_the_script_derives(shared_data):
+    """The shipped template is the derivation's output (modes compared up to their sign, which SVD does
+    not fix), to the float32 it is stored in."""
+    import derive_face_template as D
+
+    fresh = D.face_template(shared_data / "ict_facekit")
+    with np.load(TEMPLATE_FILE) as z:
+        for k in ("points", "normals", "landmarks"):
+            np.testing.assert_allclose(z[k], fresh[k], atol=1e-5)
+        assert list(z["landmark_ids"]) == list(fresh["landmark_ids"])
+        for a, b in zip(z["modes"], fresh["modes"]):
+            sign = np.sign(np.sum(a * b))
+            np.testing.assert_allclose(a, sign * b, atol=1e-5)
+        assert "MIT" in str(z["source"])
