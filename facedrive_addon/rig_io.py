@@ -27,6 +27,8 @@ JAW_GROUP = "FaceDrive jaw"
 """A vertex group whose members follow the jaw by their weight (lower teeth, tongue), over the rig's own
 jaw weights; vertices outside it keep the rig's."""
 LANDMARK_EMPTY_PROP = "facedrive_landmark"
+LANDMARK_CHECK_PROP = "facedrive_check"
+"""Set on a landmark empty whose place the geometry did not confirm (drawn as a cube; the panel lists them)."""
 
 _cache: dict = {}
 
@@ -115,21 +117,31 @@ def rest_positions(obj) -> np.ndarray:
     return co.reshape(n, 3)
 
 
-def guess_landmarks(obj) -> dict:
-    """A first guess of the landmarks of a face object, in its object space (what the rig and the
-    landmark empties use), made where the head stands in the scene: the guess reads the head as Blender's
-    front view shows it (facing −Y, +Z up), so the object's rotation and scale count (an OBJ, FBX or glTF
-    import leaves its axis conversion on the object as a rotation). Raises ValueError as
-    :func:`.core.landmarks.suggest_landmarks` does, or for an object whose transform cannot be inverted."""
-    from .core.landmarks import suggest_landmarks
+def guess_landmarks(obj):
+    """The landmarks of a face object found on its geometry (:func:`.core.mesh_landmarks.find_landmarks`),
+    in its object space (what the rig and the landmark empties use). The search reads the head where it
+    stands in the scene, though any axes, size or turn are found, so an importer's axis rotation on the
+    object changes nothing. Returns the ``FoundLandmarks`` with its landmarks in object space. Raises
+    ValueError as ``find_landmarks`` does, or for an object whose transform cannot be inverted."""
+    from dataclasses import replace
+
+    from .core.mesh_landmarks import find_landmarks
 
     m = np.array(obj.matrix_world, dtype=np.float64)
     if not abs(np.linalg.det(m[:3, :3])) > 1e-12:
         raise ValueError(f"the object's scale is zero along an axis (scale {tuple(obj.scale)})")
     rest = rest_positions(obj).astype(np.float64)
-    world = rest @ m[:3, :3].T + m[:3, 3]
+    found = find_landmarks(rest @ m[:3, :3].T + m[:3, 3], mesh_triangles(obj.data))
     inv = np.linalg.inv(m)
-    return {k: inv[:3, :3] @ v + inv[:3, 3] for k, v in suggest_landmarks(world).items()}
+    return replace(found, landmarks={k: inv[:3, :3] @ v + inv[:3, 3] for k, v in found.landmarks.items()})
+
+
+def mesh_triangles(me) -> np.ndarray:
+    """The mesh's polygons as triangles (T, 3)."""
+    me.calc_loop_triangles()
+    t = np.empty(len(me.loop_triangles) * 3, dtype=np.int64)
+    me.loop_triangles.foreach_get("vertices", t)
+    return t.reshape(-1, 3)
 
 
 def mesh_edges(me) -> np.ndarray:

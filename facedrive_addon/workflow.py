@@ -379,10 +379,6 @@ class RigPlan:
     version: int = 0              # a new rig's definition version (:mod:`.core.rig_versions`)
 
 
-GUESS_NOSE_MIN = 0.25
-"""Landmarks guessed by Track & Drive are taken only where the guessed nose tip stands this far (eye
-distances) before the eye corners, as a nose does and the front of a ball does not
-(tests/blender/test_imported_head.py and test_bad_input.py check both sides)."""
 
 
 def plan_rig(obj, rebuild: bool = False, version: int | None = None) -> RigPlan:
@@ -397,9 +393,10 @@ def plan_rig(obj, rebuild: bool = False, version: int | None = None) -> RigPlan:
         if not rig_io.has_rig(obj):
             # No landmarks yet: guess them from the geometry, as Add Landmarks would, and say so.
             try:
-                lm = rig_io.guess_landmarks(obj)
+                found = rig_io.guess_landmarks(obj)
+                lm = found.landmarks
             except ValueError as exc:
-                raise StepError(f"'{obj.name}' has no landmarks and none can be guessed ({exc}): add them (Add "
+                raise StepError(f"'{obj.name}' has no landmarks, and none can be found on it: {exc}; add them (Add "
                                 "Landmarks), move them onto the face, then Set Up Rig") from None
             guessed = True
             new = True
@@ -417,20 +414,11 @@ def plan_rig(obj, rebuild: bool = False, version: int | None = None) -> RigPlan:
             raise StepError(f"'{obj.name}' has no landmarks, and the ones guessed from its geometry are not a face "
                             f"({exc}): add them (Add Landmarks), move them onto the face, then Set Up Rig") from None
         raise StepError(f"the rig of '{obj.name}' cannot be built: {exc}") from None
-    if guessed:
-        from .core.landmarks import face_frame
-
-        q = face_frame(lm).to_face
-        stick_out = float(q(lm["N"])[2] - 0.5 * (q(lm["P9"])[2] + q(lm["P10"])[2]))
-        if stick_out < GUESS_NOSE_MIN:
-            raise StepError(f"'{obj.name}' has no landmarks, and its geometry shows no face to guess them on (the "
-                            f"front sticks out {stick_out:.2f} eye distances before the eye corners, a nose about "
-                            "0.35): add them (Add Landmarks), move them onto the face, then Set Up Rig")
     if not new:
         return RigPlan(lm, rig_io.driver_for(obj), False)
     exclude, note = rig_io.exclude_info(obj)
-    said = "landmarks guessed from the geometry: check them (Add Landmarks shows them), then Set Up Rig" \
-        if guessed else ""
+    said = (f"landmarks guessed from the geometry: check them ({', '.join(found.unsure) or 'all'} first; Add "
+            "Landmarks shows them), then Set Up Rig") if guessed else ""
     from .core.rig_versions import RIG_VERSION, definition_of
 
     version = RIG_VERSION if version is None else version

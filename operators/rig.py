@@ -55,7 +55,8 @@ class FACEDRIVE_OT_add_landmarks(bpy.types.Operator):
         guessed = not rig_io.has_rig(obj)
         try:
             rest = rig_io.rest_positions(obj)
-            lm = rig_io.guess_landmarks(obj) if guessed else rig_io.landmarks_of(obj)
+            found = rig_io.guess_landmarks(obj) if guessed else None
+            lm = found.landmarks if guessed else rig_io.landmarks_of(obj)
         except ValueError as exc:
             self.report({"ERROR"}, f"No landmarks can be guessed on '{obj.name}': {exc}")
             return {"CANCELLED"}
@@ -66,9 +67,12 @@ class FACEDRIVE_OT_add_landmarks(bpy.types.Operator):
             with all_or_nothing(obj, context.scene, None, "Add Landmarks"):
                 for lid in LANDMARK_IDS:
                     e = bpy.data.objects.new(rig_io.landmark_label(lid), None)
-                    e.empty_display_type = "SPHERE"
+                    check = guessed and lid in found.unsure
+                    e.empty_display_type = "CUBE" if check else "SPHERE"        # the ones to check first
                     e.empty_display_size = size
                     e[rig_io.LANDMARK_EMPTY_PROP] = lid
+                    if check:
+                        e[rig_io.LANDMARK_CHECK_PROP] = True
                     e.parent = obj
                     e.location = lm[lid]
                     for coll in obj.users_collection:
@@ -76,7 +80,10 @@ class FACEDRIVE_OT_add_landmarks(bpy.types.Operator):
                     owned.own(obj, owned.OBJECT, e.name, e)
         except Exception as exc:
             return report_failure(self, exc, self.bl_label)
-        what = "guessed from the geometry: check and move them" if guessed else "from the rig"
+        what = "from the rig"
+        if guessed:
+            what = f"found on the geometry; check {', '.join(found.unsure) or 'them'} first"
+            what += f": {'; '.join(found.notes)}" if found.notes else ""
         self.report({"INFO"}, f"added {len(LANDMARK_IDS)} landmarks on '{obj.name}' ({what})")
         return {"FINISHED"}
 

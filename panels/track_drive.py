@@ -117,6 +117,10 @@ def draw_panel(layout, context):
     row = col.row(align=True)
     row.operator("facedrive.add_landmarks", icon="EMPTY_AXIS")
     row.operator("facedrive.setup_rig", icon="MOD_ARMATURE")
+    check = [c[rig_io.LANDMARK_EMPTY_PROP] for c in obj.children if c.get(rig_io.LANDMARK_CHECK_PROP)] \
+        if face_ok else []
+    if check:
+        col.label(text=f"Check first (cubes): {', '.join(sorted(check))}", icon="ERROR")
     row = col.row(align=True)
     if driving:
         row.operator("facedrive.drive", text="Stop Driving", icon="PAUSE").enable = False

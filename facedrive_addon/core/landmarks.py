@@ -19,7 +19,7 @@ import numpy as np
 
 from . import points as P
 
-__all__ = ["LANDMARK_IDS", "EXTRA_LANDMARKS", "FaceFrame", "check_landmarks", "face_frame", "suggest_landmarks"]
+__all__ = ["LANDMARK_IDS", "EXTRA_LANDMARKS", "FaceFrame", "check_landmarks", "face_frame"]
 
 EXTRA_LANDMARKS = ("JAW", "EYE_L", "EYE_R")
 """Landmarks beyond the feature points: jaw pivot, left and right eyeball centres."""
@@ -125,62 +125,3 @@ def face_frame(landmarks: dict) -> FaceFrame:
     v = up / np.linalg.norm(up)
     w = np.cross(u, v)
     return FaceFrame(origin=np.asarray(landmarks["N"], dtype=np.float64), axes=np.stack([u, v, w]), unit=unit)
-
-
-def suggest_landmarks(rest) -> dict[str, np.ndarray]:
-    """A first guess of the landmarks of a head mesh that faces −Y with +Z up (Blender's front view).
-
-    The nose tip is the most forward vertex near the middle; the other points follow average facial
-    proportions (relative to the face's width at the nose) and are snapped onto the front of the surface. It is
-    a starting point for the user to correct, not a detection.
-
-    Parameters
-    ----------
-    rest : (N, 3) float
-        Object-space vertex positions.
-
-    Returns
-    -------
-    dict id → (3,) for every id of :data:`LANDMARK_IDS`.
-    """
-    from .detect import TEMPLATE
-
-    v = np.asarray(rest, dtype=np.float64)
-    if v.ndim != 2 or v.shape[1] != 3 or len(v) < 4 or not np.all(np.isfinite(v)):
-        raise ValueError(f"rest must be finite (N, 3) positions with N ≥ 4, got {v.shape}")
-    lo, hi = v.min(axis=0), v.max(axis=0)
-    height = hi[2] - lo[2]
-    if height <= 0 or hi[0] - lo[0] <= 0:
-        raise ValueError("the mesh is flat: no head to place landmarks on")
-    cx = float(np.median(v[:, 0]))
-    band = (np.abs(v[:, 0] - cx) < 0.1 * (hi[0] - lo[0])) & (v[:, 2] > lo[2] + 0.2 * height) & (v[:, 2] < lo[2] + 0.8 * height)
-    cand = v[band] if band.any() else v
-    nose = cand[np.argmin(cand[:, 1])]
-    level = np.abs(v[:, 2] - nose[2]) < 0.05 * height
-    width = np.ptp(v[level, 0]) if level.sum() > 2 else hi[0] - lo[0]
-    e = 0.64 * width                               # outer eye corners ≈ 0.64 × face width at the nose
-    d = e / 1.43                                   # between the eye centres
-    eye_z = nose[2] + TEMPLATE["N"][1] * d
-    from scipy.spatial import cKDTree
-
-    out = {}
-    front = v[:, 1] < np.median(v[:, 1])
-    pool = v[front] if front.any() else v
-    tree = cKDTree(pool[:, [0, 2]])
-
-    def on_surface(x, z):
-        _, k = tree.query([x, z], k=min(8, len(pool)))
-        near = pool[np.atleast_1d(k)]
-        return np.array([x, near[:, 1].min(), z])
-
-    for pid, (tx, ty) in TEMPLATE.items():
-        x = cx + tx * d                            # the subject's left is +X for a face looking at −Y
-        z = eye_z - ty * d
-        out[pid] = nose.copy() if pid == "N" else on_surface(x, z)
-    for side, lid in (("EYE_L", "P5"), ("EYE_R", "P6")):
-        c = out[lid].copy()
-        c[1] += 0.13 * e
-        c[2] = eye_z
-        out[side] = c
-    out["JAW"] = np.array([cx, nose[1] + 0.45 * (hi[1] - lo[1]), nose[2] + 0.02 * height])
-    return out

@@ -387,10 +387,10 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
         raise ValueError("the mesh is flat: no head to place landmarks on")
     pl, _, lm, err = _place(v, cKDTree(v))
     if not np.isfinite(err):
-        raise ValueError(f"no face shape on the mesh: a face fitted to its {len(v)} vertices collapses")
+        raise ValueError(f"the mesh shows no face (a face fitted to its {len(v)} vertices collapses)")
     if not err <= NOT_A_FACE:
-        raise ValueError(f"no face shape on the mesh: the closest real face stays {err:.2f} eye distances from "
-                         f"it (a head is within {NOT_A_FACE})")
+        raise ValueError(f"the mesh shows no face (the closest real face stays {err:.2f} eye distances from it, "
+                         f"a head's within {NOT_A_FACE})")
     placed_world = {k: pl.apply(x) for k, x in lm.items()}
     frame = face_frame(placed_world)
     q = frame.to_face(v)
@@ -415,8 +415,8 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     out = {**placed, **got}
     bump = _standing_out(view, out["N"])
     if not bump >= NOSE_OUT:
-        raise ValueError(f"no face shape on the mesh: nothing stands out of it where a nose would be ({bump:.2f} "
-                         f"eye distances from the surface around; a nose at least {NOSE_OUT})")
+        raise ValueError(f"the mesh shows no face (where a nose would be, nothing stands out of the surface "
+                         f"around it: {bump:.2f} eye distances, where a nose stands out {NOSE_OUT} or more)")
     skin_v = np.unique(skin_tris)
     flat = cKDTree(q[skin_v, :2])
     for k in LANDMARK_IDS:

@@ -447,9 +447,9 @@ def dark_clip(ctx):
 
 
 @refusal("A mesh with no landmarks that is not a face (a sphere)", "Track & Drive",
-         "'Sphere' has no landmarks, and its geometry shows no face to guess them on (the front sticks out 0.15 "
-         "eye distances before the eye corners, a nose about 0.35): add them (Add Landmarks), move them onto the "
-         "face, then Set Up Rig")
+         "'Sphere' has no landmarks, and none can be found on it: the mesh shows no face (where a nose would be, "
+         "nothing stands out of the surface around it: -0.03 eye distances, where a nose stands out 0.06 or "
+         "more); add them (Add Landmarks), move them onto the face, then Set Up Rig")
 def no_landmarks(ctx):
     ctx.mesh()
     return ctx.track_and_drive(clip_path=ctx.grid)
@@ -593,9 +593,9 @@ def fit_point_never_found(ctx):
 
 
 @refusal("Set Up Rig on a mesh with no landmarks that is not a face", "Set Up Rig",
-         "'Sphere' has no landmarks, and its geometry shows no face to guess them on (the front sticks out 0.15 "
-         "eye distances before the eye corners, a nose about 0.35): add them (Add Landmarks), move them onto the "
-         "face, then Set Up Rig")
+         "'Sphere' has no landmarks, and none can be found on it: the mesh shows no face (where a nose would be, "
+         "nothing stands out of the surface around it: -0.03 eye distances, where a nose stands out 0.06 or "
+         "more); add them (Add Landmarks), move them onto the face, then Set Up Rig")
 def rig_no_landmarks(ctx):
     ctx.mesh()
     return lambda: ctx.bl.ops.facedrive.setup_rig()

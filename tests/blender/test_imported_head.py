@@ -57,13 +57,24 @@ def test_add_landmarks_reads_the_head_where_it_stands(bl, ict_head):
     assert err.mean() < TRANSFORM_ERROR and err.max() < 2 * TRANSFORM_ERROR, err.round(3)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: the guess follows average proportions, it does not "
-                                       "find the features")
 def test_add_landmarks_is_accurate(bl, ict_head):
     obj, truth = ict_head
     assert bl.ops.facedrive.add_landmarks() == {"FINISHED"}
     err = landmark_errors(bl, obj, truth)
     assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, err.round(3)
+
+
+def test_add_landmarks_marks_the_ones_to_check(bl, ict_head):
+    """The brows are hair, not shape: their empties are drawn as cubes and flagged, the others as spheres."""
+    from facedrive.facedrive_addon import rig_io
+
+    obj, _ = ict_head
+    assert bl.ops.facedrive.add_landmarks() == {"FINISHED"}
+    empties = {e[rig_io.LANDMARK_EMPTY_PROP]: e for e in obj.children if rig_io.LANDMARK_EMPTY_PROP in e}
+    check = {k for k, e in empties.items() if e.get(rig_io.LANDMARK_CHECK_PROP)}
+    assert check == {"P11", "P12", "P13", "P14"}
+    assert {e.empty_display_type for k, e in empties.items() if k in check} == {"CUBE"}
+    assert {e.empty_display_type for k, e in empties.items() if k not in check} == {"SPHERE"}
 
 
 def test_track_and_drive_guesses_the_landmarks_and_moves_the_face(bl, ict_head, grid_clip):

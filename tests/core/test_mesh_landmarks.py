@@ -132,7 +132,7 @@ def test_a_sphere_is_no_face():
     from facedrive_addon.samples.head import _icosphere
 
     v, f = _icosphere(4)
-    with pytest.raises(ValueError, match="no face shape on the mesh"):
+    with pytest.raises(ValueError, match="the mesh shows no face"):
         find_landmarks(np.asarray(v) * 0.1, np.asarray(f))
 
 
