@@ -263,6 +263,27 @@ def jaw_alpha(ict, faces) -> float:
     return 0.5 * float(np.mean([S.jaw_opening_deg(ict, f.vertices) for f in faces]))
 
 
+SEARCH_STEPS = 5
+"""Values tried across each knob's bounds before the simplex starts."""
+
+
+def coordinate_search(objective, x, bounds):
+    """One pass over the knobs, each set to the best of :data:`SEARCH_STEPS` values across its bounds
+    (the others held): the simplex that follows starts near its own scale of the start, and a knob
+    whose better value lies far off (the jaw joint's fade, where a narrow one folds the skin over the
+    jaw's angle) would otherwise never be reached."""
+    x = np.array(x, dtype=np.float64)
+    best = objective(x)
+    for i, (lo, hi) in enumerate(bounds):
+        for value in np.linspace(lo, hi, SEARCH_STEPS):
+            y = x.copy()
+            y[i] = value
+            f = objective(y)
+            if f < best:
+                best, x = f, y
+    return x
+
+
 def fit_channel(ict, faces, definition, channel, maxfev):
     from scipy.optimize import minimize
 
@@ -295,6 +316,7 @@ def fit_channel(ict, faces, definition, channel, maxfev):
             return 1.0
 
     before = -objective(start) if channel != "mouth" else jaw_figures(ict, faces, shaped(start))[0]
+    start = coordinate_search(objective, start, bounds)
     res = minimize(objective, start, method="Nelder-Mead", bounds=bounds,
                    options={"maxfev": maxfev, "xatol": 1e-3, "fatol": 1e-4})
     d = shaped(res.x)

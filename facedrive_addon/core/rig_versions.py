@@ -3,16 +3,18 @@ still deforms as it did: a face object keeps the version it was set up with (``o
 .rig_version``), and Set Up Rig moves it to the newest.
 
 Version 1: the hand-placed rig of the first releases (linear brow muscles, lids and jaw as placed by
-hand, no parts inside the mouth following the jaw). Version 2: :data:`.rigdef.DEFAULT_DEFINITION`,
-fitted to ICT-FaceKit's scans (``scripts/calibrate_rig.py``). Never edit a shipped version: add one.
+hand, no parts inside the mouth following the jaw). Version 2: the first fit to ICT-FaceKit's scans
+(``scripts/calibrate_rig.py``; :data:`.rigdef.SECOND_DEFINITION`). Version 3:
+:data:`.rigdef.DEFAULT_DEFINITION`, the jaw refitted (a wider fade at the jaw joint: the skin over the
+jaw's angle no longer folds). Never edit a shipped version: add one.
 """
 from __future__ import annotations
 
-from .rigdef import DEFAULT_DEFINITION, FIRST_DEFINITION, RigDefinition
+from .rigdef import DEFAULT_DEFINITION, FIRST_DEFINITION, SECOND_DEFINITION, RigDefinition
 
 __all__ = ["RIG_VERSION", "FIRST_DEFINITION", "definition_of"]
 
-RIG_VERSION = 2
+RIG_VERSION = 3
 """The version new rigs get."""
 
 
@@ -21,6 +23,8 @@ def definition_of(version: int) -> RigDefinition:
     if version == 1:
         return FIRST_DEFINITION
     if version == 2:
+        return SECOND_DEFINITION
+    if version == 3:
         return DEFAULT_DEFINITION
     raise ValueError(f"rig version {version} is not one this FaceDrive knows (1 … {RIG_VERSION}): the file was "
                      "rigged by a newer FaceDrive; update the add-on, or Set Up Rig again")

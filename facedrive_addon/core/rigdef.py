@@ -35,7 +35,7 @@ from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
-           "FIT_FILE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
+           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
            "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "mirror_id"]
 
 
@@ -250,12 +250,19 @@ def apply_fit(definition: RigDefinition, fit: dict) -> RigDefinition:
                          lids=_replaced(definition.lids, fit.get("lids", {})))
 
 
-def _load_fit() -> dict:
+FIT_FILE_V2 = Path(__file__).with_name("rig_fit_v2.json")
+"""The fit of rig version 2, kept as it shipped (the jaw joint's narrow fade folded the skin over the
+jaw's angle; the calibration's coordinate search found the wider one of version 3)."""
+
+
+def _load_fit(path: Path = FIT_FILE) -> dict:
     import json
 
-    return json.loads(FIT_FILE.read_text()) if FIT_FILE.exists() else {}
+    return json.loads(path.read_text()) if path.exists() else {}
 
 
+SECOND_DEFINITION = apply_fit(BASE_DEFINITION, _load_fit(FIT_FILE_V2))
+"""Rig version 2, as it shipped: :data:`BASE_DEFINITION` with :data:`FIT_FILE_V2`."""
 DEFAULT_DEFINITION = apply_fit(BASE_DEFINITION, _load_fit())
 """The rig every mesh gets: :data:`BASE_DEFINITION` with the scans' fit (:data:`FIT_FILE`)."""
 

@@ -40,8 +40,27 @@ def test_version_1_deforms_as_it_did(small_head):
         np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7, err_msg=str(curves))
 
 
+REFERENCE_2 = {  # the same figures for version 2 (the scans' first fit), by the rig of commit 9abcbe9
+    (1, 0, 0, 0, 0): (43.6442085, 1.11423354, -19.3431675),
+    (0, 1, 0, 0, 0): (0.0965920094, 0.000456583011, -0.0648428665),
+    (0, 0, 0, 1, 0): (18.0912926, 0.11429343, 5.57283541),
+    (0, 0, 0, 0, 1): (3.63993636, 0.0241324396, 2.93471407),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (21.7058877, 0.109133751, -0.0582378537),
+}
+
+
+def test_version_2_deforms_as_it_did(small_head):
+    h, exclude = small_head
+    rig = build_rig(h.vertices, h.landmarks, definition_of(2), exclude=exclude, edges=h.edges())
+    drv = FaceDriver(h.vertices, rig)
+    for curves, want in REFERENCE_2.items():
+        o = drv.offsets(np.array(curves, float), rig.default_gains()).astype(np.float64)
+        got = (np.abs(o).sum(), (o ** 2).sum(), o[:, 2].sum())
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7, err_msg=str(curves))
+
+
 def test_the_newest_version_is_the_default_definition():
     assert definition_of(RIG_VERSION) is DEFAULT_DEFINITION and definition_of(1) is FIRST_DEFINITION
-    assert definition_of(1) != DEFAULT_DEFINITION
+    assert definition_of(1) != DEFAULT_DEFINITION and definition_of(2) != DEFAULT_DEFINITION
     with pytest.raises(ValueError, match="rig version 7 is not one this FaceDrive knows"):
         definition_of(7)

@@ -16,11 +16,11 @@ from facedrive_addon.core.rigdef import BASE_DEFINITION, DEFAULT_DEFINITION, FIT
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 
-HELD_OUT = (None, 12, 27, 44)
-"""The ICT neutral and three identities outside the calibration's training set (identities 0–4)."""
+HELD_OUT = (None,) + tuple(range(5, 50))
+"""The ICT neutral and every identity outside the calibration's training set (identities 0–4)."""
 
 NOT_MET = {
-    "mouth": "issue 16 open: the jaw's weights reach a cosine of 0.87–0.91 (0.89 median) against jawOpen",
+    "mouth": "issue 16 open: the jaw's weights reach a cosine of 0.88–0.92 (0.91 median) against jawOpen",
     "eye_l": "issue 16 open: lids turning about the eyeball reach a cosine of 0.87 against eyeBlink",
     "eye_r": "issue 16 open: lids turning about the eyeball reach a cosine of 0.87 against eyeBlink",
 }
@@ -85,3 +85,42 @@ def test_the_calibration_fits_contractions_as_least_squares(shared_data):
             if m.curve == "brow" and m.name not in C.OFF}
     assert set(got) == set(want)
     np.testing.assert_allclose([got[k] for k in want], list(want.values()), rtol=1e-3)
+
+
+FOLD_FACES = (None, 12, 27, 44)
+"""Held-out faces on which the open jaw's folds are measured (scan_match.folds)."""
+
+
+@pytest.fixture(scope="module")
+def jaw_folds(shared_data):
+    import scan_match as S
+    from ict import ICT
+
+    from facedrive_addon.core.rig_versions import definition_of
+
+    ict = ICT(shared_data / "ict_facekit")
+    out = {}
+    for face in FOLD_FACES:
+        v = ict.face(face)
+        out[face] = {version: S.folds(ict, v, v + S.channel_fields(ict, v, definition_of(version))["mouth"])
+                     for version in (2, 3)}
+        out[face]["scan"] = S.folds(ict, v, v + ict.expressions["jawOpen"])
+    return out
+
+
+def test_the_open_jaw_folds_the_skin_over_its_angle_no_more(jaw_folds):
+    """Rig version 2's jaw faded out within 0.14 eye distances of the jaw joint, and the skin over the
+    jaw's angle turned over (228–262 triangles); version 3's wider fade folds fewer than half as many."""
+    for face, f in jaw_folds.items():
+        assert f[3][0] < 0.5 * f[2][0], (face, f)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 open: the open jaw still turns over 56–94 triangles of the "
+                                       "inner lips (the scan's jawOpen 26–32) and bends their edges by "
+                                       "31–51° (99th percentile)")
+def test_the_open_jaw_bends_the_face_as_a_real_one(jaw_folds):
+    """Issue 16's goal: no more of the face turns over than the scan's own jawOpen turns (the inner lips
+    as the mouth parts), and the 99th percentile of the change of angle between neighbouring triangles
+    stays within 30°."""
+    for face, f in jaw_folds.items():
+        assert f[3][0] <= f["scan"][0] and f[3][1] <= 30.0, (face, f)
