@@ -35,7 +35,7 @@ from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
-           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
+           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
            "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "mirror_id"]
 
 
@@ -136,6 +136,7 @@ class LidDef:
     lower_fold_deg: float = 30.0
     across: tuple[float, float] = (0.6, 1.1)   # full weight within the first share of the half eye width (from the centre), none beyond the second
     shell: tuple[float, float] = (1.35, 1.9)   # full weight out to the first multiple of the eyeball's radius, none beyond the second
+    attach: float = 0.0                        # E: loose parts this near a lid (lashes, eye shells) ride it; 0: they stay
 
 
 @dataclass(frozen=True)
@@ -261,10 +262,17 @@ def _load_fit(path: Path = FIT_FILE) -> dict:
     return json.loads(path.read_text()) if path.exists() else {}
 
 
+LID_ATTACH = 0.1
+"""Version 3 on: loose parts within this of a lid (eye distances) ride it, as lashes and the thin shells
+over the eyes do in the scans (versions 1 and 2 left them where they were, and the lids closed through
+them)."""
 SECOND_DEFINITION = apply_fit(BASE_DEFINITION, _load_fit(FIT_FILE_V2))
 """Rig version 2, as it shipped: :data:`BASE_DEFINITION` with :data:`FIT_FILE_V2`."""
-DEFAULT_DEFINITION = apply_fit(BASE_DEFINITION, _load_fit())
-"""The rig every mesh gets: :data:`BASE_DEFINITION` with the scans' fit (:data:`FIT_FILE`)."""
+CURRENT_BASE = replace(BASE_DEFINITION, lids=replace(BASE_DEFINITION.lids, attach=LID_ATTACH))
+"""What the newest version adds to :data:`BASE_DEFINITION` beside the fit (lashes riding the lids): the
+definition the calibration fits."""
+DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
+"""The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
 
 @dataclass
@@ -619,6 +627,46 @@ def loose_parts_inside(rest, edges) -> tuple[np.ndarray, int]:
     return mask, parts
 
 
+def _lid_riders(p, loose, skin, edges, reach, eyes):
+    """Loose vertices that ride the lids: those of ``loose`` (excluded from the muscles, not on an
+    eyeball) within ``reach`` of a ``skin`` vertex, on parts that are not part of an eye: not a ball
+    (a sphere all round), and not centred within an eyeball's sphere (``eyes``: (centre, radius) each;
+    an iris or a cornea modelled apart). Returns (their indices, the skin vertex each sits on), or
+    None."""
+    from scipy.spatial import cKDTree
+
+    cand = loose.copy()
+    found = _parts(len(p), edges) if edges is not None else None
+    if found is not None:
+        count, label, sizes, skin_part = found
+        for k in np.unique(label[cand]):
+            part = p[label == k]
+            centre = part.mean(axis=0)
+            eye = any(np.linalg.norm(centre - c) < r for c, r in eyes)
+            if not eye and len(part) >= 20:
+                a = np.c_[2 * part, np.ones(len(part))]
+                sol = np.linalg.lstsq(a, (part ** 2).sum(axis=1), rcond=None)[0]
+                r = np.sqrt(max(sol[3] + sol[:3] @ sol[:3], 1e-30))
+                eye = np.std(np.linalg.norm(part - sol[:3], axis=1)) < 0.1 * r and np.ptp(part, axis=0).min() > r
+            if eye:
+                cand[label == k] = False
+    idx = np.flatnonzero(cand)
+    keep = np.flatnonzero(skin)
+    if idx.size == 0 or keep.size == 0:
+        return None
+    tree = cKDTree(p[keep])
+    dist, near = tree.query(p[idx])
+    on = keep[near]
+    if found is not None:                   # a part rides as one piece, with the skin nearest its middle
+        parts = label[idx]
+        for k in np.unique(parts):
+            members = np.flatnonzero(parts == k)
+            _, middle = tree.query(p[idx[members]].mean(axis=0))
+            on[members], dist[members] = keep[middle], dist[members].min()
+    close = dist < reach
+    return idx[close], on[close]
+
+
 def skin_surface(face_coords, usable=None, radius: float = 0.04):
     """A function ``(u, v) -> w`` giving the front-most skin at (u, v) (face coordinates, units of E),
     or None where the mesh has no vertex within ``radius``."""
@@ -732,10 +780,19 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
     jaw = Jaw(pivot=lm["JAW"], axis=frame.axes[0], alpha=math.radians(jd.alpha_deg), weights=jaw_w,
               mode=jd.mode, omega=jd.omega, lips=_lip_vertices(p, lm, reg, exclude), up=frame.axes[1])
     lids = []
+    riders = None
+    if exclude is not None and definition.lids.attach > 0:
+        eyes = [(lm[k], reg.radii[s] * frame.unit) for s, k in (("L", "EYE_L"), ("R", "EYE_R"))]
+        riders = _lid_riders(p, np.asarray(exclude, bool) & ~reg.eyeball, ~base_excl, edges,
+                             definition.lids.attach * frame.unit, eyes)
     for side, curve in (("L", CURVES.index("eye_l")), ("R", CURVES.index("eye_r"))):
         wu, wl, centre, up_angle, lo_angle = reg.lids[side]
         if exclude is not None:
             wu = np.where(np.asarray(exclude, bool), 0, wu)
             wl = np.where(np.asarray(exclude, bool), 0, wl)
+        if riders is not None:                     # lashes and eye shells turn with the lid they sit on
+            rider, skin = riders
+            wu, wl = wu.copy(), wl.copy()
+            wu[rider], wl[rider] = wu[skin], wl[skin]
         lids.append(Eyelid(side, curve, centre, frame.axes[0], max(up_angle, 0.0), max(lo_angle, 0.0), wu, wl))
     return Rig(muscles=tuple(muscles), jaw=jaw, eyelids=tuple(lids))

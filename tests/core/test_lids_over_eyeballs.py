@@ -65,3 +65,31 @@ def test_a_closing_lid_stays_on_the_eyeball(shared_data, identity):
         for w in (0.25, 0.5, 0.75, 1.0):
             depth = depth_in(v[lid] + w * off[lid])
             assert (depth.max() - max(rest.max(), 0.0)) / e <= DEEPER, (side, w, depth.max() / e, rest.max() / e)
+
+
+LASHES = slice(25351, 26719)
+"""ICT's eyelashes: twelve strips of their own, on the lid margins (../shared/data/ict_facekit/README)."""
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_lashes_ride_the_closing_lid_and_the_eyeballs_stay(shared_data, version):
+    """From rig version 3 the loose parts on a lid (lashes) turn with it, as the scan's eyeBlink_L
+    moves them; version 2 left them where they were and the lid closed through them (kept as shipped).
+    The eyeballs never move."""
+    import scan_match as S
+    from ict import ICT
+
+    from facedrive_addon.core.rig_versions import definition_of
+
+    ict = ICT(shared_data / "ict_facekit")
+    v = ict.neutral
+    ours = S.channel_fields(ict, v, definition_of(version))["eye_l"]
+    scan = ict.expressions["eyeBlink_L"]
+    a, b = ours[LASHES].ravel(), scan[LASHES].ravel()
+    moved = np.linalg.norm(ours[LASHES], axis=1).max() / np.linalg.norm(scan[LASHES], axis=1).max()
+    cosine = a @ b / max(np.linalg.norm(a) * np.linalg.norm(b), 1e-30)
+    if version == 2:
+        assert moved == 0.0
+    else:                       # the error guarded against: lashes that stay (cosine 0, no motion)
+        assert cosine > 0.5 and moved > 0.5, (cosine, moved)
+    assert np.abs(ours[S.EYEBALLS["EYE_L"]]).max() == 0.0 and np.abs(ours[S.EYEBALLS["EYE_R"]]).max() == 0.0

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from facedrive_addon.core.curves import CURVES
-from facedrive_addon.core.rigdef import BASE_DEFINITION, DEFAULT_DEFINITION, FIT_FILE, apply_fit
+from facedrive_addon.core.rigdef import BASE_DEFINITION, CURRENT_BASE, DEFAULT_DEFINITION, FIT_FILE, apply_fit
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 
@@ -55,7 +55,7 @@ def test_the_fit_file_is_what_the_default_rig_applies():
     """The default definition is the base one with the fit file's values, and the file says where they
     came from; every fitted value it lists is in the definition."""
     fit = json.loads(FIT_FILE.read_text())
-    assert DEFAULT_DEFINITION == apply_fit(BASE_DEFINITION, fit)
+    assert DEFAULT_DEFINITION == apply_fit(CURRENT_BASE, fit)
     assert "calibrate_rig.py" in fit["about"] and fit["train_identities"]
     names = {m.name for m in DEFAULT_DEFINITION.muscles}
     for path in fit["fitted"]:
