@@ -61,6 +61,8 @@ STRETCH_MAX = 1.3
 """The most a face's axes may stretch against each other in the placement."""
 YAWS = (0.0, -0.5, 0.5)
 """Starting turns about the face's up axis, radians (a head turned 25° or more to either side)."""
+PLACE_VERTICES = 30000
+"""The placement fits to about this many of the mesh's vertices at most (every k-th)."""
 KEEP_STARTS = 4
 """The best starts that are refined in full (a turned head can rank its right start second)."""
 NOSE_OUT = 0.06
@@ -385,7 +387,8 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     spread = np.linalg.svd(v - v.mean(axis=0), compute_uv=False)
     if not spread[2] > 1e-6 * spread[0]:
         raise ValueError("the mesh is flat: no head to place landmarks on")
-    pl, _, lm, err = _place(v, cKDTree(v))
+    search = v[::max(1, len(v) // PLACE_VERTICES)]       # a dense mesh's every vertex adds time, not fit
+    pl, _, lm, err = _place(search, cKDTree(search))
     if not np.isfinite(err):
         raise ValueError(f"the mesh shows no face (a face fitted to its {len(v)} vertices collapses)")
     if not err <= NOT_A_FACE:
