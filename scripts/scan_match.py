@@ -123,6 +123,26 @@ def match(ict: ICT, identity: int | None = None, definition=None) -> list[Match]
     return [Match(c, *compare(fields[c], scan_field(ict, c))) for c in fields]
 
 
+def folds(ict: ICT, rest: np.ndarray, moved: np.ndarray) -> tuple[int, float, float]:
+    """How the face's surface bends under a deformation, over the narrow face area: the triangles that
+    turned over (their normal more than 90° from rest), and the change of the angle between two
+    neighbouring triangles (degrees), its 99th percentile and its largest (issue 16's goal for the open
+    jaw: 30)."""
+    t = ict.face_triangles
+
+    def normals(v):
+        n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+    n0, n1 = normals(rest), normals(moved)
+    flipped = int((np.einsum("ij,ij->i", n0, n1) < 0).sum())
+    pairs = ict.face_triangle_pairs
+    bend0 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n0[pairs[:, 0]], n0[pairs[:, 1]]), -1, 1)))
+    bend1 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n1[pairs[:, 0]], n1[pairs[:, 1]]), -1, 1)))
+    turn = np.abs(bend1 - bend0)
+    return flipped, float(np.percentile(turn, 99)), float(turn.max())
+
+
 def _ids(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))
@@ -147,24 +167,3 @@ def main(argv=None):
 
 if __name__ == "__main__":
     main()
-
-
-def folds(ict: ICT, rest: np.ndarray, moved: np.ndarray) -> tuple[int, float, float]:
-    """How the face's surface bends under a deformation, over the narrow face area: the triangles that
-    turned over (their normal more than 90° from rest), and the change of the angle between two
-    neighbouring triangles (degrees), its 99th percentile and its largest (issue 16's goal for the open
-    jaw: 30)."""
-    t = ict.face_triangles
-
-    def normals(v):
-        n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
-        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-
-    n0, n1 = normals(rest), normals(moved)
-    flipped = int((np.einsum("ij,ij->i", n0, n1) < 0).sum())
-    pairs = ict.face_triangle_pairs
-    bend0 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n0[pairs[:, 0]], n0[pairs[:, 1]]), -1, 1)))
-    bend1 = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n1[pairs[:, 0]], n1[pairs[:, 1]]), -1, 1)))
-    turn = np.abs(bend1 - bend0)
-    return flipped, float(np.percentile(turn, 99)), float(turn.max())
-
