@@ -37,7 +37,7 @@ import numpy as np
 
 from .landmarks import LANDMARK_IDS, face_frame
 
-__all__ = ["FoundLandmarks", "TEMPLATE_FILE", "find_landmarks"]
+__all__ = ["FoundLandmarks", "TEMPLATE_FILE", "find_landmarks", "fit_sphere"]
 
 TEMPLATE_FILE = Path(__file__).with_name("face_template.npz")
 PIXEL = 0.01
@@ -265,7 +265,7 @@ def _parts(n: int, tris: np.ndarray) -> np.ndarray:
     return connected_components(coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False)[1]
 
 
-def _sphere(p: np.ndarray):
+def fit_sphere(p: np.ndarray):
     """Least-squares sphere through points: (centre, radius, spread of the distances / radius)."""
     a = np.c_[2 * p, np.ones(len(p))]
     sol = np.linalg.lstsq(a, (p ** 2).sum(axis=1), rcond=None)[0]
@@ -319,7 +319,7 @@ def _eye(view: _FrontView, q, parts, skin, placed, side, notes):
         pv = q[parts == part]
         if len(pv) < 20 or np.ptp(pv, axis=0).max() > 0.6:
             continue
-        centre, radius, spread = _sphere(pv)
+        centre, radius, spread = fit_sphere(pv)
         if spread < 0.1 and np.all(centre[:2] > lo) and np.all(centre[:2] < hi) and centre[2] < got[corner][2]:
             got[ball] = pv.mean(axis=0)
     return got

@@ -635,6 +635,8 @@ def _lid_riders(p, loose, skin, edges, reach, eyes):
     None."""
     from scipy.spatial import cKDTree
 
+    from .mesh_landmarks import fit_sphere
+
     cand = loose.copy()
     found = _parts(len(p), edges) if edges is not None else None
     if found is not None:
@@ -644,10 +646,8 @@ def _lid_riders(p, loose, skin, edges, reach, eyes):
             centre = part.mean(axis=0)
             eye = any(np.linalg.norm(centre - c) < r for c, r in eyes)
             if not eye and len(part) >= 20:
-                a = np.c_[2 * part, np.ones(len(part))]
-                sol = np.linalg.lstsq(a, (part ** 2).sum(axis=1), rcond=None)[0]
-                r = np.sqrt(max(sol[3] + sol[:3] @ sol[:3], 1e-30))
-                eye = np.std(np.linalg.norm(part - sol[:3], axis=1)) < 0.1 * r and np.ptp(part, axis=0).min() > r
+                _, r, spread = fit_sphere(part)
+                eye = spread < 0.1 and np.ptp(part, axis=0).min() > r
             if eye:
                 cand[label == k] = False
     idx = np.flatnonzero(cand)
