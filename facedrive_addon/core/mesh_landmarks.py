@@ -56,7 +56,8 @@ fit at all (bench/bench_landmarks.py prints it for every head); a ball or an egg
 by its nose (:data:`NOSE_OUT`)."""
 JAW_IN_FACE = (0.0, 0.272, -1.194)
 """The jaw pivot in the face frame: where the sample head has it (in front of the ear, below the eyes)."""
-EYES = {"L": ("P5", "P7", "P9", "EYE_L", ("P11", "P13")), "R": ("P6", "P8", "P10", "EYE_R", ("P12", "P14"))}
+EYES = {"L": ("P5", "P7", "P9", "EYE_L"), "R": ("P6", "P8", "P10", "EYE_R")}
+"""Each eye's upper and lower lid middle, outer corner and eyeball centre."""
 STRETCH_MAX = 1.3
 """The most a face's axes may stretch against each other in the placement."""
 YAWS = (0.0, -0.5, 0.5)
@@ -80,7 +81,8 @@ class FoundLandmarks:
     ----------
     landmarks : dict id → (3,) float, every id of :data:`.landmarks.LANDMARK_IDS`, in the mesh's space.
     unsure : tuple of str
-        Ids placed from the template alone (no feature of the mesh confirmed them): check these first.
+        Ids whose place no feature of the mesh confirmed (the brows; the eye's where no opening shows):
+        check these first. The lips are the template's too, put onto the skin, which holds them.
     fit_error : float
         Median distance of the placed face from the mesh, eye distances.
     notes : tuple of str
@@ -168,7 +170,7 @@ def _icp(tree, verts, x, normals, pl: _Placement, iterations: int, stretch: bool
 
 
 def _place(verts: np.ndarray, tree):
-    """The template placed on the mesh: (placement, fitted template points, fitted landmarks, error)."""
+    """The template placed on the mesh: (placement, fitted landmarks, error)."""
     pts, nrm, modes, lms, ids = _template()
     centre = np.median(verts, axis=0)
     coarse = slice(None, None, 8)
@@ -201,7 +203,7 @@ def _place(verts: np.ndarray, tree):
         x = pts + np.tensordot(b, modes[:, :n], 1)
         pl, err = _icp(tree, verts, x, nrm, pl, 3, stretch=True)
     lm = {k: lms[k] + np.tensordot(b, modes[:, n + i], 1) for i, k in enumerate(ids)}
-    return pl, x, lm, err
+    return pl, lm, err
 
 
 def _triangle_samples(q, tris, step):
@@ -257,12 +259,29 @@ class _FrontView:
 
 
 def _parts(n: int, tris: np.ndarray) -> np.ndarray:
-    """The connected part of each vertex."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    """The connected part of each vertex (all 0 for a mesh of one part)."""
+    from .rigdef import _parts as connected
 
-    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]]])
-    return connected_components(coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)), directed=False)[1]
+    found = connected(n, np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]]]))
+    return np.zeros(n, np.int64) if found is None else found[1]
+
+
+def _eyeballs(q, parts, skin) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The loose parts that are spheres no larger than an eye region: (centre of the sphere, mean of the
+    part's vertices) each, face coordinates."""
+    from .rigdef import part_members
+
+    out = []
+    for k, members in enumerate(part_members(parts)):
+        if k == skin or len(members) < 20:
+            continue
+        pv = q[members]
+        if np.ptp(pv, axis=0).max() > 0.6:
+            continue
+        centre, _, spread = fit_sphere(pv)
+        if spread < 0.1:
+            out.append((centre, pv.mean(axis=0)))
+    return out
 
 
 def fit_sphere(p: np.ndarray):
@@ -274,11 +293,11 @@ def fit_sphere(p: np.ndarray):
     return c, r, float(np.std(np.linalg.norm(p - c, axis=1)) / r)
 
 
-def _eye(view: _FrontView, q, parts, skin, placed, side, notes):
+def _eye(view: _FrontView, balls, placed, side, notes):
     """The eye's points read from its opening in the front view (face coordinates), or {} if none."""
     from scipy import ndimage
 
-    up, low, corner, ball, _ = EYES[side]
+    up, low, corner, ball = EYES[side]
     rows, cols = view.window(0.5 * (placed[up] + placed[low]), 0.35, 0.2)
     d = view.depth[rows, cols]
     around = d[np.isfinite(d)]
@@ -313,15 +332,9 @@ def _eye(view: _FrontView, q, parts, skin, placed, side, notes):
         got[up], got[low] = np.mean(tops, axis=0), np.mean(bottoms, axis=0)
     got = {k: np.r_[v, placed[k][2]] for k, v in got.items()}
     lo, hi = view.face(c.min(), r.max()), view.face(c.max(), r.min())
-    for part in np.unique(parts):
-        if part == skin:
-            continue
-        pv = q[parts == part]
-        if len(pv) < 20 or np.ptp(pv, axis=0).max() > 0.6:
-            continue
-        centre, radius, spread = fit_sphere(pv)
-        if spread < 0.1 and np.all(centre[:2] > lo) and np.all(centre[:2] < hi) and centre[2] < got[corner][2]:
-            got[ball] = pv.mean(axis=0)
+    for centre, mean in balls:                    # a sphere behind the opening is its eyeball
+        if np.all(centre[:2] > lo) and np.all(centre[:2] < hi) and centre[2] < got[corner][2]:
+            got[ball] = mean
     return got
 
 
@@ -388,7 +401,7 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     if not spread[2] > 1e-6 * spread[0]:
         raise ValueError("the mesh is flat: no head to place landmarks on")
     search = v[::max(1, len(v) // PLACE_VERTICES)]       # a dense mesh's every vertex adds time, not fit
-    pl, _, lm, err = _place(search, cKDTree(search))
+    pl, lm, err = _place(search, cKDTree(search))
     if not np.isfinite(err):
         raise ValueError(f"the mesh shows no face (a face fitted to its {len(v)} vertices collapses)")
     if not err <= NOT_A_FACE:
@@ -404,10 +417,11 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     view = _FrontView(q, skin_tris)
     notes: list[str] = []
     got: dict = {}
+    balls = _eyeballs(q, parts, skin)
     for side in EYES:
-        eye = _eye(view, q, parts, skin, placed, side, notes)
+        eye = _eye(view, balls, placed, side, notes)
         got.update(eye)
-        up, low, corner, ball, _ = EYES[side]
+        up, low, corner, ball = EYES[side]
         if ball not in got and eye:
             got[ball] = placed[ball] + np.mean([eye[k] - placed[k] for k in (up, low, corner) if k in eye], axis=0)
     rows, cols = view.window(placed["N"], 0.15, 0.15)

@@ -36,7 +36,7 @@ from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
            "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
-           "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "mirror_id"]
+           "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "part_members", "mirror_id"]
 
 
 def _smoothstep(a, b, x):
@@ -473,6 +473,13 @@ def _parts(n: int, edges):
     return count, label, sizes, int(np.argmax(sizes))
 
 
+def part_members(label: np.ndarray) -> list[np.ndarray]:
+    """The vertex indices of each part (``label`` from :func:`_parts`), in one sort: a mesh of many
+    loose parts (hair cards) costs no pass over the mesh per part."""
+    order = np.argsort(label, kind="stable")
+    return np.split(order, np.cumsum(np.bincount(label))[:-1])
+
+
 def mouth_parts(f, edges, q: dict, half_mouth: float) -> np.ndarray:
     """Jaw weights of the parts inside the mouth that are not the skin (teeth, gums, tongue made as
     pieces of their own): (N,) float, NaN for every other vertex.
@@ -637,34 +644,34 @@ def _lid_riders(p, loose, skin, edges, reach, eyes):
 
     from .mesh_landmarks import fit_sphere
 
-    cand = loose.copy()
-    found = _parts(len(p), edges) if edges is not None else None
-    if found is not None:
-        count, label, sizes, skin_part = found
-        for k in np.unique(label[cand]):
-            part = p[label == k]
-            centre = part.mean(axis=0)
-            eye = any(np.linalg.norm(centre - c) < r for c, r in eyes)
-            if not eye and len(part) >= 20:
-                _, r, spread = fit_sphere(part)
-                eye = spread < 0.1 and np.ptp(part, axis=0).min() > r
-            if eye:
-                cand[label == k] = False
-    idx = np.flatnonzero(cand)
     keep = np.flatnonzero(skin)
-    if idx.size == 0 or keep.size == 0:
+    found = _parts(len(p), edges) if edges is not None else None
+    if keep.size == 0 or not loose.any():
         return None
     tree = cKDTree(p[keep])
-    dist, near = tree.query(p[idx])
-    on = keep[near]
-    if found is not None:                   # a part rides as one piece, with the skin nearest its middle
-        parts = label[idx]
-        for k in np.unique(parts):
-            members = np.flatnonzero(parts == k)
-            _, middle = tree.query(p[idx[members]].mean(axis=0))
-            on[members], dist[members] = keep[middle], dist[members].min()
-    close = dist < reach
-    return idx[close], on[close]
+    if found is None:                       # no parts known: each vertex rides the skin nearest it
+        idx = np.flatnonzero(loose)
+        dist, near = tree.query(p[idx])
+        return idx[dist < reach], keep[near[dist < reach]]
+    riders, under = [], []
+    for whole in part_members(found[1]):
+        members = whole[loose[whole]]
+        if members.size == 0:
+            continue
+        part = p[whole]                     # an eye's part is told by all of it
+        centre = part.mean(axis=0)
+        if any(np.linalg.norm(centre - c) < r for c, r in eyes):
+            continue
+        if len(part) >= 20:
+            _, r, spread = fit_sphere(part)
+            if spread < 0.1 and np.ptp(part, axis=0).min() > r:
+                continue                    # a ball: an eyeball
+        if tree.query(p[members])[0].min() < reach:     # rides as one piece, with the skin nearest its middle
+            riders.append(members)
+            under.append(np.full(members.size, keep[tree.query(p[members].mean(axis=0))[1]]))
+    if not riders:
+        return None
+    return np.concatenate(riders), np.concatenate(under)
 
 
 def skin_surface(face_coords, usable=None, radius: float = 0.04):
