@@ -43,6 +43,18 @@ def shared_data_dir() -> Path | None:
     return None
 
 
+def ict_facekit():
+    """ICT-FaceKit from ../shared/data (``scripts/ict.py``), or None after saying that nothing is measured."""
+    data = shared_data_dir()
+    if data is None:
+        print("no ../shared/data (set FACEDRIVE_SHARED_DATA): nothing measured")
+        return None
+    sys.path.insert(0, str(REPO / "scripts"))
+    from ict import ICT
+
+    return ICT(data / "ict_facekit")
+
+
 def table(rows, header):
     widths = [max(len(str(r[i])) for r in rows + [header]) for i in range(len(header))]
     line = lambda r: "| " + " | ".join(str(c).rjust(w) for c, w in zip(r, widths)) + " |"

@@ -8,7 +8,7 @@ Faces: the ICT neutral as its file lies, as Blender's OBJ import leaves it and t
 stretched along its axes beyond any identity; the sample head and the project's second mesh (not made
 from ICT). Goal: mean ≤ 0.05, max ≤ 0.10 on every face.
 """
-from _common import REPO, shared_data_dir, table  # noqa: E402  (sets the thread count first)
+from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
 import sys
 import time
@@ -34,19 +34,16 @@ def _row(name, found, truth, seconds):
 
 
 def main():
-    data = shared_data_dir()
-    if data is None:
-        print("no ../shared/data (set FACEDRIVE_SHARED_DATA): nothing measured")
+    ict = ict_facekit()
+    if ict is None:
         return 1
     import scan_match as S
     from derive_face_template import TRAIN
-    from ict import ICT
     from scipy.spatial.transform import Rotation
 
     from facedrive_addon.core.mesh_landmarks import find_landmarks
     from facedrive_addon.samples.head import HeadParams, make_head
 
-    ict = ICT(data / "ict_facekit")
     tris = np.array([(f[0], f[k], f[k + 1]) for f in ict.polygons for k in range(1, len(f) - 1)])
 
     def run(name, v, truth, t=tris):

@@ -6,7 +6,7 @@ then near an 85 mm lens (pinhole), with the focal length and without.
 
 Goal (issue 18): the recovered rotation within 2° of the truth.
 """
-from _common import REPO, shared_data_dir, table  # noqa: E402  (sets the thread count first)
+from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
 import sys
 
@@ -17,16 +17,13 @@ sys.path.insert(0, str(REPO / "scripts"))
 
 
 def main():
-    data = shared_data_dir()
-    if data is None:
-        print("no ../shared/data (set FACEDRIVE_SHARED_DATA): nothing measured")
+    ict = ict_facekit()
+    if ict is None:
         return 1
-    from ict import ICT
 
     from facedrive_addon.core.pose import head_pose
     from tests.core.test_calibrated_scale import turned
 
-    ict = ICT(data / "ict_facekit")
     with np.load(ict.folder / "identities_000_049.npz") as z:
         identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
     rows = []

@@ -7,7 +7,7 @@ Prints the cosine and magnitude ratio per channel for the ICT neutral and the id
 fitted on (``scripts/calibrate_rig.py`` fits on identities 0–4), then the median and worst over all of
 those. Goal: cosine ≥ 0.90 and ratio within 0.8–1.25 on every channel.
 """
-from _common import REPO, shared_data_dir, table  # noqa: E402  (sets the thread count first)
+from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
 import sys
 
@@ -20,17 +20,14 @@ SHOWN = 10
 
 
 def main():
-    data = shared_data_dir()
-    if data is None:
-        print("no ../shared/data (set FACEDRIVE_SHARED_DATA): nothing measured")
+    ict = ict_facekit()
+    if ict is None:
         return 1
     import scan_match as S
     from calibrate_rig import TRAIN
-    from ict import ICT
 
     from facedrive_addon.core.curves import CURVES
 
-    ict = ICT(data / "ict_facekit")
     held_out = [None] + [i for i in range(len(ict.identities)) if i not in TRAIN]
     figures = {}
     for face in held_out:
