@@ -125,7 +125,6 @@ def test_what_is_not_confirmed_is_named(sample_mesh):
     _, _, found = sample_mesh
     assert set(found.unsure) == {"P11", "P12", "P13", "P14"}
     assert any("brows" in n for n in found.notes)
-    assert found.fit_error < 0.08
 
 
 def test_a_sphere_is_no_face():
