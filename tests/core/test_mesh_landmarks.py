@@ -153,9 +153,9 @@ def test_the_template_file_is_what_the_script_derives(shared_data):
     fresh = D.face_template(shared_data / "ict_facekit")
     with np.load(TEMPLATE_FILE) as z:
         for k in ("points", "normals", "landmarks"):
-            np.testing.assert_allclose(z[k], fresh[k], atol=1e-5)
+            np.testing.assert_allclose(z[k], fresh[k], atol=1e-6)
         assert list(z["landmark_ids"]) == list(fresh["landmark_ids"])
         for a, b in zip(z["modes"], fresh["modes"]):
             sign = np.sign(np.sum(a * b))
-            np.testing.assert_allclose(a, sign * b, atol=1e-5)
+            np.testing.assert_allclose(a, sign * b, atol=1e-6)
         assert "MIT" in str(z["source"])
