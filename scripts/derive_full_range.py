@@ -1,7 +1,8 @@
 """The calibrated scale's tables in facedrive_addon/core/curves.py, from ICT-FaceKit's light-stage scans
-(tests/core/test_full_range.py checks both against this): ``FULL_RANGE``, what each curve's measurement
-is, in eye distances, when a real face makes that curve's full expression, and ``FACE_DEPTH``, how far
-each point lies toward the camera on a real face (what tells a turned head from an expression).
+(tests/core/test_full_range.py checks them against this): ``FULL_RANGE``, what each curve's measurement
+is, in eye distances, when a real face makes that curve's full expression; ``JAW_CORNERS``, how the jaw
+alone moves the mouth corners (what tells an open jaw from a smile); and ``FACE_DEPTH``, how far each
+point lies toward the camera on a real face (what tells a turned head from an expression).
 
     .venv/bin/python scripts/derive_full_range.py [ict_facekit folder]
 
@@ -45,16 +46,34 @@ def face_depth(folder: Path) -> tuple[float, ...]:
     return tuple(round(float(z), 3) for z in (p[:, 2] - p[P.NOSE, 2]) / ict.eye_distance(ict.neutral))
 
 
-def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
-    from facedrive_addon.core import points as P
+def _image(ict: ICT, offsets=()) -> np.ndarray:
+    """The neutral face's points (plus the named expressions) on a front camera's image plane, in the
+    eye-corner frame."""
     from facedrive_addon.core.curves import eye_frame
 
-    ict = ICT(folder)
     v0 = ict.neutral
+    p = ict.points(v0 + sum((ict.expressions[k] for k in offsets), np.zeros_like(v0)))[:, :2]
+    return eye_frame(p[None])[0]
+
+
+def jaw_corners(folder: Path) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``JAW_CORNERS``: the mouth corners' (P3, P4) motion in ``jawOpen`` (x, y in the eye-corner frame),
+    per unit of the mouth curve (which is 1 at ``jawOpen``). An open jaw pulls the corners down as far
+    as a smile lifts them; the face curve takes this share out."""
+    from facedrive_addon.core import points as P
+
+    ict = ICT(folder)
+    d = _image(ict, ("jawOpen",)) - _image(ict)
+    return tuple(tuple(round(float(v), 3) for v in d[P.index_of(i)]) for i in ("P3", "P4"))
+
+
+def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
+    from facedrive_addon.core import points as P
+
+    ict = ICT(folder)
 
     def image(offsets=()):
-        p = ict.points(v0 + sum((ict.expressions[k] for k in offsets), np.zeros_like(v0)))[:, :2]
-        return eye_frame(p[None])[0]
+        return _image(ict, offsets)
 
     rest = image()
 
@@ -80,4 +99,5 @@ def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
 if __name__ == "__main__":
     folder = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared" / "data" / "ict_facekit"
     print("FULL_RANGE =", full_range(folder))
+    print("JAW_CORNERS =", jaw_corners(folder))
     print("FACE_DEPTH =", face_depth(folder))

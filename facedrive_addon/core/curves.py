@@ -31,7 +31,7 @@ from .pose import FACE_DEPTH, fit_pose, rotations  # noqa: F401  (FACE_DEPTH: th
 
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
-    "to_local", "bridge_gaps", "normalise", "frontal", "eye_frame", "openings", "FACE_DEPTH", "displacements", "raw_curves", "still_curves",
+    "to_local", "bridge_gaps", "normalise", "frontal", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "displacements", "raw_curves", "still_curves",
     "compute_curves",
 ]
 
@@ -56,6 +56,12 @@ lid openings' changes in ``eyeBlink_L/R``, and the displacements of
 the face curve's points (P3, P4, P9, P10) in both ``mouthSmile``s and of the brow curve's (P11 … P14) in
 the four brow raisers, on the image plane of a camera in front of the face. From ICT-FaceKit's light-stage scans (MIT): ``scripts/derive_full_range.py``
 computes it; tests/core/test_full_range.py checks this table against it."""
+
+JAW_CORNERS = ((-0.032, -0.147), (0.032, -0.147))
+"""How the jaw alone moves the mouth corners P3 and P4 (x, y in the eye-corner frame) per unit of the
+mouth curve: ``jawOpen``'s, from the same scans (``scripts/derive_full_range.py``). An open jaw pulls the
+corners down as far as a full smile lifts them; the calibrated face curve measures the corners' motion
+that the jaw does not explain."""
 
 
 @dataclass(frozen=True)
@@ -414,6 +420,11 @@ def _raw_curves(points_px, params):
         lids = np.abs(A_e - A_e[params.neutral]) / np.array([FULL_RANGE["eye_l"][0], FULL_RANGE["eye_r"][0]])
         B = np.column_stack([jaw, lids])
         d_e = displacements(q, params.neutral)
+        # The face curve is the smile: the mouth corners' motion less the share the jaw's opening
+        # explains (an open jaw drags the corners down by as much as a full smile lifts them).
+        corners = [P.index_of("P3"), P.index_of("P4")]
+        moved = q[:, corners] - q[params.neutral, corners] - jaw[:, None, None] * np.asarray(JAW_CORNERS)
+        d_e[:, corners] = np.linalg.norm(moved, axis=-1)
         full_face = float(np.array(FULL_RANGE["face"]) @ face_w)
         if not full_face > 0:
             raise ValueError("the face-curve weights leave out both mouth corners (alpha ≤ −1 or the like): "

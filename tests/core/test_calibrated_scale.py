@@ -68,7 +68,7 @@ def test_a_full_expression_of_other_faces_reads_near_one_and_moves_little_else(i
         frames = np.stack([turned(ict, ident, 0, 0), turned(ict, ident + offset, 0, 0)])
         r = raw_curves(frames, CAL)[1]
         assert 0.8 <= r[k] <= 1.25, (curve, r.round(3))
-        others = [j for j in range(5) if j != k and not (curve == "mouth" and j == 3)]   # jawOpen moves the corners
+        others = [j for j in range(5) if j != k]
         assert r[others].max() < 0.3, (curve, r.round(3))
 
 
@@ -97,6 +97,22 @@ def test_the_mouth_curve_is_the_jaw_not_the_lips_parting(ict):
     assert (gap[1] - gap[0]) / e > 0.05                               # the lips do part
     r = raw_curves(frames, CAL)[1]
     assert r[0] < 0.1 and r[3] > 0.8, r.round(3)
+
+
+def test_an_open_jaw_is_not_a_smile_and_a_smile_on_an_open_jaw_is(ict):
+    """The jaw drags the mouth corners down by as much as a full smile lifts them (0.15 eye distances
+    each): on ten identities, ``jawOpen`` alone leaves the face curve below 0.1 (the goal a curve that
+    the face does not move stays under), and ``jawOpen`` with both smiles reads both within 0.8 … 1.25."""
+    with np.load(ict.folder / "identities_000_049.npz") as z:
+        identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
+    jaw = ict.expressions["jawOpen"]
+    smile = ict.expressions["mouthSmile_L"] + ict.expressions["mouthSmile_R"]
+    for ident in identities:
+        rest = turned(ict, ident, 0, 0)
+        open_ = raw_curves(np.stack([rest, turned(ict, ident + jaw, 0, 0)]), CAL)[1]
+        both = raw_curves(np.stack([rest, turned(ict, ident + jaw + smile, 0, 0)]), CAL)[1]
+        assert open_[3] < 0.1, open_.round(3)
+        assert 0.8 <= both[0] <= 1.25 and 0.8 <= both[3] <= 1.25, both.round(3)
 
 
 @pytest.mark.parametrize("yaw, pitch", [(25, 0), (-25, 0), (0, 15), (0, -15), (20, 10)])
