@@ -1,7 +1,8 @@
 """The calibrated scale's tables in facedrive_addon/core/curves.py, from ICT-FaceKit's light-stage scans
 (tests/core/test_full_range.py checks them against this): ``FULL_RANGE``, what each curve's measurement
 is, in eye distances, when a real face makes that curve's full expression; ``JAW_CORNERS``, how the jaw
-alone moves the mouth corners (what tells an open jaw from a smile); and ``FACE_DEPTH``, how far each
+alone moves the mouth corners (what tells an open jaw from a smile); ``SCAN_EYE_OPEN``, the open lids'
+distance; and ``FACE_DEPTH``, how far each
 point lies toward the camera on a real face (what tells a turned head from an expression).
 
     .venv/bin/python scripts/derive_full_range.py [ict_facekit folder]
@@ -11,7 +12,8 @@ the face (x across, y up), in the eye-corner frame (:func:`facedrive_addon.core.
 
 - mouth: how far the lower lip middle P2 comes down in ``jawOpen`` (the mouth curve is the jaw's: a
   smile that bares the teeth parts the lips with the jaw closed);
-- eye_l / eye_r: the change of the lid middles' distance (P5–P7, P6–P8) in ``eyeBlink_L`` / ``eyeBlink_R``;
+- eye_l / eye_r: the share of the lid middles' distance (P5–P7, P6–P8) that ``eyeBlink_L`` / ``eyeBlink_R``
+  closes (a share, not a length: a blink shuts a small eye as it shuts a large one);
 - face: the displacements of P3, P4, P9, P10 in ``mouthSmile_L`` + ``mouthSmile_R``, one value per point;
 - brow: the displacements of P11 … P14 in ``browInnerUp_L/R`` + ``browOuterUp_L/R``, one per point.
 
@@ -67,6 +69,15 @@ def jaw_corners(folder: Path) -> tuple[tuple[float, float], tuple[float, float]]
     return tuple(tuple(round(float(v), 3) for v in d[P.index_of(i)]) for i in ("P3", "P4"))
 
 
+def scan_eye_open(folder: Path) -> float:
+    """``SCAN_EYE_OPEN``: the neutral face's lid opening (the lid middles' distance, both eyes' mean), in
+    eye distances."""
+    from facedrive_addon.core import points as P
+
+    rest = _image(ICT(folder))
+    return round(float(np.mean([np.linalg.norm(rest[a] - rest[b]) for a, b in (P.EYE_L_PAIR, P.EYE_R_PAIR)])), 3)
+
+
 def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
     from facedrive_addon.core import points as P
 
@@ -80,8 +91,8 @@ def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
     def opening(img, pair):
         return float(np.linalg.norm(img[pair[0]] - img[pair[1]]))
 
-    def change(expr, pair):
-        return round(abs(opening(image(expr), pair) - opening(rest, pair)), 3)
+    def closes(expr, pair):
+        return round(abs(opening(image(expr), pair) - opening(rest, pair)) / opening(rest, pair), 3)
 
     def moves(expr, ids):
         d = np.linalg.norm(image(expr) - rest, axis=1)
@@ -89,8 +100,8 @@ def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
 
     return {
         "mouth": (round(float(rest[P.index_of("P2"), 1] - image(("jawOpen",))[P.index_of("P2"), 1]), 3),),
-        "eye_l": (change(("eyeBlink_L",), P.EYE_L_PAIR),),
-        "eye_r": (change(("eyeBlink_R",), P.EYE_R_PAIR),),
+        "eye_l": (closes(("eyeBlink_L",), P.EYE_L_PAIR),),
+        "eye_r": (closes(("eyeBlink_R",), P.EYE_R_PAIR),),
         "face": moves(SMILE, P.FACE_POINTS),
         "brow": moves(BROWS_UP, P.BROW_POINTS),
     }
@@ -100,4 +111,5 @@ if __name__ == "__main__":
     folder = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared" / "data" / "ict_facekit"
     print("FULL_RANGE =", full_range(folder))
     print("JAW_CORNERS =", jaw_corners(folder))
+    print("SCAN_EYE_OPEN =", scan_eye_open(folder))
     print("FACE_DEPTH =", face_depth(folder))

@@ -31,7 +31,7 @@ from .pose import FACE_DEPTH, fit_pose, rotations  # noqa: F401  (FACE_DEPTH: th
 
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
-    "to_local", "bridge_gaps", "normalise", "frontal", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "displacements", "raw_curves", "still_curves",
+    "to_local", "bridge_gaps", "normalise", "frontal", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "SCAN_EYE_OPEN", "EYE_OPEN_MIN", "displacements", "raw_curves", "still_curves",
     "compute_curves",
 ]
 
@@ -48,11 +48,12 @@ the neutral frame, over its value in a real face's full expression (:data:`FULL_
 the full expression and a part of the face that hardly moves gives a curve near 0; ``CLIP_MAX``, the
 paper's B / max B over the clip (SPEC §2), which takes every curve of every clip to 1."""
 
-FULL_RANGE = {"mouth": (0.393,), "eye_l": (0.081,), "eye_r": (0.081,), "face": (0.14, 0.14, 0.0, 0.0),
+FULL_RANGE = {"mouth": (0.393,), "eye_l": (0.876,), "eye_r": (0.876,), "face": (0.14, 0.14, 0.0, 0.0),
               "brow": (0.11, 0.11, 0.071, 0.071)}
 """Each curve's measurement in a real face's full expression, in the eye-corner frame
 (:func:`eye_frame`): how far the lower lip comes down in ``jawOpen`` (the mouth curve is the jaw's), the
-lid openings' changes in ``eyeBlink_L/R``, and the displacements of
+share of each lid opening that ``eyeBlink_L/R`` closes (a share of the neutral frame's own opening: a
+blink shuts a small eye as it shuts a large one), and the displacements of
 the face curve's points (P3, P4, P9, P10) in both ``mouthSmile``s and of the brow curve's (P11 … P14) in
 the four brow raisers, on the image plane of a camera in front of the face. From ICT-FaceKit's light-stage scans (MIT): ``scripts/derive_full_range.py``
 computes it; tests/core/test_full_range.py checks this table against it."""
@@ -62,6 +63,16 @@ JAW_CORNERS = ((-0.032, -0.147), (0.032, -0.147))
 mouth curve: ``jawOpen``'s, from the same scans (``scripts/derive_full_range.py``). An open jaw pulls the
 corners down as far as a full smile lifts them; the calibrated face curve measures the corners' motion
 that the jaw does not explain."""
+
+SCAN_EYE_OPEN = 0.093
+"""The open lids' distance (P5–P7, P6–P8) of the scans' neutral face, in eye distances
+(``scripts/derive_full_range.py``): with :data:`FULL_RANGE`'s share, a full blink's change in eye
+distances (the unit the neutral frame's pick measures the eyes in)."""
+
+EYE_OPEN_MIN = 0.04
+"""The least neutral lid opening (eye distances) the eye curves are measured against, under half the
+scans' (:data:`SCAN_EYE_OPEN`): a neutral frame with the eyes nearly shut would turn any lid motion into
+full blinks."""
 
 
 @dataclass(frozen=True)
@@ -417,7 +428,8 @@ def _raw_curves(points_px, params):
         i2 = P.index_of("P2")
         jaw = np.maximum(q[params.neutral, i2, 1] - q[:, i2, 1], 0.0) / FULL_RANGE["mouth"][0]
         A_e = openings(q)[:, 1:]
-        lids = np.abs(A_e - A_e[params.neutral]) / np.array([FULL_RANGE["eye_l"][0], FULL_RANGE["eye_r"][0]])
+        full = np.maximum(A_e[params.neutral], EYE_OPEN_MIN) * np.array([FULL_RANGE["eye_l"][0], FULL_RANGE["eye_r"][0]])
+        lids = np.abs(A_e - A_e[params.neutral]) / full
         B = np.column_stack([jaw, lids])
         d_e = displacements(q, params.neutral)
         # The face curve is the smile: the mouth corners' motion less the share the jaw's opening

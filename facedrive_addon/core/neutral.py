@@ -101,7 +101,7 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
     """
     from scipy.ndimage import uniform_filter1d
 
-    from .curves import FULL_RANGE, eye_frame, to_local
+    from .curves import FULL_RANGE, SCAN_EYE_OPEN, eye_frame, to_local
 
     a = np.asarray(points_px, dtype=np.float64)
     if a.ndim != 3 or a.shape[1:] != (P.N_POINTS, 2) or len(a) == 0:
@@ -118,9 +118,12 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
         k = min(2, n - 1)
         ahead, behind = np.r_[np.arange(k, n), np.full(k, n - 1)], np.r_[np.zeros(k, int), np.arange(n - k)]
         moving = np.linalg.norm(q[ahead] - q[behind], axis=-1).mean(axis=1) / (ahead - behind) / MOVING_SCALE
+    open_lids = np.percentile(lids, EYES_OPEN, axis=0)
     parts = {
         "lips": np.maximum(lips - np.percentile(lips, LIPS_CLOSED), 0.0) / FULL_RANGE["mouth"][0],
-        "eyes": (np.abs(lids - np.percentile(lids, EYES_OPEN, axis=0)) / FULL_RANGE["eye_l"][0]).mean(axis=1),
+        # In a full blink's change on the scans' face (the unit the other parts were weighed against on
+        # frames 0–999), not in each clip's own lids as the eye curves are.
+        "eyes": (np.abs(lids - open_lids) / (SCAN_EYE_OPEN * FULL_RANGE["eye_l"][0])).mean(axis=1),
         "moving": moving,
     }
     # The face at rest: the median shape of the calmest frames (lips together, eyes open, still), which
