@@ -4,8 +4,11 @@ against the true landmarks, in eye-corner distances over the fifteen points.
     .venv/bin/python bench/bench_landmarks.py
 
 Faces: the ICT neutral as its file lies, as Blender's OBJ import leaves it and turned; every ICT identity
-(0–24 are the template's training set, 25–49 held out: the summary keeps them apart); the ICT neutral
-stretched along its axes beyond any identity; the sample head and the project's second mesh (not made
+(0–24 are the template's training set, 25–49 held out: the summary keeps them apart; they are the modes
+of the scanned faces' differences, largest first, so that each one above the first few is the neutral
+within a millimetre); faces sampled from all 50 (``ICT.sampled_face``: as different from the neutral as
+the scanned people are, none of them scanned); the ICT neutral stretched along its axes beyond any
+identity; the sample head and the project's second mesh (not made
 from ICT). Goal: mean ≤ 0.05, max ≤ 0.10 on every face.
 """
 from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
@@ -19,6 +22,7 @@ sys.path.insert(0, str(REPO / "scripts"))
 
 TURNS = {"as in the file": (0, 0, 0), "Blender's OBJ import (x 90°, m)": None, "turned 25°, nod 10°, tilt 8°": (25, -10, 8),
          "turned 45°": (45, 0, 0), "turned -30°, nod 15°, tilt -10°": (-30, 15, -10)}
+SAMPLED = 10
 STRETCHES = {"15% wider": (1.15, 1, 1), "8% longer": (1, 1.08, 1), "15% longer": (1, 1.15, 1),
              "flatter and narrower": (0.92, 1, 0.85), "narrow, long and deep": (0.9, 1.1, 1.2)}
 
@@ -69,6 +73,11 @@ def main():
         groups.setdefault("identities 0-24 (trained on)" if i in TRAIN else "identities 25-49 (held out)", []).append(err)
         if i % 5 == 0:
             rows.append(row)
+    for seed in range(SAMPLED):
+        v = ict.sampled_face(seed)
+        row, err = run(f"sampled face, seed {seed}", v, S.true_landmarks(ict, v))
+        rows.append(row)
+        groups.setdefault(f"sampled faces (seeds 0-{SAMPLED - 1})", []).append(err)
     for name, st in STRETCHES.items():
         v = (ict.neutral - ict.neutral[ict.landmarks68[30]]) * st
         row, err = run(f"ICT neutral {name}", v, S.true_landmarks(ict, v))

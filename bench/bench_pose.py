@@ -1,5 +1,7 @@
-"""How well the head's pose is recovered from the points: ICT-FaceKit identities other than the neutral
-whose depths the fit uses, turned and nodded, as a camera in front sees them: far away (orthographic),
+"""How well the head's pose is recovered from the points: faces sampled from ICT-FaceKit's identity shapes
+(``ICT.sampled_face``, seeds 0–9: as different from the neutral whose depths the fit uses as the scanned
+people are; one identity shape alone above the first few is the neutral within a millimetre), turned
+and nodded, as a camera in front sees them: far away (orthographic),
 then near an 85 mm lens (pinhole), with the focal length and without.
 
     .venv/bin/python bench/bench_pose.py
@@ -24,8 +26,7 @@ def main():
     from facedrive_addon.core.pose import head_pose
     from tests.core.test_calibrated_scale import turned
 
-    with np.load(ict.folder / "identities_000_049.npz") as z:
-        identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
+    identities = [ict.sampled_face(seed) - ict.neutral for seed in range(10)]
     rows = []
     for yaw, pitch in [(y, p) for y in (-25, 0, 25) for p in (-15, 0, 15) if (y, p) != (0, 0)]:
         errs = []
@@ -34,7 +35,7 @@ def main():
             pose = head_pose(np.stack([turned(ict, ident, 0, 0), turned(ict, ident, yaw, pitch)]))
             errs.append(np.degrees((want.inv() * Rotation.from_rotvec(pose.rotvec[1])).magnitude()))
         rows.append([f"{yaw:+d}°", f"{pitch:+d}°", f"{np.median(errs):.2f}°", f"{max(errs):.2f}°"])
-    table(rows, ["yaw", "pitch", f"median error ({len(identities)} identities)", "worst"])
+    table(rows, ["yaw", "pitch", f"median error ({len(identities)} faces)", "worst"])
 
     # Near the camera: a pinhole view (the rendered test scene's 85 mm lens, 240 px), every turn above.
     from tests.core.test_head_pose import CENTRE, FOCAL, pinhole
@@ -53,7 +54,7 @@ def main():
         for name, e in errs.items():
             rows.append([f"{distance:.0f} cm", name, f"{np.median(e):.2f}°", f"{max(e):.2f}°"])
     print()
-    table(rows, ["head from an 85 mm lens", "fit", f"median error ({len(identities)} identities, ±25°/±15°)", "worst"])
+    table(rows, ["head from an 85 mm lens", "fit", f"median error ({len(identities)} faces, ±25°/±15°)", "worst"])
     return 0
 
 

@@ -79,6 +79,17 @@ class ICT:
         """The neutral head, or identity ``identity``'s (neutral + its offsets)."""
         return self.neutral if identity is None else self.neutral + self.identities[identity]
 
+    def sampled_face(self, seed: int) -> np.ndarray:
+        """A face nobody scanned: the neutral plus every identity shape times a standard normal weight.
+
+        The identity shapes are the modes of the scanned faces' differences, largest first: identity 0
+        moves the face by up to 0.9 cm, identity 30 by 0.08 cm, so one identity alone above the first few
+        is the neutral face within a millimetre. A sample of all of them is a face as different from
+        the neutral as the scanned people are (seed 3: eye distance 8.1 cm against 8.9, the mouth 0.9 cm
+        nearer the eyes)."""
+        c = np.random.default_rng(seed).normal(0.0, 1.0, len(self.identities))
+        return self.neutral + np.tensordot(c, np.stack(self.identities), axes=1)
+
     @cached_property
     def landmarks68(self) -> np.ndarray:
         """The 68 landmark vertex indices (iBUG order)."""

@@ -50,6 +50,13 @@ def turned(ict, offset, yaw, pitch):
     return np.c_[q[:, 0], -q[:, 1]] * 10.0
 
 
+def other_faces(ict):
+    """Ten faces other than the neutral the scale comes from, as offsets from it: faces sampled from all
+    50 identity shapes (``ICT.sampled_face``, seeds 0–9; one identity shape alone above the first few
+    is the neutral within a millimetre)."""
+    return [ict.sampled_face(seed) - ict.neutral for seed in range(10)]
+
+
 EXPRESSIONS = {"mouth": ("jawOpen",), "eye_l": ("eyeBlink_L",), "eye_r": ("eyeBlink_R",),
                "face": ("mouthSmile_L", "mouthSmile_R"),
                "brow": ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R")}
@@ -57,11 +64,10 @@ EXPRESSIONS = {"mouth": ("jawOpen",), "eye_l": ("eyeBlink_L",), "eye_r": ("eyeBl
 
 @pytest.mark.parametrize("curve", CURVES)
 def test_a_full_expression_of_other_faces_reads_near_one_and_moves_little_else(ict, curve):
-    """Ten ICT identities (other faces than the neutral the scale comes from) make each curve's full
+    """Ten faces sampled from ICT's identities (other faces than the neutral the scale comes from) make each curve's full
     expression: that curve reads within 0.8 … 1.25, and a curve whose part of the face the expression
     leaves alone stays below 0.3."""
-    with np.load(ict.folder / "identities_000_049.npz") as z:
-        identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
+    identities = other_faces(ict)
     k = CURVES.index(curve)
     offset = sum(ict.expressions[e] for e in EXPRESSIONS[curve])
     for ident in identities:
@@ -101,10 +107,9 @@ def test_the_mouth_curve_is_the_jaw_not_the_lips_parting(ict):
 
 def test_an_open_jaw_is_not_a_smile_and_a_smile_on_an_open_jaw_is(ict):
     """The jaw drags the mouth corners down by as much as a full smile lifts them (0.15 eye distances
-    each): on ten identities, ``jawOpen`` alone leaves the face curve below 0.1 (the goal a curve that
+    each): on ten sampled faces, ``jawOpen`` alone leaves the face curve below 0.1 (the goal a curve that
     the face does not move stays under), and ``jawOpen`` with both smiles reads both within 0.8 … 1.25."""
-    with np.load(ict.folder / "identities_000_049.npz") as z:
-        identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
+    identities = other_faces(ict)
     jaw = ict.expressions["jawOpen"]
     smile = ict.expressions["mouthSmile_L"] + ict.expressions["mouthSmile_R"]
     for ident in identities:
@@ -115,14 +120,25 @@ def test_an_open_jaw_is_not_a_smile_and_a_smile_on_an_open_jaw_is(ict):
         assert 0.8 <= both[0] <= 1.25 and 0.8 <= both[3] <= 1.25, both.round(3)
 
 
-@pytest.mark.parametrize("yaw, pitch", [(25, 0), (-25, 0), (0, 15), (0, -15), (20, 10)])
+TURNS = [(25, 0), (-25, 0), (0, 15), (0, -15), (20, 10)]
+
+
+@pytest.mark.parametrize("yaw, pitch", TURNS)
 def test_a_head_that_only_turns_moves_no_curve(ict, yaw, pitch):
-    """Issue 18's bound: a neutral face turning by ±25° or nodding by ±15° gives every curve below 0.1 (the
-    turn taken out from the nose tip and the eye corners, with a real face's depths), on ten ICT
-    identities, none of them the neutral the depths come from."""
-    with np.load(ict.folder / "identities_000_049.npz") as z:
-        identities = [z[k].astype(np.float64) for k in sorted(z.files)[::5]]
-    for ident in identities:
+    """Issue 18's bound: the neutral face turning by ±25° or nodding by ±15° gives every curve below 0.1
+    (the turn taken out from the nose tip and the eye corners, with this face's depths)."""
+    r = raw_curves(np.stack([turned(ict, 0.0, 0, 0), turned(ict, 0.0, yaw, pitch)]), CAL)[1]
+    assert r.max() < 0.1, r.round(3)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 18 open: the turn is taken out with the ICT neutral's depths "
+                   "(FACE_DEPTH); a face whose nose or mouth stands 0.1–0.2 eye distances farther out reads "
+                   "a 25° turn as 0.2–0.46 of a smile or raised brows (the depths would have to be fitted to "
+                   "the clip's own turns)")
+@pytest.mark.parametrize("yaw, pitch", TURNS)
+def test_other_faces_that_only_turn_move_no_curve(ict, yaw, pitch):
+    """The same on ten faces sampled from ICT's identities, whose depths are not the neutral's."""
+    for ident in other_faces(ict):
         r = raw_curves(np.stack([turned(ict, ident, 0, 0), turned(ict, ident, yaw, pitch)]), CAL)[1]
         assert r.max() < 0.1, r.round(3)
 
@@ -148,3 +164,25 @@ def test_dead_zone_and_gain_per_curve(fgnet):
         CurveParams(dead_zone=(1.0, 0, 0, 0, 0))
     with pytest.raises(ValueError, match="gain"):
         CurveParams(gain=(1, 1, 1, 1, float("nan")))
+
+
+def test_a_known_performance_reads_back_from_other_faces_true_points(ict):
+    """The performance the rendered check films (``scripts/film_ict.py``: jaw, blinks, a wink, a smile,
+    raised brows, overlapping) made by ten sampled faces, not the neutral the scale comes from, seen
+    by a pinhole camera 60 cm away: the calibrated curves from the true points against the weights that
+    made them, per channel r ≥ 0.9 and RMSE ≤ 0.1 (issue 18's goal; what is left for the tracker)."""
+    from film_ict import CHANNELS, performance
+
+    from tests.core.test_head_pose import pinhole
+
+    weights = performance(150)
+    shapes = [sum(ict.expressions[k] for k in keys) for keys in CHANNELS.values()]
+    identities = other_faces(ict)
+    for ident in identities:
+        frames = np.stack([pinhole(ict, ident + sum(w * s for w, s in zip(row, shapes)), 0, 0, 60.0)
+                           for row in weights])
+        got = raw_curves(frames, CAL)
+        for k, curve in enumerate(CURVES):
+            r = np.corrcoef(got[:, k], weights[:, k])[0, 1]
+            rmse = np.sqrt(np.mean((got[:, k] - weights[:, k]) ** 2))
+            assert r >= 0.9 and rmse <= 0.1, (curve, round(r, 3), round(rmse, 3))
