@@ -7,7 +7,8 @@ Faces: the ICT neutral as its file lies, as Blender's OBJ import leaves it and t
 (0–24 are the template's training set, 25–49 held out: the summary keeps them apart; they are the modes
 of the scanned faces' differences, largest first, so that each one above the first few is the neutral
 within a millimetre); faces sampled from all 50 (``ICT.sampled_face``: as different from the neutral as
-the scanned people are, none of them scanned); the ICT neutral stretched along its axes beyond any
+the scanned people are, none of them scanned; the lips' constants were chosen on seeds 0–9, 10–29 are
+held out); the ICT neutral stretched along its axes beyond any
 identity; the sample head and the project's second mesh (not made
 from ICT). Goal: mean ≤ 0.05, max ≤ 0.10 on every face.
 """
@@ -22,7 +23,8 @@ sys.path.insert(0, str(REPO / "scripts"))
 
 TURNS = {"as in the file": (0, 0, 0), "Blender's OBJ import (x 90°, m)": None, "turned 25°, nod 10°, tilt 8°": (25, -10, 8),
          "turned 45°": (45, 0, 0), "turned -30°, nod 15°, tilt -10°": (-30, 15, -10)}
-SAMPLED = 10
+SAMPLED_HELD_OUT = range(10, 30)
+"""Sampled faces the lip reading's constants were not chosen on (seeds 0–9 were)."""
 STRETCHES = {"15% wider": (1.15, 1, 1), "8% longer": (1, 1.08, 1), "15% longer": (1, 1.15, 1),
              "flatter and narrower": (0.92, 1, 0.85), "narrow, long and deep": (0.9, 1.1, 1.2)}
 
@@ -73,11 +75,14 @@ def main():
         groups.setdefault("identities 0-24 (trained on)" if i in TRAIN else "identities 25-49 (held out)", []).append(err)
         if i % 5 == 0:
             rows.append(row)
-    for seed in range(SAMPLED):
+    for seed in range(SAMPLED_HELD_OUT.stop):
         v = ict.sampled_face(seed)
         row, err = run(f"sampled face, seed {seed}", v, S.true_landmarks(ict, v))
-        rows.append(row)
-        groups.setdefault(f"sampled faces (seeds 0-{SAMPLED - 1})", []).append(err)
+        held = seed in SAMPLED_HELD_OUT
+        if not held:
+            rows.append(row)
+        groups.setdefault("sampled faces, seeds 10-29 (held out)" if held
+                          else "sampled faces, seeds 0-9 (the lips' constants chosen on)", []).append(err)
     for name, st in STRETCHES.items():
         v = (ict.neutral - ict.neutral[ict.landmarks68[30]]) * st
         row, err = run(f"ICT neutral {name}", v, S.true_landmarks(ict, v))

@@ -19,7 +19,9 @@ Two stages:
      eyeball centre moves with the eye's points;
    - the nose tip is the frontmost skin near the placed one;
    - brows are hair, not shape: the placed face's brows stay (and are named as not confirmed);
-   - the lips keep the placed face's points, put onto the skin.
+   - the lip middles are read from the skin's profile down the midline (the slit between the lips, the
+     upper lip's frontmost point, the lower lip's outline below its frontmost point); the mouth corners
+     keep the placed face's points, put onto the skin in front.
 
    Every point read is put onto the nearest skin vertex (the one nearest the placed face's depth among
    those within :data:`SNAP` of the point in the front view).
@@ -44,6 +46,21 @@ PIXEL = 0.01
 """Front-view pixel size, eye distances."""
 VIEW_LO, VIEW_HI = np.array([-1.2, -1.1]), np.array([1.2, 1.3])
 """The front view's extent (u, v), eye distances about the nose tip."""
+LIPS = ("P1", "P2", "P3", "P4")
+"""The placed points put onto the front view's surface before they are snapped to a vertex."""
+LIP_SEARCH = 0.12
+"""How far up and down the face (eye distances) from the placed lip middles their profile is read."""
+SLIT_SEARCH = 0.07
+"""How far from the placed lip middles' midpoint (eye distances) the slit is looked for."""
+LIP_REACH = 0.1
+"""The farthest a lip's frontmost point lies from the slit (eye distances; 0.02–0.08 on the faces the
+constants were chosen on): beyond it the skin coming forward is the chin's or the nose's."""
+SLIT_WIDTH = 0.04
+"""How far up and down (eye distances) the mouth's slit is a notch in the profile."""
+LOWER_LIP_BELOW_FRONT = 0.06
+"""The lower lip's middle point (its outline, ICT's landmark 57) lies this far below the lower lip's
+frontmost point on the midline, eye distances (chosen on faces sampled from ICT's identities, seeds
+0–11, where it is 0.04–0.07 on all but one; the upper lip's middle is its frontmost point)."""
 SNAP = 0.03
 """Radius in the front view within which a point is put onto a skin vertex, eye distances."""
 SNAP_DEPTH = 0.3
@@ -338,6 +355,53 @@ def _eye(view: _FrontView, balls, placed, side, notes):
     return got
 
 
+def _lip_middles(view: "_FrontView", placed) -> dict:
+    """The lip middles P1, P2 read from the skin's profile down the face's midline: the mouth's slit is
+    the deepest point (or a gap) between the placed lip middles, the upper lip's middle the frontmost
+    point above it, the lower lip's outline :data:`LOWER_LIP_BELOW_FRONT` below the frontmost point under
+    it. Returns the points found (none where the profile shows no slit between two lips)."""
+    u = 0.5 * (placed["P1"][0] + placed["P2"][0])
+    c = int(view.pixel(np.array([u, 0.0]))[0])
+    top, bottom = placed["P1"][1] + LIP_SEARCH, placed["P2"][1] - LIP_SEARCH
+    r0, r1 = int(view.pixel(np.array([u, top]))[1]), int(view.pixel(np.array([u, bottom]))[1])
+    if not (0 <= c < view.w and 0 <= r0 < r1 <= view.h):
+        return {}
+    depth = view.depth[r0:r1, c]
+    y = np.array([view.face(c, r)[1] for r in range(r0, r1)])
+    between = np.abs(y - 0.5 * (placed["P1"][1] + placed["P2"][1])) <= SLIT_SEARCH
+    if not between.any():
+        return {}
+    # The slit is the sharpest notch (deepest below the skin on both sides within SLIT_WIDTH), not the
+    # deepest point: the fold between the lower lip and the chin lies deeper on many faces, but wide.
+    k = max(1, int(round(SLIT_WIDTH / PIXEL)))
+    d = np.where(np.isfinite(depth), depth, -1e9)
+    notch = np.array([min(d[max(0, i - k):i + 1].max(), d[i:i + k + 1].max()) - d[i] for i in range(len(d))])
+    slit = int(np.flatnonzero(between)[np.argmax(notch[between])])
+    reach = int(round(LIP_REACH / PIXEL))
+
+    def climb(i, step):
+        """From the slit up (step −1) or down (+1): past a gap, then on while the skin comes forward, at
+        most LIP_REACH: the lip's frontmost point (not the nose's or the chin's farther on)."""
+        start = i
+        while 0 <= i + step < len(depth) and not np.isfinite(depth[i]):
+            i += step
+        while (0 <= i + step < len(depth) and abs(i + step - start) <= reach and np.isfinite(depth[i + step])
+               and depth[i + step] >= depth[i]):
+            i += step
+        return i
+
+    i1, i2 = climb(slit, -1), climb(slit, 1)
+    if not (np.isfinite(depth[i1]) and np.isfinite(depth[i2]) and i1 < slit < i2
+            and 0 < i1 and i2 < len(depth) - 1):
+        return {}                                     # no slit between two lips: keep the placed ones
+    out = {"P1": np.array([u, y[i1], depth[i1]])}
+    y2 = y[i2] - LOWER_LIP_BELOW_FRONT
+    r2 = int(view.pixel(np.array([u, y2]))[1])
+    if 0 <= r2 < view.h and np.isfinite(view.depth[r2, c]):
+        out["P2"] = np.array([u, y2, view.depth[r2, c]])
+    return out
+
+
 def _quadric(uv):
     return np.c_[np.ones(len(uv)), uv, uv ** 2, uv[:, 0] * uv[:, 1]]
 
@@ -430,6 +494,7 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
         r, c = np.unravel_index(int(np.argmax(d)), d.shape)
         got["N"] = np.r_[view.face(c + cols.start, r + rows.start), d[r, c]]
     out = {**placed, **got}
+    out.update(_lip_middles(view, placed))
     bump = _standing_out(view, out["N"])
     if not bump >= NOSE_OUT:
         raise ValueError(f"the mesh shows no face (where a nose would be, nothing stands out of the surface "
@@ -439,6 +504,13 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     for k in LANDMARK_IDS:
         if k in ("EYE_L", "EYE_R", "JAW"):
             continue
+        if k in LIPS:
+            # The lips are the skin seen from the front: at the front view's depth there, not the placed
+            # face's (lips that stand farther out than the template's would otherwise put the point on
+            # the inner lip, behind them).
+            c, r = (int(x) for x in view.pixel(out[k]))
+            if 0 <= r < view.h and 0 <= c < view.w and np.isfinite(view.depth[r, c]):
+                out[k] = np.r_[out[k][:2], view.depth[r, c]]
         cand = q[skin_v[flat.query_ball_point(out[k][:2], SNAP)]].reshape(-1, 3)
         cand = cand[np.abs(cand[:, 2] - out[k][2]) < SNAP_DEPTH]      # not a vertex at the back of the head
         if len(cand):

@@ -76,6 +76,34 @@ def test_found_on_identities_the_template_did_not_learn(ict, ict_triangles, iden
     assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, dict(zip(P.POINT_IDS, err.round(3)))
 
 
+def test_lips_that_stand_out_of_the_template_are_found_on_their_front(ict, ict_triangles):
+    """A sampled face whose lips stand 0.2 eye distances farther out than ICT's neutral (seed 6): the lip
+    points are read on the lips' front, not put onto the inner lip behind it (0.15 behind before the
+    lips were read from the skin's profile)."""
+    import scan_match as S
+
+    v = ict.sampled_face(6)
+    truth, found = S.true_landmarks(ict, v), find_landmarks(v, ict_triangles)
+    err = errors(found, truth)
+    assert max(err[P.index_of(k)] for k in ("P1", "P2", "P3", "P4")) <= GOAL_MAX, dict(zip(P.POINT_IDS, err.round(3)))
+
+
+SAMPLED_HELD_OUT = range(10, 20)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 open: on faces sampled from ICT's identity shapes (held out from "
+                   "the lips' constants) 14 of 20 are within the goal (bench/bench_landmarks.py); the rest "
+                   "read the mouth a lip too low where the fold under the lower lip is sharper than the slit, "
+                   "or miss the brows")
+def test_found_on_faces_nobody_scanned(ict, ict_triangles):
+    import scan_match as S
+
+    for seed in SAMPLED_HELD_OUT:
+        v = ict.sampled_face(seed)
+        err = errors(find_landmarks(v, ict_triangles), S.true_landmarks(ict, v))
+        assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, (seed, dict(zip(P.POINT_IDS, err.round(3))))
+
+
 STRETCHES = {"15% wider": (1.15, 1.0, 1.0), "8% longer": (1.0, 1.08, 1.0), "flatter and narrower": (0.92, 1.0, 0.85),
              "15% longer": (1.0, 1.15, 1.0)}
 LONG = pytest.mark.xfail(strict=True, reason="issue 16 open: on a face 15% longer the placement's similarity "
