@@ -1,5 +1,5 @@
 """The rig's motion against real faces' (issue 16): each channel at 1 on ICT-FaceKit faces the rig was not
-fitted on, against the light-stage scan of the same expression (scripts/scan_match.py measures it,
+fitted on (the identities outside its training set, and faces sampled from all identity shapes), against the light-stage scan of the same expression (scripts/scan_match.py measures it,
 bench/bench_scan_match.py prints every held-out face). Bounds at the issue's goals: cosine ≥ 0.90 and
 magnitude ratio within 0.8–1.25."""
 from __future__ import annotations
@@ -47,6 +47,40 @@ def _channel(curve):
 def test_each_channel_moves_the_face_as_the_scans_do(figures, curve):
     got = {("neutral" if f is None else f"identity {f}"): (round(m[curve].cosine, 3), round(m[curve].ratio, 3))
            for f, m in figures.items()}
+    for face, (cos, ratio) in got.items():
+        assert cos >= 0.90 and 0.8 <= ratio <= 1.25, got
+
+
+SAMPLED = range(20)
+"""Faces sampled from all 50 identity shapes (``ICT.sampled_face``): one identity shape alone above the
+first few is the neutral within a millimetre, so these are the other faces that differ."""
+
+NOT_MET_SAMPLED = {
+    "mouth": "issue 16 open: on sampled faces the jaw reaches a cosine of 0.90 median, 0.84 worst, against jawOpen",
+    "eye_l": "issue 16 open: on sampled faces the lids reach a cosine of 0.86 (0.79 worst) and ratios of 0.63–1.12",
+    "eye_r": "issue 16 open: on sampled faces the lids reach a cosine of 0.86 (0.79 worst) and ratios of 0.63–1.12",
+    "brow": "issue 16 open: on sampled faces the brow raisers reach a cosine of 0.92 median, 0.87 worst",
+}
+"""The same on the sampled faces (bench/bench_scan_match.py prints them)."""
+
+
+@pytest.fixture(scope="module")
+def sampled_figures(shared_data):
+    import scan_match as S
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    out = {}
+    for seed in SAMPLED:
+        fields = S.channel_fields(ict, ict.sampled_face(seed))
+        out[seed] = {c: S.Match(c, *S.compare(fields[c], S.scan_field(ict, c))) for c in fields}
+    return out
+
+
+@pytest.mark.parametrize("curve", [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=NOT_MET_SAMPLED[c]))
+                                   if c in NOT_MET_SAMPLED else c for c in CURVES])
+def test_each_channel_moves_faces_nobody_scanned_as_the_scans_do(sampled_figures, curve):
+    got = {f"sampled {f}": (round(m[curve].cosine, 3), round(m[curve].ratio, 3)) for f, m in sampled_figures.items()}
     for face, (cos, ratio) in got.items():
         assert cos >= 0.90 and 0.8 <= ratio <= 1.25, got
 
