@@ -29,6 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "scripts"))
 
+from facedrive_addon.samples.head import _srgb_to_linear as _srgb  # noqa: E402  (the sample head's colours)
 from ict import ICT  # noqa: E402
 
 FPS = 25
@@ -45,11 +46,6 @@ CHANNELS = {"mouth": ("jawOpen",), "eye_l": ("eyeBlink_L",), "eye_r": ("eyeBlink
             "face": ("mouthSmile_L", "mouthSmile_R"),
             "brow": ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R")}
 """FaceDrive's curves → the scan shapes that make each one's full expression (one weight drives them)."""
-
-
-def _srgb(c):
-    c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def performance(n_frames: int = 150, fps: float = FPS) -> np.ndarray:
