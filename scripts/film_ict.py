@@ -274,11 +274,13 @@ def key_weights(obj, weights: np.ndarray, first: int = 1) -> None:
 
 
 def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, face: int | None = None,
-         folder: Path | None = None):
+         folder: Path | None = None, render: bool = True):
     """Render the ICT head performing :func:`performance` into ``out`` (PNG frames ``ict_0001.png`` …).
 
     The add-on must be importable as ``facedrive``; the current file is replaced. Returns (first frame's
-    path, (F, 5) weights, (15, 2) first-frame points in pixels (x right, y down), the scene's head).
+    path, (F, 5) weights, (F, 15, 2) the fifteen points' true image positions in pixels (x right, y
+    down; the scan shapes are linear, so each frame's face is the weights' sum), the scene's head).
+    With ``render=False`` the scene is set up and nothing is rendered.
     """
     import bpy
     from bpy_extras.object_utils import world_to_camera_view
@@ -302,20 +304,54 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     key_weights(head, weights)
     scene.frame_set(1)
     bpy.context.view_layer.update()
-    first = []
-    for p in points:
-        co = world_to_camera_view(scene, scene.camera, head.matrix_world @ Vector(p))
-        first.append((co.x * size, (1.0 - co.y) * size))
+    v = ict.neutral if face is None else ict.sampled_face(face)
+    shapes = [sum(ict.expressions[k] for k in keys) for keys in CHANNELS.values()]
+    truth = np.empty((n_frames, len(points), 2))
+    for f, row in enumerate(weights):
+        for j, p in enumerate(ict.points(v + sum(w * shape for w, shape in zip(row, shapes)))):
+            co = world_to_camera_view(scene, scene.camera, head.matrix_world @ Vector(p))
+            truth[f, j] = co.x * size, (1.0 - co.y) * size
     r = scene.render
     if hasattr(r.image_settings, "media_type"):
         r.image_settings.media_type = "IMAGE"
     r.image_settings.file_format = "PNG"
     out.mkdir(parents=True, exist_ok=True)
     r.filepath = str(out / "ict_")
-    t0 = time.perf_counter()
-    bpy.ops.render.render(animation=True)
-    print(f"rendered {n_frames} frames of {size} px in {time.perf_counter() - t0:.0f} s")
-    return out / "ict_0001.png", weights, np.array(first), head
+    if render:
+        t0 = time.perf_counter()
+        bpy.ops.render.render(animation=True)
+        print(f"rendered {n_frames} frames of {size} px in {time.perf_counter() - t0:.0f} s")
+    return out / "ict_0001.png", weights, truth, head
+
+
+STRIP = {"rest": 0, "blink": 22, "jaw 0.8": 32, "smile, brows": 75, "wink": 134}
+"""The frames (0-based, of the 150-frame performance) a strip shows."""
+
+
+def strip(path: Path, first_frame: Path, truth: np.ndarray, tracked: np.ndarray, label: str = "") -> None:
+    """A strip of :data:`STRIP`'s frames, cropped to the face and doubled: the true points as green dots,
+    the tracked ones as red circles."""
+    import cv2
+
+    tiles = []
+    for name, f in STRIP.items():
+        img = cv2.imread(str(first_frame.with_name(f"ict_{f + 1:04d}.png")))
+        if img is None or f >= len(truth):
+            continue
+        img = cv2.resize(img, None, fx=2, fy=2, interpolation=cv2.INTER_CUBIC)
+        for p in truth[f]:
+            cv2.circle(img, (int(2 * p[0]), int(2 * p[1])), 3, (0, 220, 0), -1)
+        for p in tracked[f]:
+            if np.all(np.isfinite(p)):
+                cv2.circle(img, (int(2 * p[0]), int(2 * p[1])), 5, (0, 0, 255), 1)
+        lo = np.clip((truth[f].min(axis=0) - 25) * 2, 0, None).astype(int)
+        hi = (truth[f].max(axis=0) + 25) * 2
+        img = img[lo[1]:int(hi[1]), lo[0]:int(hi[0])].copy()
+        cv2.putText(img, f"{label}: {name}" if not tiles and label else name, (6, 18), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.45, (255, 255, 255), 1, cv2.LINE_AA)
+        tiles.append(img)
+    h = min(t.shape[0] for t in tiles)
+    cv2.imwrite(str(path), np.hstack([t[:h] for t in tiles]))
 
 
 def main(argv=None):
@@ -330,11 +366,16 @@ def main(argv=None):
 
     import_addon()
     out = Path(args.out)
-    path, weights, first, _ = film(out, args.frames, args.size, args.samples, args.face)
-    np.savetxt(out / "weights.csv", np.c_[np.arange(1, len(weights) + 1), weights], delimiter=",",
+    path, weights, truth, _ = film(out, args.frames, args.size, args.samples, args.face)
+    frames = np.arange(1, len(weights) + 1)
+    np.savetxt(out / "weights.csv", np.c_[frames, weights], delimiter=",",
                fmt=["%d"] + ["%.6f"] * 5, header="frame," + ",".join("fd_" + c for c in CHANNELS), comments="")
-    np.savetxt(out / "first_points.csv", first, delimiter=",", fmt="%.3f")
-    print(f"wrote {path.parent}/ict_####.png, weights.csv, first_points.csv")
+    from facedrive_addon.core import points as P
+
+    np.savetxt(out / "true_points.csv", np.c_[frames, truth.reshape(len(truth), -1)], delimiter=",",
+               fmt=["%d"] + ["%.3f"] * truth[0].size, comments="",
+               header="frame," + ",".join(f"{p.id}_{a}" for p in P.POINTS for a in "xy"))
+    print(f"wrote {path.parent}/ict_####.png, weights.csv, true_points.csv (pixels, x right, y down)")
     return 0
 
 
