@@ -24,9 +24,9 @@ def main():
         return 1
 
     from facedrive_addon.core.pose import head_pose
-    from tests.core.test_calibrated_scale import turned
+    from tests.core.test_calibrated_scale import other_faces, turned
 
-    identities = [ict.sampled_face(seed) - ict.neutral for seed in range(10)]
+    identities = other_faces(ict)
     rows = []
     for yaw, pitch in [(y, p) for y in (-25, 0, 25) for p in (-15, 0, 15) if (y, p) != (0, 0)]:
         errs = []

@@ -41,11 +41,7 @@ def main():
             for f, ms in list(figures.items())[:SHOWN + 1]]
     print(f"ICT neutral and {len(held_out) - 1} identities the rig was not fitted on (fitted on {list(TRAIN)})")
     _summarise(rows, figures, header, CURVES)
-    sampled = {}
-    for seed in range(SAMPLED):
-        v = ict.sampled_face(seed)
-        fields = S.channel_fields(ict, v)
-        sampled[seed] = [S.Match(c, *S.compare(fields[c], S.scan_field(ict, c))) for c in fields]
+    sampled = {seed: S.match_face(ict, ict.sampled_face(seed)) for seed in range(SAMPLED)}
     rows = [[f"sampled face {f:02d}"] + [f"{m.cosine:.2f} / {m.ratio:.2f}" for m in ms]
             for f, ms in list(sampled.items())[:SHOWN]]
     print(f"\n{SAMPLED} faces sampled from ICT's identity shapes (seeds 0–{SAMPLED - 1})")

@@ -31,6 +31,7 @@ sys.path.insert(0, str(REPO / "scripts"))
 
 from facedrive_addon.samples.head import _srgb_to_linear as _srgb  # noqa: E402  (the sample head's colours)
 from ict import ICT  # noqa: E402
+from scan_match import SCAN_OF  # noqa: E402
 
 FPS = 25
 SKIN = range(0, 11248)              # face, head and neck (ICT's README ranges)
@@ -42,9 +43,7 @@ EYEBALLS = (range(21451, 23021), range(23021, 24591))
 LEFT_OUT = range(24591, 26719)      # tear film, eye blends, occlusion (transparent layers in ICT) and
                                     # the lashes (cards for a hair texture: solid, they are dark rings)
 
-CHANNELS = {"mouth": ("jawOpen",), "eye_l": ("eyeBlink_L",), "eye_r": ("eyeBlink_R",),
-            "face": ("mouthSmile_L", "mouthSmile_R"),
-            "brow": ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R")}
+CHANNELS = SCAN_OF
 """FaceDrive's curves → the scan shapes that make each one's full expression (one weight drives them)."""
 
 

@@ -118,7 +118,11 @@ def compare(ours: np.ndarray, scan: np.ndarray, area=FACE_AREA) -> tuple[float, 
 
 
 def match(ict: ICT, identity: int | None = None, definition=None) -> list[Match]:
-    v = ict.face(identity)
+    return match_face(ict, ict.face(identity), definition)
+
+
+def match_face(ict: ICT, v: np.ndarray, definition=None) -> list[Match]:
+    """Each channel on the face with vertices ``v`` (e.g. :meth:`ICT.sampled_face`) against the scans."""
     fields = channel_fields(ict, v, definition)
     return [Match(c, *compare(fields[c], scan_field(ict, c))) for c in fields]
 

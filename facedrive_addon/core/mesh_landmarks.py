@@ -357,9 +357,10 @@ def _eye(view: _FrontView, balls, placed, side, notes):
 
 def _lip_middles(view: "_FrontView", placed) -> dict:
     """The lip middles P1, P2 read from the skin's profile down the face's midline: the mouth's slit is
-    the deepest point (or a gap) between the placed lip middles, the upper lip's middle the frontmost
-    point above it, the lower lip's outline :data:`LOWER_LIP_BELOW_FRONT` below the frontmost point under
-    it. Returns the points found (none where the profile shows no slit between two lips)."""
+    the sharpest notch (or a gap) within :data:`SLIT_SEARCH` of the placed lip middles' midpoint, the
+    upper lip's middle the frontmost point climbing up from it, the lower lip's outline
+    :data:`LOWER_LIP_BELOW_FRONT` below the frontmost point climbing down. Returns the points found
+    (none where the profile shows no slit between two lips)."""
     u = 0.5 * (placed["P1"][0] + placed["P2"][0])
     c = int(view.pixel(np.array([u, 0.0]))[0])
     top, bottom = placed["P1"][1] + LIP_SEARCH, placed["P2"][1] - LIP_SEARCH
@@ -367,7 +368,8 @@ def _lip_middles(view: "_FrontView", placed) -> dict:
     if not (0 <= c < view.w and 0 <= r0 < r1 <= view.h):
         return {}
     depth = view.depth[r0:r1, c]
-    y = np.array([view.face(c, r)[1] for r in range(r0, r1)])
+    rows = np.arange(r0, r1)
+    y = view.face(np.full(len(rows), c), rows)[1]
     between = np.abs(y - 0.5 * (placed["P1"][1] + placed["P2"][1])) <= SLIT_SEARCH
     if not between.any():
         return {}

@@ -12,6 +12,7 @@ from facedrive_addon.core.curves import CURVES, CurveParams, compute_curves, raw
 from tests.fixtures.fgnet import fgnet_to_points
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+from scan_match import SCAN_OF  # noqa: E402
 CAL = CurveParams(scale="CALIBRATED", noise_floor=0.0)
 
 
@@ -57,9 +58,8 @@ def other_faces(ict):
     return [ict.sampled_face(seed) - ict.neutral for seed in range(10)]
 
 
-EXPRESSIONS = {"mouth": ("jawOpen",), "eye_l": ("eyeBlink_L",), "eye_r": ("eyeBlink_R",),
-               "face": ("mouthSmile_L", "mouthSmile_R"),
-               "brow": ("browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R")}
+EXPRESSIONS = SCAN_OF
+"""Each curve → the scan shapes whose sum is its full expression (scripts/scan_match.py)."""
 
 
 @pytest.mark.parametrize("curve", CURVES)

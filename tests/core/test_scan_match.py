@@ -70,11 +70,7 @@ def sampled_figures(shared_data):
     from ict import ICT
 
     ict = ICT(shared_data / "ict_facekit")
-    out = {}
-    for seed in SAMPLED:
-        fields = S.channel_fields(ict, ict.sampled_face(seed))
-        out[seed] = {c: S.Match(c, *S.compare(fields[c], S.scan_field(ict, c))) for c in fields}
-    return out
+    return {seed: {m.curve: m for m in S.match_face(ict, ict.sampled_face(seed))} for seed in SAMPLED}
 
 
 @pytest.mark.parametrize("curve", [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=NOT_MET_SAMPLED[c]))
