@@ -30,11 +30,12 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "scripts"))
 
 from facedrive_addon.samples.head import _srgb_to_linear as _srgb  # noqa: E402  (the sample head's colours)
+from facedrive_addon.samples.performance import _bump, _plateau  # noqa: E402  (the known performances' shapes)
 from ict import ICT  # noqa: E402
-from scan_match import SCAN_OF  # noqa: E402
+from scan_match import SCAN_OF, SKIN as SKIN_PART  # noqa: E402
 
 FPS = 25
-SKIN = range(0, 11248)              # face, head and neck (ICT's README ranges)
+SKIN = range(SKIN_PART.start, SKIN_PART.stop)     # face, head and neck (ICT's README ranges)
 MOUTH_SOCKET = range(11248, 13294)
 EYE_SOCKETS = range(13294, 14062)
 GUMS_TONGUE = range(14062, 17039)
@@ -59,11 +60,10 @@ def performance(n_frames: int = 150, fps: float = FPS) -> np.ndarray:
     t = np.arange(n_frames) / fps * (150 / n_frames)          # the same performance at any length
 
     def bump(c, w, a=1.0):
-        return a * np.exp(-0.5 * ((t - c) / w) ** 2)
+        return a * _bump(t, c, w)
 
     def hold(a, b, ramp, h):
-        x = np.clip(np.minimum(t - a, b - t) / ramp, 0.0, 1.0)
-        return h * x * x * (3 - 2 * x)
+        return h * _plateau(t, a, b, ramp)
 
     mouth = bump(1.3, 0.25, 0.8) + bump(4.6, 0.2, 0.5)
     both = bump(0.9, 0.06) + bump(3.5, 0.06)
