@@ -4,6 +4,8 @@ evaluation of 10 animated shape keys on the same mesh, in one run (bpy module).
     .venv/bin/python bench/bench_handler.py
 
 Goal (issue 4): the handler's frame at most 0.5× the native 10-shape-key frame, at 50k and 200k vertices.
+Both ratios are printed: of each side's best round, and the median of the rounds' own ratios (each
+round measures the three scenes back to back, so a slow spell of this shared machine hits both).
 """
 from _common import table  # noqa: E402  (sets the thread count first)
 
@@ -17,7 +19,7 @@ from _addon import import_addon  # noqa: E402
 
 SIZES = {"50k": (280, 178), "200k": (560, 356)}
 FRAMES = 120
-ROUNDS = 7
+ROUNDS = 9
 
 
 def per_frame(scene, frames=FRAMES):
@@ -28,13 +30,9 @@ def per_frame(scene, frames=FRAMES):
 
 
 def alternating(scenes, rounds=ROUNDS):
-    """Best per-frame time of each scene, the scenes measured in turn round after round, so that a
-    disturbance of this shared machine hits both sides of a ratio alike."""
-    best = [float("inf")] * len(scenes)
-    for _ in range(rounds):
-        for i, sc in enumerate(scenes):
-            best[i] = min(best[i], per_frame(sc))
-    return best
+    """Per-frame time of each scene in each round, the scenes measured in turn round after round, so
+    that a disturbance of this shared machine hits both sides of a round's ratio alike: (rounds, scenes)."""
+    return np.array([[per_frame(sc) for sc in scenes] for _ in range(rounds)])
 
 
 def new_scene(bpy, name):
@@ -82,11 +80,15 @@ def main():
         c = laugh(FRAMES)
         fcurves.write_fit(face, np.arange(1, FRAMES + 1), c, c)
         workflow.start_driving(face, face_sc)
-        base, native, driven = alternating([empty, native_sc, face_sc])
+        t = alternating([empty, native_sc, face_sc])
+        base, native, driven = t.min(axis=0)
+        per_round = (t[:, 2] - t[:, 0]) / np.maximum(t[:, 1] - t[:, 0], 1e-9)
         rows.append([label, f"{n}", f"{1e3 * base:.2f}", f"{1e3 * (native - base):.2f}",
-                     f"{1e3 * (driven - base):.2f}", f"{(driven - base) / max(native - base, 1e-9):.2f}×"])
+                     f"{1e3 * (driven - base):.2f}", f"{(driven - base) / max(native - base, 1e-9):.2f}×",
+                     f"{np.median(per_round):.2f}× ({per_round.min():.2f}–{per_round.max():.2f})"])
     table(rows, ["mesh", "vertices", "frame_set, empty scene (ms)", "10 native shape keys (ms)",
-                 "FaceDrive handler (ms)", "FaceDrive / native"])
+                 "FaceDrive handler (ms)", "FaceDrive / native (best of each)",
+                 "FaceDrive / native, per round: median (range)"])
     return 0
 
 

@@ -279,15 +279,14 @@ def gains_of(obj, drv: FaceDriver) -> np.ndarray:
     number ≥ 0 (a NaN typed in a script), and gains above the slider's range are held at its top."""
     from .props import GAIN_MAX
 
-    g = drv.rig.default_gains()
     items = obj.facedrive.gains
-    n = len(items)
-    values = np.empty(n, np.float32)
-    items.foreach_get("gain", values)                       # one bulk read per frame
-    names = tuple(item.name for item in items)
+    names = tuple(items.keys())                             # bulk reads: this runs every frame
+    values = np.empty(len(names), np.float32)
+    items.foreach_get("gain", values)
     if names == drv.rig.muscle_names:                       # as sync_gains lists them
-        g[:] = values
+        g = values.astype(np.float64)
     else:
+        g = drv.rig.default_gains()
         index = {m: i for i, m in enumerate(drv.rig.muscle_names)}
         for m, v in zip(names, values):
             if m in index:

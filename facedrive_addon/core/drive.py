@@ -19,7 +19,7 @@ from .curves import N_CURVES
 from .linkage import FRAME_LOCAL_MODES, crank_continuous, crank_from_curve, crank_of_mouth, jaw_angle
 from .muscles import MuscleField, check_rest
 from .rig import Rig
-from .rotation import Rotor, RotorSet
+from .rotation import Rotor, RotorSet, series_terms
 
 __all__ = ["FaceDriver", "frame_offsets"]
 
@@ -51,9 +51,9 @@ class FaceDriver:
         self.lids = tuple(
             (lid, Rotor(p, lid.centre, lid.axis, lid.upper_weights), Rotor(p, lid.centre, lid.axis, lid.lower_weights))
             for lid in rig.eyelids)
-        self._layout()
         self._rest = p
-        self._rest_touched = p.astype(np.float32).reshape(-1)[self._flat]
+        self._layout()
+        self._jaw_model()
         self._opening = self._opening_model(p)
 
     def set_jaw(self, alpha: float, mode: str, omega: float) -> None:
@@ -66,6 +66,7 @@ class FaceDriver:
             return
         self.rig = dataclasses.replace(self.rig, jaw=dataclasses.replace(jaw, alpha=alpha, mode=mode, omega=omega))
         if alpha != jaw.alpha:
+            self._jaw_model()
             self._opening = self._opening_model(self._rest)
 
     def _opening_model(self, p):
@@ -80,8 +81,8 @@ class FaceDriver:
         up = jaw.up
         per_muscle = np.zeros(len(self.rig.muscles))
         for vertex, sign in zip(jaw.lips, (1.0, -1.0)):
-            k = self._where[vertex]
-            if k >= 0 and self._matrix.shape[1]:
+            k = vertex - self._first
+            if 0 <= k < self._matrix.shape[0] // 3 and self._matrix.shape[1]:
                 per_muscle += sign * (up @ self._matrix[3 * k:3 * k + 3].toarray())
         lips = Rotor(p[list(jaw.lips)], jaw.pivot, jaw.axis, jaw.weights[list(jaw.lips)])
         betas = np.linspace(0.0, 2.0 * jaw.alpha, 257)
@@ -92,24 +93,100 @@ class FaceDriver:
         return per_muscle, opening, betas
 
     def _layout(self):
-        """One compact buffer over every vertex anything moves: the jaw's vertices first (a slice),
-        then the rest; the muscle operator writes straight into it, one flat scatter places it."""
+        """Everything a frame writes lies in one span of the vertex order, from the first vertex that
+        anything moves to the last (:attr:`touched`, sorted). A frame writes that span whole, at the
+        speed of reading its terms once, instead of scattering into it vertex by vertex; only the
+        four lids (a few hundred vertices) go by index. See :meth:`_pieces`."""
         jaw_idx = self.jaw.index if self.jaw is not None else np.zeros(0, np.int64)
-        others = [self.muscles.active] + [r.index for _, u, l in self.lids for r in (u, l)]
-        rest_idx = np.setdiff1d(np.unique(np.concatenate(others)), jaw_idx)
-        self.touched = np.concatenate([jaw_idx, rest_idx]).astype(np.int64)
-        self._flat = (3 * self.touched[:, None] + np.arange(3)).ravel()
-        self._matrix = self.muscles.matrix_for(self.touched)
-        where = np.full(self.n_vertices, -1, dtype=np.int64)
-        where[self.touched] = np.arange(self.touched.size)
-        self._where = where                       # vertex → its place in the compact buffer (−1: none)
-        # The four lids turn in one pass; their offsets land in the buffer by one scatter (np.add.at
+        parts = [self.muscles.active, jaw_idx] + [r.index for _, u, l in self.lids for r in (u, l)]
+        self.touched = np.unique(np.concatenate(parts)).astype(np.int64)
+        first = int(self.touched[0]) if self.touched.size else 0
+        last = int(self.touched[-1]) + 1 if self.touched.size else 0
+        self._first = first
+        self._span = slice(3 * first, 3 * last)
+        self._matrix = self.muscles.matrix_for(np.arange(first, last))   # rows 3k … 3k+2: vertex first + k
+        self._rest_span = np.ascontiguousarray(self._rest.astype(np.float32).reshape(-1)[self._span])
+        self._pieces_of = None                    # (gains, pieces) for the last gains a frame had
+        self._per_curve = None                    # each curve's muscles over their rows, made on first use
+        if self.jaw is not None and jaw_idx.size:
+            j0, j1 = int(jaw_idx.min()), int(jaw_idx.max()) + 1
+            self._jaw_span = slice(3 * (j0 - first), 3 * (j1 - first))
+            self._jaw_cols = (3 * (jaw_idx - j0)[:, None] + np.arange(3)).ravel()
+        # The four lids turn in one pass; their offsets land in the span by one scatter (np.add.at
         # only where two lids share a vertex, where a plain += would keep one of the two).
         self._lid_set = RotorSet([r for _, u, l in self.lids for r in (u, l)]) if self.lids else None
         if self._lid_set is not None:
-            self._lid_flat = (3 * where[self._lid_set.index][:, None] + np.arange(3)).ravel()
+            self._lid_flat = (3 * (self._lid_set.index - first)[:, None] + np.arange(3)).ravel()
             self._lid_shared = np.unique(self._lid_set.index).size < self._lid_set.index.size
-        self._n_jaw = jaw_idx.size
+
+    def _jaw_model(self):
+        """The jaw's rotation over its span as a series in t = β / 2α (:meth:`.Rotor.series`), good up
+        to 2α, the widest the linkage opens (every β the driver computes is in [0, 2α])."""
+        self._jaw_series = None
+        self._pieces_of = None
+        if self.jaw is None or not self.jaw.index.size:
+            self._jaw_powers = np.zeros(0)
+            return
+        self._jaw_max = 2.0 * self.rig.jaw.alpha
+        rows = self.jaw.series(self._jaw_max)
+        self._jaw_series = np.zeros((rows.shape[0], self._jaw_span.stop - self._jaw_span.start), np.float32)
+        self._jaw_series[:, self._jaw_cols] = rows
+        self._jaw_powers = np.arange(1, rows.shape[0] + 1, dtype=np.float64)
+
+    def _pieces(self, gains) -> list:
+        """The span cut wherever a term starts or stops, each piece with the rows of the terms over it.
+
+        The terms are the rest pose (over the whole span), the jaw's series (over the jaw's span) and,
+        for each curve that moves muscles, the sum of its muscles' fields times gain × largest
+        contraction (over that curve's rows). A frame writes each piece by one product of its rows
+        with their coefficients (:meth:`_coefficients`): every number of every term is read once and
+        the span written once. Returns [(slice of the span, coefficient indices, rows (k, length))];
+        made again when the gains change.
+        """
+        cached = self._pieces_of
+        if cached is not None and np.array_equal(cached[0], gains):
+            return cached[1]
+        if self._per_curve is None:
+            m = self._matrix.tocsc()
+            self._per_curve = []
+            for j in range(N_CURVES):
+                cols = np.flatnonzero(self._curve_of == j)
+                sub = m[:, cols]
+                sub.eliminate_zeros()
+                if sub.nnz:
+                    r0, r1 = int(sub.indices.min()), int(sub.indices.max()) + 1
+                    sub = sub[r0:r1]
+                    self._per_curve.append((j, slice(r0, r1), cols, sub, np.unique(sub.indices)))
+        weight = gains * self._scale
+        n_jaw = self._jaw_powers.size
+        terms = []
+        if self._jaw_series is not None:
+            terms += _without_gaps(self._jaw_span, list(range(1, 1 + n_jaw)), self._jaw_series, self._jaw_cols)
+        for q, (j, rows, cols, m, moving) in enumerate(self._per_curve):
+            field = np.asarray(m @ weight[cols], dtype=np.float32)[None]
+            terms += _without_gaps(rows, [1 + n_jaw + q], field, moving)
+        terms.insert(0, (slice(0, self._rest_span.size), [0], self._rest_span[None]))
+        cuts = sorted({t[0].start for t in terms} | {t[0].stop for t in terms})
+        lids = (self._lid_flat.min(), self._lid_flat.max() + 1) if self._lid_set is not None else (0, 0)
+        pieces = []
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            over = [t for t in terms if t[0].start <= a and b <= t[0].stop]
+            if len(over) == 1 and not (a < lids[1] and lids[0] < b):
+                continue                         # the rest alone, which the span already holds (or 0)
+            rows = np.concatenate([t[2][:, a - t[0].start:b - t[0].start] for t in over])
+            pieces.append((slice(a, b), np.array([i for t in over for i in t[1]], np.int64),
+                           np.ascontiguousarray(rows)))
+        self._pieces_of = (np.array(gains, copy=True), pieces)
+        return pieces
+
+    def _coefficients(self, c, rest: bool, t) -> np.ndarray:
+        """The terms' coefficients of one frame (float32): rest (1 or 0), the n terms of the jaw's series
+        (:func:`.series_terms` of t = β / 2α; all 0 when the jaw is shut), then each muscle curve's value."""
+        x = np.empty(1 + self._jaw_powers.size + len(self._per_curve or ()), np.float32)
+        x[0] = 1.0 if rest else 0.0
+        x[1:1 + self._jaw_powers.size] = series_terms(t, self._jaw_powers.size) if t else 0.0
+        x[1 + self._jaw_powers.size:] = [c[curve[0]] for curve in self._per_curve or ()]
+        return x
 
     # --- the pieces ---------------------------------------------------------------------------
 
@@ -128,12 +205,15 @@ class FaceDriver:
         return self._contractions(self.check_curves(curves), gains)
 
     def _contractions(self, c, gains):
+        return self._checked_gains(gains) * self._scale * c[self._curve_of]
+
+    def _checked_gains(self, gains) -> np.ndarray:
         g = self.rig.default_gains() if gains is None else np.asarray(gains, dtype=np.float64)
         if g.shape != self._scale.shape:
             raise ValueError(f"gains must have shape ({self._scale.size},), one per muscle, got {g.shape}")
         if not np.all(np.isfinite(g)):
             raise ValueError("gains contain NaN or infinite values")
-        return g * self._scale * c[self._curve_of]
+        return g
 
     def jaw_angle(self, curves, gains=None, crank=None) -> float:
         """β, the jaw's opening angle (radians) for one frame's curve values.
@@ -218,41 +298,69 @@ class FaceDriver:
             if out.shape != (self.n_vertices, 3) or out.dtype != np.float32 or not out.flags.c_contiguous:
                 raise ValueError(f"out must be a C-contiguous float32 ({self.n_vertices}, 3) array, got {out.dtype} {out.shape}")
             out.fill(0.0)
-        if self.touched.size:
-            out.reshape(-1)[self._flat] = self.touched_offsets(curves, gains, crank)
+        self._frame(out.reshape(-1)[self._span], curves, gains, crank, rest=False)
         return out
 
-    def touched_offsets(self, curves, gains=None, crank=None) -> np.ndarray:
-        """The offsets of :attr:`touched` only: (3·T,) float32, vertex ``touched[k]`` at 3k … 3k+2
-        (every other vertex does not move). The per-frame handler writes these over the rest pose.
+    def positions(self, co: np.ndarray, curves, gains=None, crank=None) -> np.ndarray:
+        """Deformed positions written into ``co`` (N, 3) float32, which must hold the rest pose
+        everywhere but at :attr:`touched` (fill it with the rest pose once): only the stretches of
+        the vertex order where something can move are written, so a frame costs the rig's size, not
+        the mesh's.
         """
+        self._frame(co.reshape(-1)[self._span], curves, gains, crank, rest=True)
+        return co
+
+    def _frame(self, span, curves, gains, crank, rest: bool) -> None:
+        """Write one frame's offsets (or rest + offsets) into ``span``, the flat x, y, z of the
+        vertices from the first touched one to the last."""
         c = self.check_curves(curves)
-        dl = self._contractions(c, gains).astype(np.float32)
-        buf = self._matrix @ dl                                  # (3·T,) muscles, compact
-        if self.jaw is not None and self._n_jaw:
-            beta = self._beta(c, dl, crank)
-            if beta != 0.0:
-                self.jaw.local_offsets(beta, out=buf[:3 * self._n_jaw].reshape(-1, 3))
+        g = self._checked_gains(gains)
+        if not span.size:
+            return
+        from scipy.linalg.blas import sgemv      # writes into the span: numpy's would make a temporary
+
+        pieces = self._pieces(g)
+        t = 0.0
+        if self._jaw_series is not None:             # β is in [0, 2α]: the linkage's range (jaw_angle)
+            t = min(max(self._beta(c, g * self._scale * c[self._curve_of], crank) / self._jaw_max, 0.0), 1.0)
+        x = self._coefficients(c, rest, t)
+        for part, which, rows in pieces:
+            y = span[part]
+            _in_place(sgemv(1.0, rows.T, x[which], beta=0.0, y=y, overwrite_y=1), y)
         if self._lid_set is not None:
             angles = [a for lid, _, _ in self.lids for a in (c[lid.curve] * lid.upper_angle, -c[lid.curve] * lid.lower_angle)]
             if any(angles):
                 lid_offsets = self._lid_set.local_offsets(angles).reshape(-1)
                 if self._lid_shared:
-                    np.add.at(buf, self._lid_flat, lid_offsets)
+                    np.add.at(span, self._lid_flat, lid_offsets)
                 else:
-                    buf[self._lid_flat] += lid_offsets
-        return buf
+                    span[self._lid_flat] += lid_offsets
 
-    def positions(self, co: np.ndarray, curves, gains=None, crank=None) -> np.ndarray:
-        """Deformed positions written into ``co`` (N, 3) float32, which must hold the rest pose
-        everywhere but at :attr:`touched` (fill it with the rest pose once): only the touched
-        vertices are written, so a frame costs the muscles' size, not the mesh's.
-        """
-        if self.touched.size:
-            buf = self.touched_offsets(curves, gains, crank)
-            buf += self._rest_touched
-            co.reshape(-1)[self._flat] = buf
-        return co
+
+GAP = 2048
+"""A run of at least this many zeros (flat x, y, z) in a term's rows is cut out of its span: reading
+it costs more than one more product does (measured by bench/bench_handler.py on the sample heads)."""
+
+
+def _without_gaps(part: slice, which, rows, moving):
+    """A term (slice of the span, coefficient indices, rows (k, length)) cut where none of the columns
+    its structure can move (``moving``, sorted; whatever the gains) is for :data:`GAP` numbers or
+    more: the parts that carry something. The cuts never depend on the gains, so a part left out is
+    one that no frame, with any gains, ever moves."""
+    if not len(moving):
+        return []
+    moving = np.asarray(moving)
+    breaks = np.flatnonzero(np.diff(moving) > GAP)
+    starts = np.concatenate([[moving[0]], moving[breaks + 1]])
+    stops = np.concatenate([moving[breaks], [moving[-1]]]) + 1
+    return [(slice(part.start + a, part.start + b), which, rows[:, a:b]) for a, b in zip(starts, stops)]
+
+
+def _in_place(result, target) -> None:
+    """BLAS through scipy writes into a contiguous float32 ``target``; should a version ever hand back
+    a copy instead, the copy is put in its place."""
+    if result is not target and not np.shares_memory(result, target):
+        target[...] = result
 
 
 def frame_offsets(rest, rig: Rig, curves, gains=None, crank=None) -> np.ndarray:

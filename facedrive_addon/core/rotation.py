@@ -9,7 +9,7 @@ import numpy as np
 
 from .muscles import check_rest
 
-__all__ = ["Rotor", "RotorSet"]
+__all__ = ["Rotor", "RotorSet", "series_terms"]
 
 
 class Rotor:
@@ -65,6 +65,44 @@ class Rotor:
             raise ValueError(f"rotation angle must be finite, got {angle!r}")
         return self._kernel.add((angle,), out)
 
+    def series(self, max_angle: float) -> np.ndarray:
+        """The offsets as a polynomial in the angle for angles from 0 to ``max_angle`` (> 0):
+        ``local_offsets(φ) ≈ series_terms(φ / max_angle, n) @ B``, so that a frame is one
+        matrix–vector product instead of a sine and a cosine per vertex.
+
+        Each vertex's cos(wφ) − 1 and sin(wφ) are fitted by least squares on Chebyshev nodes of
+        [0, max_angle], in the terms of :func:`series_terms` (Chebyshev polynomials less their value
+        at 0: no turn, no offset; well conditioned, so float32 rows keep the fit's accuracy). n is the
+        smallest degree whose error, checked on a fine grid of angles for weights across the rotor's
+        range, is below float32's machine epsilon (2⁻²³) times each vertex's distance from the axis:
+        within the rounding of the sine and cosine the exact turn computes in float32.
+
+        Returns
+        -------
+        (n, 3K) float32: one row per term, columns the weighted vertices' x, y, z (:attr:`index` order).
+        """
+        if not (np.isfinite(max_angle) and max_angle > 0):
+            raise ValueError(f"largest angle must be finite and > 0, got {max_angle!r}")
+        w = self.weights.astype(np.float64)
+        top = float(np.abs(w).max()) if w.size else 0.0
+        check_w = np.linspace(-top, top, 129)
+        t = np.linspace(0.0, 1.0, 1025)
+        for n in range(1, 40):
+            nodes = 0.5 * (1.0 - np.cos(np.pi * (np.arange(4 * n) + 0.5) / (4 * n)))
+            fit = np.linalg.pinv(series_terms(nodes, n))                               # (n, nodes)
+            turns = max_angle * np.outer(nodes, check_w)
+            on_grid = series_terms(t, n)
+            exact = max_angle * np.outer(t, check_w)
+            err = max(np.abs(on_grid @ (fit @ (np.cos(turns) - 1.0)) - (np.cos(exact) - 1.0)).max(),
+                      np.abs(on_grid @ (fit @ np.sin(turns)) - np.sin(exact)).max())
+            if err <= 2.0 ** -23:
+                break
+        turns = max_angle * np.outer(nodes, w)
+        cos_k, sin_k = fit @ (np.cos(turns) - 1.0), fit @ np.sin(turns)                  # (n, K) each
+        perp, tangent = self._perp.astype(np.float64), self._tangent.astype(np.float64)
+        rows = cos_k[:, :, None] * perp[None] + sin_k[:, :, None] * tangent[None]
+        return rows.reshape(n, -1).astype(np.float32)
+
     def offsets(self, angle: float, out=None) -> np.ndarray:
         """Offsets for a rotation by ``angle`` (radians, times each vertex's weight).
 
@@ -86,6 +124,16 @@ class Rotor:
             return out
         out[self.index] += self.local_offsets(angle)
         return out
+
+
+def series_terms(t, n: int) -> np.ndarray:
+    """The terms of :meth:`Rotor.series` at t = angle / largest angle ∈ [0, 1]: T_k(2t − 1) − T_k(−1)
+    for k = 1 … n (Chebyshev polynomials of the first kind, 0 at t = 0). (n,) for a scalar t,
+    (len(t), n) for an array."""
+    from numpy.polynomial.chebyshev import chebvander
+
+    terms = chebvander(2.0 * np.asarray(t, dtype=np.float64) - 1.0, n)[..., 1:]
+    return terms - np.where(np.arange(1, n + 1) % 2, -1.0, 1.0)
 
 
 class RotorSet:

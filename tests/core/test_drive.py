@@ -162,3 +162,59 @@ def test_changing_jaw_alpha_changes_the_widest_opening(sample_head):
         drv.set_jaw(alpha, "OPENING", drv.rig.jaw.omega)
         beta = drv.jaw_angle([1.0, 0, 0, 0, 0], np.zeros(len(rig.muscles)))
         assert beta == pytest.approx(2 * alpha, abs=1e-9), alpha
+
+
+def _reordered(head, rig, order):
+    """The sample head and its rig with the vertices in another order (new vertex i = old order[i])."""
+    inv = np.empty_like(order)
+    inv[order] = np.arange(order.size)
+    jaw = dataclasses.replace(rig.jaw, weights=rig.jaw.weights[order],
+                              lips=None if rig.jaw.lips is None else tuple(int(inv[v]) for v in rig.jaw.lips))
+    lids = tuple(dataclasses.replace(lid, upper_weights=lid.upper_weights[order], lower_weights=lid.lower_weights[order])
+                 for lid in rig.eyelids)
+    muscles = tuple(dataclasses.replace(m, exclude=None if m.exclude is None else inv[np.asarray(m.exclude)])
+                    for m in rig.muscles)
+    return head.vertices[order], dataclasses.replace(rig, jaw=jaw, eyelids=lids, muscles=muscles)
+
+
+@pytest.fixture(scope="module")
+def split_face(sample_head, driver):
+    """The sample head's vertices reordered as an importer might leave them: the lower face, then
+    every vertex the rig never moves, then the eyes and brows (so the rig's terms have a long gap)."""
+    head, rig = sample_head
+    moved = np.zeros(len(head.vertices), bool)
+    moved[driver.touched] = True
+    lids = np.zeros(len(head.vertices), bool)
+    lids[[i for lid in rig.eyelids for w in (lid.upper_weights, lid.lower_weights) for i in np.flatnonzero(w)]] = True
+    low = moved & ~lids & (head.vertices[:, 2] < head.landmarks["P10"][2])
+    order = np.concatenate([np.flatnonzero(low), np.flatnonzero(~moved), np.flatnonzero(moved & ~low)])
+    rest, rig2 = _reordered(head, rig, order)
+    return order, rest, FaceDriver(rest, rig2)
+
+
+def test_the_frame_does_not_depend_on_the_order_of_the_vertices(driver, split_face):
+    order, _, split = split_face
+    rng = np.random.default_rng(5)
+    for c in [np.ones(5), *rng.uniform(0, 1, (6, 5))]:
+        np.testing.assert_allclose(split.offsets(c), driver.offsets(c)[order], rtol=0, atol=1e-8)
+
+
+def test_positions_are_rest_plus_offsets_and_leave_what_never_moves_alone(sample_head, split_face):
+    """`positions` writes only where something can move (the gap is not written: a NaN put there
+    stays), and after other gains, curves and a muscle switched off and on again it holds exactly
+    what a fresh driver gives: nothing of an earlier frame is left behind."""
+    head, rig = sample_head
+    order, rest, split = split_face
+    still = np.setdiff1d(np.arange(len(rest)), split.touched)
+    co = rest.astype(np.float32)
+    co[still] = np.nan
+    rng = np.random.default_rng(6)
+    g = rig.default_gains()
+    off = g.copy()
+    off[rig.muscle_names.index("zygomatic_major.L")] = 0.0
+    for gains in (g, off, 1.5 * g, g):
+        for c in rng.uniform(0, 1, (3, 5)):
+            split.positions(co, c, gains)
+            fresh = FaceDriver(rest, split.rig).offsets(c, gains)
+            np.testing.assert_allclose(co[split.touched], rest[split.touched] + fresh[split.touched], rtol=0, atol=2e-7)
+    assert np.all(np.isnan(co[still]))

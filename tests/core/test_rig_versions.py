@@ -2,7 +2,9 @@
 
 The reference figures are the deformation of a small sample head (88 × 56) by the rig of commit 57ed57c
 (the last release with version 1 as its only rig), summed over the vertices: a change to version 1's
-muscles, jaw or lids changes them.
+muscles, jaw or lids changes them. They are compared at float32's resolution of the total motion
+(2⁻²³ × Σ|offset|): the per-frame function computes in float32, and a different order of its sums
+(a faster layout) may move a figure by that much, where any change to the rig moves it by far more.
 """
 import numpy as np
 import pytest
@@ -37,7 +39,7 @@ def test_version_1_deforms_as_it_did(small_head):
     for curves, want in REFERENCE.items():
         o = drv.offsets(np.array(curves, float), gains).astype(np.float64)
         got = (np.abs(o).sum(), (o ** 2).sum(), o[:, 2].sum())
-        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7, err_msg=str(curves))
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=2.0 ** -23 * want[0], err_msg=str(curves))
 
 
 REFERENCE_2 = {  # the same figures for version 2 (the scans' first fit), by the rig of commit 9abcbe9
@@ -56,7 +58,7 @@ def test_version_2_deforms_as_it_did(small_head):
     for curves, want in REFERENCE_2.items():
         o = drv.offsets(np.array(curves, float), rig.default_gains()).astype(np.float64)
         got = (np.abs(o).sum(), (o ** 2).sum(), o[:, 2].sum())
-        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7, err_msg=str(curves))
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=2.0 ** -23 * want[0], err_msg=str(curves))
 
 
 def test_the_newest_version_is_the_default_definition():

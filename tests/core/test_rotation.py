@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from facedrive_addon.core.rotation import Rotor, RotorSet
+from facedrive_addon.core.rotation import Rotor, RotorSet, series_terms
 
 
 def _rest(n=400, seed=0):
@@ -50,3 +50,25 @@ def test_a_rotor_set_turns_each_rotor_by_its_own_angle_even_where_rotors_share_v
         bank.local_offsets([0.1, 0.2, 0.3])
     with pytest.raises(ValueError, match="4 finite"):
         bank.local_offsets([0.1, 0.2, 0.3, float("nan")])
+
+
+@pytest.mark.parametrize("max_angle", [0.35, 1.2, 3.0])
+def test_a_rotors_series_turns_as_the_rotor_does_up_to_its_largest_angle(max_angle):
+    """The polynomial the per-frame function uses for the jaw, against scipy's rotations in float64:
+    within the bound the series is fitted to (float32's epsilon times each vertex's distance from the
+    axis) plus the tolerance the exact turn has in float32 for vectors of this size (the test above)."""
+    rest = _rest(2000, seed=3)
+    w = np.random.default_rng(4).uniform(0, 1, len(rest)) * (np.arange(len(rest)) % 4 != 0)
+    pivot, axis = np.array([0.2, 0.1, -0.3]), np.array([0.3, 1.0, 0.2])
+    r = Rotor(rest, pivot, axis, w)
+    rows = r.series(max_angle)
+    k = axis / np.linalg.norm(axis)
+    v = rest[r.index] - pivot
+    distance = np.linalg.norm(v - np.outer(v @ k, k), axis=1)
+    for angle in np.linspace(0.0, max_angle, 33):
+        got = (series_terms(angle / max_angle, rows.shape[0]).astype(np.float32) @ rows).reshape(-1, 3)
+        want = _expected(rest, pivot, axis, w, angle)[r.index]
+        err = np.linalg.norm(got - want, axis=1)
+        assert np.all(err <= 2.0 ** -23 * distance + 1e-6), (angle, float((err / distance).max()))
+    with pytest.raises(ValueError, match="> 0"):
+        r.series(0.0)
