@@ -338,8 +338,8 @@ class FaceDriver:
 
 
 GAP = 2048
-"""A run of at least this many zeros (flat x, y, z) in a term's rows is cut out of its span: reading
-it costs more than one more product does (measured by bench/bench_handler.py on the sample heads)."""
+"""A run of at least this many numbers (flat x, y, z) that a term can never move is cut out of its
+span: one more BLAS call costs a few µs, about what reading a few rows of that many numbers does."""
 
 
 def _without_gaps(part: slice, which, rows, moving):
