@@ -125,13 +125,13 @@ class FaceDriver:
         self._jaw_series = None
         self._pieces_of = None
         if self.jaw is None or not self.jaw.index.size:
-            self._jaw_powers = np.zeros(0)
+            self._n_jaw = 0
             return
         self._jaw_max = 2.0 * self.rig.jaw.alpha
         rows = self.jaw.series(self._jaw_max)
         self._jaw_series = np.zeros((rows.shape[0], self._jaw_span.stop - self._jaw_span.start), np.float32)
         self._jaw_series[:, self._jaw_cols] = rows
-        self._jaw_powers = np.arange(1, rows.shape[0] + 1, dtype=np.float64)
+        self._n_jaw = rows.shape[0]                # terms of the series
 
     def _pieces(self, gains) -> list:
         """The span cut wherever a term starts or stops, each piece with the rows of the terms over it.
@@ -158,7 +158,7 @@ class FaceDriver:
                     sub = sub[r0:r1]
                     self._per_curve.append((j, slice(r0, r1), cols, sub, np.unique(sub.indices)))
         weight = gains * self._scale
-        n_jaw = self._jaw_powers.size
+        n_jaw = self._n_jaw
         terms = []
         if self._jaw_series is not None:
             terms += _without_gaps(self._jaw_span, list(range(1, 1 + n_jaw)), self._jaw_series, self._jaw_cols)
@@ -182,10 +182,11 @@ class FaceDriver:
     def _coefficients(self, c, rest: bool, t) -> np.ndarray:
         """The terms' coefficients of one frame (float32): rest (1 or 0), the n terms of the jaw's series
         (:func:`.series_terms` of t = β / 2α; all 0 when the jaw is shut), then each muscle curve's value."""
-        x = np.empty(1 + self._jaw_powers.size + len(self._per_curve or ()), np.float32)
+        n = self._n_jaw
+        x = np.empty(1 + n + len(self._per_curve or ()), np.float32)
         x[0] = 1.0 if rest else 0.0
-        x[1:1 + self._jaw_powers.size] = series_terms(t, self._jaw_powers.size) if t else 0.0
-        x[1 + self._jaw_powers.size:] = [c[curve[0]] for curve in self._per_curve or ()]
+        x[1:1 + n] = series_terms(t, n) if t else 0.0
+        x[1 + n:] = [c[curve[0]] for curve in self._per_curve or ()]
         return x
 
     # --- the pieces ---------------------------------------------------------------------------
