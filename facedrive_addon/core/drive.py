@@ -167,12 +167,12 @@ class FaceDriver:
             terms += _without_gaps(rows, [1 + n_jaw + q], field, moving)
         terms.insert(0, (slice(0, self._rest_span.size), [0], self._rest_span[None]))
         cuts = sorted({t[0].start for t in terms} | {t[0].stop for t in terms})
-        lids = (self._lid_flat.min(), self._lid_flat.max() + 1) if self._lid_set is not None else (0, 0)
+        lids = np.unique(self._lid_flat) if self._lid_set is not None else np.zeros(0, np.int64)
         pieces = []
         for a, b in zip(cuts[:-1], cuts[1:]):
             over = [t for t in terms if t[0].start <= a and b <= t[0].stop]
-            if len(over) == 1 and not (a < lids[1] and lids[0] < b):
-                continue                         # the rest alone, which the span already holds (or 0)
+            if len(over) == 1 and np.searchsorted(lids, a) == np.searchsorted(lids, b):
+                continue                         # the rest alone and no lid: the span already holds it (or 0)
             rows = np.concatenate([t[2][:, a - t[0].start:b - t[0].start] for t in over])
             pieces.append((slice(a, b), np.array([i for t in over for i in t[1]], np.int64),
                            np.ascontiguousarray(rows)))
