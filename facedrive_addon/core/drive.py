@@ -107,7 +107,17 @@ class FaceDriver:
         self._matrix = self.muscles.matrix_for(np.arange(first, last))   # rows 3k … 3k+2: vertex first + k
         self._rest_span = np.ascontiguousarray(self._rest.astype(np.float32).reshape(-1)[self._span])
         self._pieces_of = None                    # (gains, pieces) for the last gains a frame had
-        self._per_curve = None                    # each curve's muscles over their rows, made on first use
+        m = self._matrix.tocsc()
+        self._per_curve = []                      # each curve that moves muscles: its muscles over their rows
+        for j in range(N_CURVES):
+            cols = np.flatnonzero(self._curve_of == j)
+            sub = m[:, cols]
+            sub.eliminate_zeros()
+            if sub.nnz:
+                r0, r1 = int(sub.indices.min()), int(sub.indices.max()) + 1
+                sub = sub[r0:r1]
+                self._per_curve.append((j, slice(r0, r1), cols, sub, np.unique(sub.indices)))
+        self._muscle_curves = np.array([j for j, *_ in self._per_curve], np.int64)
         if self.jaw is not None and jaw_idx.size:
             j0, j1 = int(jaw_idx.min()), int(jaw_idx.max()) + 1
             self._jaw_span = slice(3 * (j0 - first), 3 * (j1 - first))
@@ -146,17 +156,6 @@ class FaceDriver:
         cached = self._pieces_of
         if cached is not None and np.array_equal(cached[0], gains):
             return cached[1]
-        if self._per_curve is None:
-            m = self._matrix.tocsc()
-            self._per_curve = []
-            for j in range(N_CURVES):
-                cols = np.flatnonzero(self._curve_of == j)
-                sub = m[:, cols]
-                sub.eliminate_zeros()
-                if sub.nnz:
-                    r0, r1 = int(sub.indices.min()), int(sub.indices.max()) + 1
-                    sub = sub[r0:r1]
-                    self._per_curve.append((j, slice(r0, r1), cols, sub, np.unique(sub.indices)))
         weight = gains * self._scale
         n_jaw = self._n_jaw
         terms = []
@@ -183,10 +182,10 @@ class FaceDriver:
         """The terms' coefficients of one frame (float32): rest (1 or 0), the n terms of the jaw's series
         (:func:`.series_terms` of t = β / 2α; all 0 when the jaw is shut), then each muscle curve's value."""
         n = self._n_jaw
-        x = np.empty(1 + n + len(self._per_curve or ()), np.float32)
+        x = np.empty(1 + n + self._muscle_curves.size, np.float32)
         x[0] = 1.0 if rest else 0.0
         x[1:1 + n] = series_terms(t, n) if t else 0.0
-        x[1 + n:] = [c[curve[0]] for curve in self._per_curve or ()]
+        x[1 + n:] = c[self._muscle_curves]
         return x
 
     # --- the pieces ---------------------------------------------------------------------------
