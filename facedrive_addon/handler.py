@@ -71,7 +71,8 @@ def drive_object(obj, scene, depsgraph=None) -> None:
     src = obj.evaluated_get(depsgraph) if depsgraph is not None else obj
     drv.positions(co, curve_values(src), rig_io.gains_of(obj, drv), crank_for(obj, scene, drv, src))
     rig_io.write_key(kb, co)
-    obj.data.update()
+    kb.id_data.update_tag()       # the shape keys changed, nothing else: Mesh.update() would also drop the
+                                  # mesh's own caches (a fifth of a frame at 50k vertices) that stay valid
 
 
 def _keys_curves(obj) -> bool:
