@@ -19,7 +19,7 @@ from .curves import N_CURVES
 from .linkage import FRAME_LOCAL_MODES, crank_continuous, crank_from_curve, crank_of_mouth, jaw_angle
 from .muscles import MuscleField, check_rest
 from .rig import Rig
-from .rotation import Rotor, RotorSet, series_terms
+from .rotation import Rotor, frame_terms
 
 __all__ = ["FaceDriver", "frame_offsets"]
 
@@ -122,12 +122,24 @@ class FaceDriver:
             j0, j1 = int(jaw_idx.min()), int(jaw_idx.max()) + 1
             self._jaw_span = slice(3 * (j0 - first), 3 * (j1 - first))
             self._jaw_cols = (3 * (jaw_idx - j0)[:, None] + np.arange(3)).ravel()
-        # The four lids turn in one pass; their offsets land in the span by one scatter (np.add.at
-        # only where two lids share a vertex, where a plain += would keep one of the two).
-        self._lid_set = RotorSet([r for _, u, l in self.lids for r in (u, l)]) if self.lids else None
-        if self._lid_set is not None:
-            self._lid_flat = (3 * (self._lid_set.index - first)[:, None] + np.arange(3)).ravel()
-            self._lid_shared = np.unique(self._lid_set.index).size < self._lid_set.index.size
+        # The lids: each one's turn as a series in its curve's value (Rotor.series; the lower lids turn
+        # the other way), all of them one product over their vertices (each vertex once, so a vertex
+        # two lids move sums both), added into the span by index.
+        self._lid_terms, blocks = [], []             # per lid that turns: (its curve, terms of its series)
+        for lid, upper, lower in self.lids:
+            for rotor, angle in ((upper, lid.upper_angle), (lower, -lid.lower_angle)):
+                if angle and rotor.index.size:
+                    blocks.append((rotor.index, rotor.series(angle)))
+                    self._lid_terms.append((lid.curve, blocks[-1][1].shape[0]))
+        self._lid_rows = None
+        if blocks:
+            idx = np.unique(np.concatenate([i for i, _ in blocks]))
+            self._lid_rows = np.zeros((sum(r.shape[0] for _, r in blocks), 3 * idx.size), np.float32)
+            k = 0
+            for i, rows in blocks:
+                self._lid_rows[k:k + rows.shape[0], (3 * np.searchsorted(idx, i)[:, None] + np.arange(3)).ravel()] = rows
+                k += rows.shape[0]
+            self._lid_flat = (3 * (idx - first)[:, None] + np.arange(3)).ravel()
 
     def _jaw_model(self):
         """The jaw's rotation over its span as a series in t = β / 2α (:meth:`.Rotor.series`), good up
@@ -166,7 +178,7 @@ class FaceDriver:
             terms += _without_gaps(rows, [1 + n_jaw + q], field, moving)
         terms.insert(0, (slice(0, self._rest_span.size), [0], self._rest_span[None]))
         cuts = sorted({t[0].start for t in terms} | {t[0].stop for t in terms})
-        lids = np.unique(self._lid_flat) if self._lid_set is not None else np.zeros(0, np.int64)
+        lids = self._lid_flat if self._lid_rows is not None else np.zeros(0, np.int64)
         pieces = []
         for a, b in zip(cuts[:-1], cuts[1:]):
             over = [t for t in terms if t[0].start <= a and b <= t[0].stop]
@@ -180,11 +192,11 @@ class FaceDriver:
 
     def _coefficients(self, c, rest: bool, t) -> np.ndarray:
         """The terms' coefficients of one frame (float32): rest (1 or 0), the n terms of the jaw's series
-        (:func:`.series_terms` of t = β / 2α; all 0 when the jaw is shut), then each muscle curve's value."""
+        (:func:`.frame_terms` of t = β / 2α; all 0 when the jaw is shut), then each muscle curve's value."""
         n = self._n_jaw
         x = np.empty(1 + n + self._muscle_curves.size, np.float32)
         x[0] = 1.0 if rest else 0.0
-        x[1:1 + n] = series_terms(t, n) if t else 0.0
+        x[1:1 + n] = frame_terms(t, n) if t else 0.0
         x[1 + n:] = c[self._muscle_curves]
         return x
 
@@ -196,9 +208,9 @@ class FaceDriver:
         c = np.asarray(curves, dtype=np.float64)
         if c.shape != (N_CURVES,):
             raise ValueError(f"curve values must have shape ({N_CURVES},) (mouth, eye_l, eye_r, face, brow), got {c.shape}")
-        if not np.all(np.isfinite(c)):
+        if not np.isfinite(c).all():
             raise ValueError(f"curve values contain NaN or infinite values: {c.tolist()}")
-        return np.clip(c, 0.0, 1.0)
+        return np.minimum(np.maximum(c, 0.0), 1.0)
 
     def contractions(self, curves, gains=None) -> np.ndarray:
         """Δl per muscle (M,), object units: gain × max_contraction × value of the muscle's curve."""
@@ -211,7 +223,7 @@ class FaceDriver:
         g = self.rig.default_gains() if gains is None else np.asarray(gains, dtype=np.float64)
         if g.shape != self._scale.shape:
             raise ValueError(f"gains must have shape ({self._scale.size},), one per muscle, got {g.shape}")
-        if not np.all(np.isfinite(g)):
+        if not np.isfinite(g).all():
             raise ValueError("gains contain NaN or infinite values")
         return g
 
@@ -327,14 +339,9 @@ class FaceDriver:
         for part, which, rows in pieces:
             y = span[part]
             _in_place(sgemv(1.0, rows.T, x[which], beta=0.0, y=y, overwrite_y=1), y)
-        if self._lid_set is not None:
-            angles = [a for lid, _, _ in self.lids for a in (c[lid.curve] * lid.upper_angle, -c[lid.curve] * lid.lower_angle)]
-            if any(angles):
-                lid_offsets = self._lid_set.local_offsets(angles).reshape(-1)
-                if self._lid_shared:
-                    np.add.at(span, self._lid_flat, lid_offsets)
-                else:
-                    span[self._lid_flat] += lid_offsets
+        if self._lid_rows is not None and any(c[j] for j, _ in self._lid_terms):
+            x = np.array([v for j, n in self._lid_terms for v in frame_terms(float(c[j]), n)], np.float32)
+            span[self._lid_flat] += sgemv(1.0, self._lid_rows.T, x)
 
 
 GAP = 2048

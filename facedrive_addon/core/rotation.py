@@ -9,7 +9,7 @@ import numpy as np
 
 from .muscles import check_rest
 
-__all__ = ["Rotor", "RotorSet", "series_terms"]
+__all__ = ["Rotor", "series_terms", "frame_terms"]
 
 
 class Rotor:
@@ -54,7 +54,7 @@ class Rotor:
         self.weights = w[self.index].astype(np.float32)
         self._perp = (v - np.outer(v @ k, k)).astype(np.float32)
         self._tangent = np.cross(k, v).astype(np.float32)
-        self._kernel = _Kernel(self.weights, self._perp, self._tangent, np.zeros(self.index.size, np.int64))
+        self._kernel = _Kernel(self.weights, self._perp, self._tangent)
 
     def local_offsets(self, angle: float, out=None) -> np.ndarray:
         """Offsets of the weighted vertices only (:attr:`index` order), (K, 3) float32.
@@ -63,10 +63,10 @@ class Rotor:
         """
         if not np.isfinite(angle):
             raise ValueError(f"rotation angle must be finite, got {angle!r}")
-        return self._kernel.add((angle,), out)
+        return self._kernel.add(angle, out)
 
     def series(self, max_angle: float) -> np.ndarray:
-        """The offsets as a polynomial in the angle for angles from 0 to ``max_angle`` (> 0):
+        """The offsets as a polynomial in the angle for angles from 0 to ``max_angle`` (either sign):
         ``local_offsets(φ) ≈ series_terms(φ / max_angle, n) @ B``, so that a frame is one
         matrix–vector product instead of a sine and a cosine per vertex.
 
@@ -81,8 +81,8 @@ class Rotor:
         -------
         (n, 3K) float32: one row per term, columns the weighted vertices' x, y, z (:attr:`index` order).
         """
-        if not (np.isfinite(max_angle) and max_angle > 0):
-            raise ValueError(f"largest angle must be finite and > 0, got {max_angle!r}")
+        if not (np.isfinite(max_angle) and max_angle != 0):
+            raise ValueError(f"largest angle must be finite and not 0, got {max_angle!r}")
         w = self.weights.astype(np.float64)
         top = float(np.abs(w).max()) if w.size else 0.0
         check_w = np.linspace(-top, top, 129)
@@ -130,64 +130,42 @@ def series_terms(t, n: int) -> np.ndarray:
     """The terms of :meth:`Rotor.series` at t = angle / largest angle ∈ [0, 1]: T_k(2t − 1) − T_k(−1)
     for k = 1 … n (Chebyshev polynomials of the first kind, 0 at t = 0). (n,) for a scalar t,
     (len(t), n) for an array."""
+    if np.ndim(t) == 0:
+        return np.array(frame_terms(float(t), n))
     from numpy.polynomial.chebyshev import chebvander
 
     terms = chebvander(2.0 * np.asarray(t, dtype=np.float64) - 1.0, n)[..., 1:]
     return terms - np.where(np.arange(1, n + 1) % 2, -1.0, 1.0)
 
 
-class RotorSet:
-    """Several rotors turned in one pass, each by its own angle (a face's four eyelids): one frame
-    costs one pass over all their vertices instead of one short pass per rotor.
-
-    Parameters
-    ----------
-    rotors : sequence of Rotor
-        Built on the same mesh; :attr:`index` lists their vertices one rotor after the other (a vertex
-        two rotors move appears twice).
-    """
-
-    def __init__(self, rotors):
-        rotors = tuple(rotors)
-        if not rotors:
-            raise ValueError("a rotor set needs at least one rotor")
-        self.n_rotors = len(rotors)
-        self.index = np.concatenate([r.index for r in rotors])
-        self._kernel = _Kernel(np.concatenate([r.weights for r in rotors]),
-                               np.concatenate([r._perp for r in rotors]),
-                               np.concatenate([r._tangent for r in rotors]),
-                               np.concatenate([np.full(r.index.size, i, np.int64) for i, r in enumerate(rotors)]))
-
-    def local_offsets(self, angles, out=None) -> np.ndarray:
-        """Offsets of :attr:`index`'s entries, (K, 3) float32, rotor i turned by ``angles[i]``.
-
-        With ``out`` ((K, 3) float32, C-contiguous) the offsets are *added* to it.
-        """
-        a = np.asarray(angles, dtype=np.float64)
-        if a.shape != (self.n_rotors,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"need {self.n_rotors} finite rotation angles, got {angles!r}")
-        return self._kernel.add(a, out)
+def frame_terms(t: float, n: int) -> list:
+    """:func:`series_terms` of one t, as a list of floats: by the recurrence T_k+1 = 2x T_k − T_k−1,
+    for the per-frame path, where numpy's cost per call would be most of the work."""
+    x = 2.0 * t - 1.0
+    out, prev, cur = [], 1.0, x
+    for k in range(n):
+        out.append(cur + (1.0 if k % 2 == 0 else -1.0))      # T_k(−1) = (−1)^k, k = 1 … n
+        prev, cur = cur, 2.0 * x * cur - prev
+    return out
 
 
 class _Kernel:
-    """The per-frame arithmetic of a rotation, on flat float32 arrays with their work space kept:
-    offset = v⊥ (cos φ − 1) + (k × v) sin φ with φ = weight · angle of the vertex's rotor.
+    """The arithmetic of one exact turn, on flat float32 arrays with their work space kept:
+    offset = v⊥ (cos φ − 1) + (k × v) sin φ with φ = weight · angle.
 
     Every array is laid out as x, y, z per vertex, so each step is one contiguous pass (multiplying
     an (K, 3) array by a (K, 1) column is several times slower in numpy). Not for concurrent use.
     """
 
-    def __init__(self, weights, perp, tangent, group):
+    def __init__(self, weights, perp, tangent):
         k = weights.size
         self.n = k
         self._w3 = np.repeat(np.asarray(weights, np.float32), 3)
         self._perp = np.ascontiguousarray(perp, np.float32).reshape(-1)
         self._tangent = np.ascontiguousarray(tangent, np.float32).reshape(-1)
-        self._group3 = np.repeat(np.asarray(group, np.int64), 3)
-        self._single = bool(np.all(group == 0))
         self._phi, self._c, self._s = (np.empty(3 * k, np.float32) for _ in range(3))
 
-    def add(self, angles, out=None) -> np.ndarray:
+    def add(self, angle: float, out=None) -> np.ndarray:
         if out is None:
             out = np.zeros((self.n, 3), dtype=np.float32)
         elif out.shape != (self.n, 3) or out.dtype != np.float32 or not out.flags.c_contiguous:
@@ -195,11 +173,7 @@ class _Kernel:
         if self.n == 0:
             return out
         phi, c, s = self._phi, self._c, self._s
-        if self._single:
-            np.multiply(self._w3, np.float32(angles[0]), out=phi)
-        else:
-            np.take(np.asarray(angles, np.float32), self._group3, out=phi)
-            phi *= self._w3
+        np.multiply(self._w3, np.float32(angle), out=phi)
         np.cos(phi, out=c)
         c -= 1.0
         np.sin(phi, out=s)

@@ -72,6 +72,34 @@ def test_eye_curves_close_the_lids(sample_head, driver):
         np.linalg.norm(verts[idx["P6"]] - verts[idx["P8"]]), abs=1e-6)                 # right eye untouched
 
 
+def test_eye_curves_turn_each_lid_as_scipys_rotations_do_where_two_lids_share_vertices(sample_head):
+    """The lids against scipy's rotations in float64, each lid's vertices turned by weight × curve ×
+    its angle (the lower lids the other way), summed where two lids move the same vertex (here every
+    lower lid also reaches into its upper lid's margin). Bound: float32's resolution of each vertex's
+    distance from its lid's axis, the accuracy the series is fitted to."""
+    from scipy.spatial.transform import Rotation
+
+    head, rig = sample_head
+    lids = tuple(dataclasses.replace(lid, lower_weights=lid.lower_weights + 0.5 * lid.upper_weights)
+                 for lid in rig.eyelids)
+    assert all(np.any((lid.upper_weights > 0) & (lid.lower_weights > 0)) for lid in lids)
+    drv = FaceDriver(head.vertices, dataclasses.replace(rig, eyelids=lids))
+    p = head.vertices.astype(np.float64)
+    for c in ([0, 1, 0, 0, 0], [0, 0.3, 0.8, 0, 0], [0, 0.05, 0, 0, 0]):
+        want, bound = np.zeros_like(p), np.zeros(len(p))
+        for lid in lids:
+            k = lid.axis / np.linalg.norm(lid.axis)
+            for w, angle in ((lid.upper_weights, lid.upper_angle), (lid.lower_weights, -lid.lower_angle)):
+                v = p - lid.centre
+                turn = Rotation.from_rotvec(np.outer(w.astype(np.float64) * c[lid.curve] * angle, k))
+                want += turn.apply(v) - v
+                bound += (w != 0) * 2.0 ** -23 * np.linalg.norm(v - np.outer(v @ k, k), axis=1)
+        got = drv.offsets(c).astype(np.float64)
+        err = np.linalg.norm(got - want, axis=1)
+        assert np.all(err <= bound + 2.0 ** -24 * np.linalg.norm(want, axis=1)), (c, float((err - bound).max()))
+        assert np.all(got[bound == 0] == 0)
+
+
 def test_face_and_brow_curves_move_their_regions(sample_head, driver):
     head, _ = sample_head
     lm, verts = head.landmarks, head.vertices

@@ -1,9 +1,9 @@
-"""Rotation of weighted vertices (jaw and lids): against scipy's rotations, one rotor and several at once."""
+"""Rotation of weighted vertices (jaw and lids): against scipy's rotations, exactly and as a series."""
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from facedrive_addon.core.rotation import Rotor, RotorSet, series_terms
+from facedrive_addon.core.rotation import Rotor, frame_terms, series_terms
 
 
 def _rest(n=400, seed=0):
@@ -31,30 +31,18 @@ def test_a_rotor_turns_each_vertex_by_its_weight():
     np.testing.assert_allclose(out - 1, got[r.index], rtol=0, atol=1e-6)
 
 
-def test_a_rotor_set_turns_each_rotor_by_its_own_angle_even_where_rotors_share_vertices():
-    rest = _rest()
-    rng = np.random.default_rng(2)
-    rotors, specs = [], []
-    for i in range(4):
-        w = rng.uniform(0, 1, len(rest)) * (rng.uniform(0, 1, len(rest)) < 0.4)   # overlapping supports
-        pivot, axis = rng.normal(0, 1, 3), rng.normal(0, 1, 3)
-        rotors.append(Rotor(rest, pivot, axis, w))
-        specs.append((pivot, axis, w))
-    angles = [0.3, -0.2, 0.0, 0.5]
-    bank = RotorSet(rotors)
-    got = np.zeros_like(rest)
-    np.add.at(got, bank.index, bank.local_offsets(angles))
-    want = sum(_expected(rest, p, a, w, ang) for (p, a, w), ang in zip(specs, angles))
-    np.testing.assert_allclose(got, want, rtol=0, atol=2e-6)
-    with pytest.raises(ValueError, match="4 finite"):
-        bank.local_offsets([0.1, 0.2, 0.3])
-    with pytest.raises(ValueError, match="4 finite"):
-        bank.local_offsets([0.1, 0.2, 0.3, float("nan")])
+def test_one_frames_terms_are_the_series_terms():
+    for n in (1, 4, 6, 9):
+        for t in (0.0, 0.13, 0.5, 0.77, 1.0):
+            np.testing.assert_allclose(frame_terms(t, n), series_terms(np.array([t]), n)[0], rtol=0, atol=1e-14)
+            np.testing.assert_array_equal(series_terms(t, n), frame_terms(t, n))
+        assert frame_terms(0.0, n) == [0.0] * n                  # no turn, exactly no offset
 
 
-@pytest.mark.parametrize("max_angle", [0.35, 1.2, 3.0])
+@pytest.mark.parametrize("max_angle", [0.35, 1.2, 3.0, -0.6])
 def test_a_rotors_series_turns_as_the_rotor_does_up_to_its_largest_angle(max_angle):
-    """The polynomial the per-frame function uses for the jaw, against scipy's rotations in float64:
+    """The polynomial the per-frame function uses for the jaw and the lids (a negative largest angle: a
+    lower lid), against scipy's rotations in float64:
     within the bound the series is fitted to (float32's epsilon times each vertex's distance from the
     axis) plus the tolerance the exact turn has in float32 for vectors of this size (the test above)."""
     rest = _rest(2000, seed=3)
@@ -70,5 +58,5 @@ def test_a_rotors_series_turns_as_the_rotor_does_up_to_its_largest_angle(max_ang
         want = _expected(rest, pivot, axis, w, angle)[r.index]
         err = np.linalg.norm(got - want, axis=1)
         assert np.all(err <= 2.0 ** -23 * distance + 1e-6), (angle, float((err / distance).max()))
-    with pytest.raises(ValueError, match="> 0"):
+    with pytest.raises(ValueError, match="not 0"):
         r.series(0.0)
