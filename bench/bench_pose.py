@@ -1,7 +1,6 @@
 """How well the head's pose is recovered from the points: faces sampled from ICT-FaceKit's identity shapes
-(``ICT.sampled_face``, seeds 0–9: as different from the neutral whose depths the fit uses as the scanned
-people are; one identity shape alone above the first few is the neutral within a millimetre), turned
-and nodded, as a camera in front sees them: far away (orthographic),
+(``ICT.sampled_face``, seeds 0–9: as different from ICT's neutral as the scanned people are; not among
+the faces the depth model was fitted on, seeds 1000–2999), turned and nodded, as a camera in front sees them: far away (orthographic),
 then near an 85 mm lens (pinhole), with the focal length and without.
 
     .venv/bin/python bench/bench_pose.py

@@ -1,7 +1,8 @@
 """The head's own motion per frame, from the tracked points: turn, nod, tilt, and where the head is.
 
 The pose is fitted to the nose tip and the outer eye corners, which no expression moves, as a scaled
-orthographic view of the neutral frame's own points given a real face's depths (:data:`FACE_DEPTH`).
+orthographic view of the neutral frame's own points given this face's depths as its shape on the image
+tells them (:func:`face_depth`).
 The neutral frame is taken as seen from the front: every pose is relative to it.
 
 Camera frame: x to the image's right, y up, z toward the camera (right-handed). Lengths are in the
@@ -18,13 +19,51 @@ import numpy as np
 
 from . import points as P
 
-__all__ = ["FACE_DEPTH", "HeadPose", "fit_pose", "fit_pinhole", "head_pose", "pose_in_object", "smooth_pose"]
+__all__ = ["FACE_DEPTH", "HeadPose", "depth_features", "face_depth", "fit_pose", "fit_pinhole", "head_pose", "pose_in_object", "smooth_pose"]
 
 FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
               -0.578, -0.578, 0.0)
-"""How far each point lies toward a camera in front of the face (eye distances, the nose tip at 0) on a
-real face: ICT-FaceKit's neutral (``scripts/derive_full_range.py``). With it a turn or a nod of the head
-is told from an expression."""
+"""How far each point lies toward a camera in front of the face (eye distances, the nose tip at 0) on
+ICT-FaceKit's neutral (``scripts/derive_full_range.py``): the face-shape model's (:mod:`.shape`). The
+pose uses each face's own (:func:`face_depth`)."""
+
+_MODEL = None
+
+
+def depth_features(points) -> np.ndarray:
+    """What the depth model reads of a face seen from the front: (F, 28) the points other than the nose
+    tip, relative to it, in the eye-corner frame (x from P10 to P9, y at right angles and up, unit the
+    corners' distance), so that a mirrored view, a tilt or the face's size changes nothing.
+
+    ``points``: (F, 15, 2), y up (any unit and origin)."""
+    q = np.asarray(points, dtype=np.float64)
+    ax = q[:, P.index_of("P9")] - q[:, P.index_of("P10")]
+    e = np.hypot(ax[:, 0], ax[:, 1])
+    u = ax / e[:, None]
+    v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    v *= np.where(v[:, 1] < 0, -1.0, 1.0)[:, None]                 # up, also where the view is mirrored
+    rel = (q - q[:, P.NOSE:P.NOSE + 1]) / e[:, None, None]
+    f = np.stack([np.einsum("fpk,fk->fp", rel, u), np.einsum("fpk,fk->fp", rel, v)], axis=-1)
+    return np.delete(f, P.NOSE, axis=1).reshape(len(q), -1)
+
+
+def face_depth(neutral) -> np.ndarray:
+    """Each point's depth toward the camera (15,), nose tip 0, in eye distances, for the face whose
+    neutral frame shows these points (15, 2), y up: a linear function of its shape
+    (``face_depth.json``, fitted on faces sampled from ICT-FaceKit's identities by
+    ``scripts/derive_face_depth.py``), held within the depths of the faces it was fitted on."""
+    global _MODEL
+    if _MODEL is None:
+        import json
+        from pathlib import Path
+
+        m = json.loads((Path(__file__).with_name("face_depth.json")).read_text())
+        _MODEL = tuple(np.asarray(m[k], dtype=np.float64) for k in ("weights", "bias", "lowest", "highest"))
+    W, b, lo, hi = _MODEL
+    d = np.clip(depth_features(np.asarray(neutral, dtype=np.float64)[None])[0] @ W + b, lo, hi)
+    d[P.NOSE] = 0.0
+    return d
+
 
 RIGID = (P.NOSE, P.index_of("P9"), P.index_of("P10"))
 """The points the pose is fitted to: the nose tip and the outer eye corners."""
@@ -43,7 +82,7 @@ def rotations(rv) -> np.ndarray:
     return Rotation.from_rotvec(np.asarray(rv, dtype=np.float64)).as_matrix()
 
 
-def fit_pose(y, neutral: int = 0):
+def fit_pose(y, neutral: int = 0, depth=None):
     """Fit each frame's pose to the neutral frame's head.
 
     Parameters
@@ -51,10 +90,13 @@ def fit_pose(y, neutral: int = 0):
     y : (F, 15, 2) float
         Points in the neutral frame's eye distances, y up, any common origin.
     neutral : int
+    depth : (15,) float, optional
+        The points' depths (eye distances toward the camera, nose tip 0); default this face's
+        (:func:`face_depth` of the neutral frame).
 
     Returns
     -------
-    X : (15, 3) the neutral head in 3D (its points with :data:`FACE_DEPTH`);
+    X : (15, 3) the neutral head in 3D (its points with their depths);
     rotvec : (F, 3) rotation vectors (camera frame) taking the neutral head to the frame's;
     log_scale : (F,) log of the frame's scale against the neutral's (> 0: nearer the camera);
     shift : (F, 2) where the neutral nose tip went, in the image plane;
@@ -62,7 +104,7 @@ def fit_pose(y, neutral: int = 0):
     outputs there are the front view's (rotation 0, the eye corners' scale, the nose tip's shift).
     """
     y = np.asarray(y, dtype=np.float64)
-    X = np.c_[y[neutral], np.asarray(FACE_DEPTH)]
+    X = np.c_[y[neutral], face_depth(y[neutral]) if depth is None else np.asarray(depth, dtype=np.float64)]
     n = len(y)
     rig = list(RIGID)
     # Batched Gauss–Newton on (rotation vector, log scale, shift), 6 equations for 6 unknowns per frame.
@@ -101,7 +143,7 @@ def _gauss_newton(resid, prm, steps=12):
     return prm
 
 
-def fit_pinhole(y, neutral: int, focal: float):
+def fit_pinhole(y, neutral: int, focal: float, depth=None):
     """Each frame's pose as a pinhole camera sees the head: the perspective counterpart of
     :func:`fit_pose`, for a known focal length.
 
@@ -113,6 +155,8 @@ def fit_pinhole(y, neutral: int, focal: float):
     focal : float
         The focal length in the neutral frame's eye distances (pixels over the neutral eye-corner
         distance in pixels).
+    depth : (15,) float, optional
+        As for :func:`fit_pose`.
 
     Returns
     -------
@@ -123,7 +167,7 @@ def fit_pinhole(y, neutral: int, focal: float):
     rotation is 0 and the translation the nose tip's.
     """
     y = np.asarray(y, dtype=np.float64)
-    depth = np.asarray(FACE_DEPTH)
+    depth = face_depth(y[neutral]) if depth is None else np.asarray(depth, dtype=np.float64)
     rig = list(RIGID)
     eye = 0.5 * (depth[P.index_of("P9")] + depth[P.index_of("P10")])
     dist = focal + eye - depth                        # each neutral point's distance from the camera

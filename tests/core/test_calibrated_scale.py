@@ -131,11 +131,14 @@ def test_a_head_that_only_turns_moves_no_curve(ict, yaw, pitch):
     assert r.max() < 0.1, r.round(3)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 18 open: the turn is taken out with the ICT neutral's depths "
-                   "(FACE_DEPTH); a face whose nose or mouth stands 0.1–0.2 eye distances farther out reads "
-                   "a 25° turn as 0.2–0.46 of a smile or raised brows (the depths would have to be fitted to "
-                   "the clip's own turns)")
-@pytest.mark.parametrize("yaw, pitch", TURNS)
+OPEN_TURNS = ("issue 18 open: each face's depths are predicted from its neutral frame's shape (face_depth); "
+              "what the shape does not tell (0.04 eye distances at the mouth corners) still reads a 25° turn as "
+              "up to 0.27 of a smile on faces sampled from ICT's identities: the depths would have to come from the "
+              "clip's own turns")
+
+
+@pytest.mark.parametrize("yaw, pitch", [t if t == (0, 15) else pytest.param(*t, marks=pytest.mark.xfail(strict=True, reason=OPEN_TURNS))
+                                        for t in TURNS])
 def test_other_faces_that_only_turn_move_no_curve(ict, yaw, pitch):
     """The same on ten faces sampled from ICT's identities, whose depths are not the neutral's."""
     for ident in other_faces(ict):

@@ -6,15 +6,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from facedrive_addon.core import points as P
-from facedrive_addon.core.pose import head_pose, pose_in_object
+from facedrive_addon.core.pose import FACE_DEPTH, face_depth, head_pose, pose_in_object
 from tests.core.test_calibrated_scale import ict, other_faces, turned  # noqa: F401  (the fixture, faces, the turned head)
 
 TURNS = [(yaw, pitch) for yaw in (-25, 0, 25) for pitch in (-15, 0, 15)]
 
 
-OTHER_DEPTHS = ("issue 18 open: the pose is fitted with the ICT neutral's depths (FACE_DEPTH); on faces whose "
-                "nose stands farther out or in, a turn of 25° and a nod of 15° come back up to 6° off (median 2–3°, "
-                "scaled orthographic); the depths would have to be fitted to the clip's own turns")
+OTHER_DEPTHS = ("issue 18 open: each face's depths are predicted from its neutral frame's shape (face_depth); on "
+                "faces sampled from ICT's identities a turn of 25° and a nod of 15° still come back up to 2.4° off "
+                "(median 1.1–1.6°, bench/bench_pose.py): what the shape does not tell of the depths would have to "
+                "come from the clip's own turns")
 
 
 @pytest.fixture(scope="module", params=["neutral", pytest.param("sampled", marks=pytest.mark.xfail(strict=True, reason=OTHER_DEPTHS))])
@@ -118,3 +119,51 @@ def test_bad_input():
         head_pose(np.ones((3, P.N_POINTS, 2)), neutral=5)
     with pytest.raises(ValueError, match="focal"):
         head_pose(np.ones((3, P.N_POINTS, 2)), focal_px=-1.0)
+
+
+def test_the_depth_model_is_what_the_script_fits(shared_data):
+    import json
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+    from derive_face_depth import OUT, derive
+
+    model = derive(Path(shared_data) / "ict_facekit", report=lambda *_: None)
+    stored = json.loads(OUT.read_text())
+    assert stored["ridge"] == model["ridge"]
+    for k in ("weights", "bias", "lowest", "highest"):
+        np.testing.assert_allclose(stored[k], model[k], rtol=0, atol=1e-6, err_msg=k)
+
+
+def _frontal(ict, seed):
+    """A sampled face's points as a camera straight in front sees them (y up), and their true depths
+    (nose tip 0), in eye distances."""
+    p = ict.points(ict.sampled_face(seed))
+    e = np.linalg.norm(p[P.index_of("P9")] - p[P.index_of("P10")])
+    q = (p - p[P.NOSE]) / e
+    return q[:, :2], q[:, 2]
+
+
+def test_each_faces_depths_come_from_its_own_shape(ict):  # noqa: F811
+    """Faces the model was not fitted on (seeds 0–9; it was fitted on 1000–2999): the eye corners' depth
+    within 0.037 eye distances (RMSE), the error at which a 25° turn comes back 2° off (the pose's
+    goal); the one table of ICT's neutral depths misses them by more (the error this guards against)."""
+    corners = [P.index_of("P9"), P.index_of("P10")]
+    err, table_err = [], []
+    for seed in range(10):
+        y, z = _frontal(ict, seed)
+        err.append(face_depth(y)[corners] - z[corners])
+        table_err.append(np.asarray(FACE_DEPTH)[corners] - z[corners])
+    rmse, table = (float(np.sqrt(np.mean(np.square(a)))) for a in (err, table_err))
+    assert rmse <= 0.037 < table, (rmse, table)
+
+
+def test_the_depths_do_not_depend_on_where_the_face_is_its_size_tilt_or_a_mirror(ict):  # noqa: F811
+    y, _ = _frontal(ict, 3)
+    d = face_depth(y)
+    a = np.radians(12.0)
+    tilt = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    np.testing.assert_allclose(face_depth(3.5 * y @ tilt.T + (120.0, -40.0)), d, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(face_depth(y * (-1.0, 1.0)), d, rtol=0, atol=1e-9)     # a mirrored view
+    assert d[P.NOSE] == 0.0 and np.all(d[:P.NOSE] < 0)
