@@ -16,7 +16,8 @@ stands out farther), so the depths are a linear function of the neutral frame's 
 - each face also mirrored (a mirrored face is a face: the model comes out symmetric), seen turned by up
   to 6° and with its points shifted by tracking noise of 0.01 eye distances, as a neutral frame of a
   real clip is seen;
-- features: the points relative to the nose tip in the eye-corner frame (x from P10 to P9, y up);
+- features: the points but the lids relative to the nose tip in the eye-corner frame (x from P10 to
+  P9, y up; :func:`.core.pose.depth_features`);
   outputs: each point's depth toward the camera, nose tip 0, in eye distances.
 
 It prints the validation error of the eye corners' depth beside the one table's, and writes the model.

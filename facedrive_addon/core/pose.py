@@ -30,10 +30,16 @@ pose uses each face's own (:func:`face_depth`)."""
 _MODEL = None
 
 
+_READ = [p.index for p in P.POINTS if p.id not in ("N", "P5", "P6", "P7", "P8")]
+"""The points the depth model reads: all but the nose tip (the origin) and the lids, which a tracker
+holds least well and which tell the depths little (0.033 eye distances at the eye corners without them,
+0.031 with, on the validation faces)."""
+
+
 def depth_features(points) -> np.ndarray:
-    """What the depth model reads of a face seen from the front: (F, 28) the points other than the nose
-    tip, relative to it, in the eye-corner frame (x from P10 to P9, y at right angles and up, unit the
-    corners' distance), so that a mirrored view, a tilt or the face's size changes nothing.
+    """What the depth model reads of a face seen from the front: (F, 20) the points of :data:`_READ`
+    relative to the nose tip, in the eye-corner frame (x from P10 to P9, y at right angles and up,
+    unit the corners' distance), so that a mirrored view, a tilt or the face's size changes nothing.
 
     ``points``: (F, 15, 2), y up (any unit and origin)."""
     q = np.asarray(points, dtype=np.float64)
@@ -44,7 +50,7 @@ def depth_features(points) -> np.ndarray:
     v *= np.where(v[:, 1] < 0, -1.0, 1.0)[:, None]                 # up, also where the view is mirrored
     rel = (q - q[:, P.NOSE:P.NOSE + 1]) / e[:, None, None]
     f = np.stack([np.einsum("fpk,fk->fp", rel, u), np.einsum("fpk,fk->fp", rel, v)], axis=-1)
-    return np.delete(f, P.NOSE, axis=1).reshape(len(q), -1)
+    return f[:, _READ].reshape(len(q), -1)
 
 
 def face_depth(neutral) -> np.ndarray:
@@ -232,7 +238,7 @@ def _bridged(ok, *series):
                  np.column_stack([np.interp(f, f[ok], x[ok, k]) for k in range(x.shape[1])]) for x in series)
 
 
-def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None = None) -> HeadPose:
+def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None = None, depth=None) -> HeadPose:
     """The head's pose per frame from tracked points.
 
     Parameters
@@ -249,6 +255,9 @@ def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None =
         the motion toward the camera measured. Without it the view is scaled orthographic
         (:func:`fit_pose`): no motion toward the camera (0), the motion across taken as seen at the
         neutral frame's distance.
+    depth : (15,) float, optional
+        The points' depths where they are known (eye distances toward the camera, nose tip 0); default
+        as the neutral frame's shape tells them (:func:`face_depth`).
 
     Raises
     ------
@@ -273,11 +282,11 @@ def head_pose(points_px, neutral: int = 0, centre=None, focal_px: float | None =
     if focal_px is not None:
         # A pinhole camera: a head that turns near the camera foreshortens as no scaled orthographic
         # view can (that over-reads a 25° turn 85 mm from the lens by about a quarter).
-        rotvec, translation, ok = fit_pinhole(y, neutral, focal_px / e0)
+        rotvec, translation, ok = fit_pinhole(y, neutral, focal_px / e0, depth)
         rotvec, translation = _bridged(ok, rotvec, translation)
     else:
         nose0 = y[neutral, P.NOSE]
-        _, rotvec, log_s, shift, ok = fit_pose(y - nose0, neutral)  # about the neutral nose tip
+        _, rotvec, log_s, shift, ok = fit_pose(y - nose0, neutral, depth)  # about the neutral nose tip
         rotvec, log_s, shift = _bridged(ok, rotvec, log_s, shift)
         s = np.exp(log_s)
         # Scaled orthographic: at scale s the head stands at 1/s of the neutral distance, so a point seen

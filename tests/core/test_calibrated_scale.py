@@ -133,7 +133,7 @@ def test_a_head_that_only_turns_moves_no_curve(ict, yaw, pitch):
 
 OPEN_TURNS = ("issue 18 open: each face's depths are predicted from its neutral frame's shape (face_depth); "
               "what the shape does not tell (0.04 eye distances at the mouth corners) still reads a 25° turn as "
-              "up to 0.27 of a smile on faces sampled from ICT's identities: the depths would have to come from the "
+              "up to 0.25 of a smile on faces sampled from ICT's identities: the depths would have to come from the "
               "clip's own turns")
 
 

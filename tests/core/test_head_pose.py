@@ -67,10 +67,10 @@ def test_a_head_that_moves_across_the_image_and_toward_the_camera(ict):  # noqa:
     assert pose.translation[1, 2] == 0.0 and not pose.depth
     eye = ict.eye_distance(ict.neutral)
     frames = np.stack([pinhole(ict, 0.0, 0, 0, 80.0), pinhole(ict, 0.0, 0, 0, 80.0, move=(2.0, 1.0, 20.0))])
-    pose = head_pose(frames, centre=CENTRE, focal_px=FOCAL)
+    pose = head_pose(frames, centre=CENTRE, focal_px=FOCAL, depth=FACE_DEPTH)
     assert pose.depth and pose.ok.all()
-    # The neutral's own depths are the fit's (FACE_DEPTH): the motion comes back to the fit's precision, in
-    # its eye distances (a slip of the units or of the depth model is a percent or more).
+    # Given the neutral's own depths (FACE_DEPTH): the motion comes back to the fit's precision, in its eye
+    # distances (a slip of the units or of the depth model is a percent or more).
     np.testing.assert_allclose(pose.translation[1], np.array([2.0, 1.0, 20.0]) / eye, rtol=1e-3)
     assert pose.degrees[1] < 0.01
 
