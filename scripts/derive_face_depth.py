@@ -20,6 +20,11 @@ stands out farther), so the depths are a linear function of the neutral frame's 
   P9, y up; :func:`.core.pose.depth_features`);
   outputs: each point's depth toward the camera, nose tip 0, in eye distances.
 
+A face whose shape is unlike all of them (the features' squared Mahalanobis distance beyond what 99% of
+the fitted examples reach) is not one the model knows: :func:`.core.pose.face_depth` then goes back to
+the one table, by degrees up to twice that distance. The FGNet talking face as annotated and the
+project's sample head are such faces (distances 70–85 and 126 against 36).
+
 It prints the validation error of the eye corners' depth beside the one table's, and writes the model.
 """
 from __future__ import annotations
@@ -95,6 +100,12 @@ def derive(folder: Path, report=print) -> dict:
         if best is None or err < best[0]:
             best = (err, lam, W, b)
     err, lam, W, b = best
+    # How typical a face's shape is of the faces fitted on: the squared Mahalanobis distance of its
+    # features, and the value that 99% of the fitted examples stay within.
+    mean = F.mean(axis=0)
+    inverse = np.linalg.pinv(np.cov(F.T))
+    d = F - mean
+    typical = float(np.percentile(np.einsum("fi,ij,fj->f", d, inverse, d), 99))
     return {
         "about": "Each point's depth (eye distances toward the camera, nose tip 0) = features @ weights + "
                  "bias, features from pose.depth_features; fitted by scripts/derive_face_depth.py on faces "
@@ -102,6 +113,8 @@ def derive(folder: Path, report=print) -> dict:
         "ridge": lam, "validation_rmse_eye_corners": round(err, 4), "one_table_rmse_eye_corners": round(one_table, 4),
         "weights": np.round(W, 6).tolist(), "bias": np.round(b, 6).tolist(),
         "lowest": np.round(Z.min(axis=0), 4).tolist(), "highest": np.round(Z.max(axis=0), 4).tolist(),
+        "mean": np.round(mean, 6).tolist(), "inverse_covariance": np.round(inverse, 4).tolist(),
+        "typical": round(typical, 3),
     }
 
 

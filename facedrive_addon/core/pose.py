@@ -57,16 +57,25 @@ def face_depth(neutral) -> np.ndarray:
     """Each point's depth toward the camera (15,), nose tip 0, in eye distances, for the face whose
     neutral frame shows these points (15, 2), y up: a linear function of its shape
     (``face_depth.json``, fitted on faces sampled from ICT-FaceKit's identities by
-    ``scripts/derive_face_depth.py``), held within the depths of the faces it was fitted on."""
+    ``scripts/derive_face_depth.py``), held within the depths of the faces it was fitted on.
+
+    Only for a face whose shape is like theirs: beyond the Mahalanobis distance that 99% of them stay
+    within, the depths go back to the one table (:data:`FACE_DEPTH`) by degrees, reaching it at twice
+    that distance, rather than extrapolate (points marked by other conventions than ICT's, a stylised
+    head)."""
     global _MODEL
     if _MODEL is None:
         import json
         from pathlib import Path
 
         m = json.loads((Path(__file__).with_name("face_depth.json")).read_text())
-        _MODEL = tuple(np.asarray(m[k], dtype=np.float64) for k in ("weights", "bias", "lowest", "highest"))
-    W, b, lo, hi = _MODEL
-    d = np.clip(depth_features(np.asarray(neutral, dtype=np.float64)[None])[0] @ W + b, lo, hi)
+        _MODEL = tuple(np.asarray(m[k], dtype=np.float64)
+                       for k in ("weights", "bias", "lowest", "highest", "mean", "inverse_covariance", "typical"))
+    W, b, lo, hi, mean, inverse, typical = _MODEL
+    f = depth_features(np.asarray(neutral, dtype=np.float64)[None])[0]
+    trust = float(np.clip(2.0 - (f - mean) @ inverse @ (f - mean) / typical, 0.0, 1.0))
+    table = np.asarray(FACE_DEPTH)
+    d = table + trust * (np.clip(f @ W + b, lo, hi) - table)
     d[P.NOSE] = 0.0
     return d
 
