@@ -5,7 +5,7 @@ then near an 85 mm lens (pinhole), with the focal length and without.
 
     .venv/bin/python bench/bench_pose.py
 
-Goal (issue 18): the recovered rotation within 2° of the truth.
+Goals (issue 18): the recovered rotation within 2° of the truth; a turn alone moves every curve below 0.1.
 """
 from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
@@ -54,6 +54,17 @@ def main():
             rows.append([f"{distance:.0f} cm", name, f"{np.median(e):.2f}°", f"{max(e):.2f}°"])
     print()
     table(rows, ["head from an 85 mm lens", "fit", f"median error ({len(identities)} faces, ±25°/±15°)", "worst"])
+
+    # What a turn alone reads as on the calibrated scale (issue 18's bound: every curve below 0.1).
+    from facedrive_addon.core.curves import CURVES, raw_curves
+    from tests.core.test_calibrated_scale import CAL, TURNS
+
+    rows = []
+    for yaw, pitch in TURNS:
+        r = np.array([raw_curves(np.stack([turned(ict, i, 0, 0), turned(ict, i, yaw, pitch)]), CAL)[1] for i in identities])
+        rows.append([f"{yaw:+d}°", f"{pitch:+d}°"] + [f"{v:.3f}" for v in r.max(axis=0)])
+    print()
+    table(rows, ["yaw", "pitch"] + [f"{c}, highest of {len(identities)} faces" for c in CURVES])
     return 0
 
 

@@ -52,12 +52,12 @@ MIRROR = [P.index_of(p.mirror) for p in P.POINTS]
 
 
 def faces(ict: ICT, seeds) -> np.ndarray:
-    """The fifteen points (3D, ICT's axes: x to the subject's left, y up, z out) of sampled faces; the
-    points are means of vertices, so a face's points are the neutral's plus the weighted shapes'."""
+    """The fifteen points (3D, ICT's axes: x to the subject's left, y up, z out) of ``ICT.sampled_face``
+    for each seed; the points are means of vertices, so a face's points are the neutral's plus the
+    weighted shapes' (without making each whole mesh)."""
     base = ict.points(ict.neutral)
     shapes = np.stack([ict.points(ict.neutral + s) - base for s in ict.identities])
-    return np.stack([base + np.tensordot(np.random.default_rng(s).normal(0.0, 1.0, len(shapes)), shapes, axes=1)
-                     for s in seeds])
+    return np.stack([base + np.tensordot(ict.sampled_weights(s), shapes, axes=1) for s in seeds])
 
 
 def examples(points3d, rng, turn_deg=TURN_DEG, noise=NOISE):

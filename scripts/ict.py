@@ -87,8 +87,11 @@ class ICT:
         is the neutral face within a millimetre. A sample of all of them is a face as different from
         the neutral as the scanned people are (seed 3: eye distance 8.1 cm against 8.9, the mouth 0.9 cm
         nearer the eyes)."""
-        c = np.random.default_rng(seed).normal(0.0, 1.0, len(self.identities))
-        return self.neutral + np.tensordot(c, np.stack(self.identities), axes=1)
+        return self.neutral + np.tensordot(self.sampled_weights(seed), np.stack(self.identities), axes=1)
+
+    def sampled_weights(self, seed: int) -> np.ndarray:
+        """The identity shapes' weights of :meth:`sampled_face` (standard normal, one per shape)."""
+        return np.random.default_rng(seed).normal(0.0, 1.0, len(self.identities))
 
     @cached_property
     def landmarks68(self) -> np.ndarray:

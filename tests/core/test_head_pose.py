@@ -131,9 +131,10 @@ def test_the_depth_model_is_what_the_script_fits(shared_data):
 
     model = derive(Path(shared_data) / "ict_facekit", report=lambda *_: None)
     stored = json.loads(OUT.read_text())
-    assert stored["ridge"] == model["ridge"]
-    for k in ("weights", "bias", "lowest", "highest"):
-        np.testing.assert_allclose(stored[k], model[k], rtol=0, atol=1e-6, err_msg=k)
+    assert stored.keys() == model.keys() and stored["ridge"] == model["ridge"]
+    for k in ("weights", "bias", "lowest", "highest", "mean", "inverse_covariance", "typical"):
+        np.testing.assert_allclose(stored[k], model[k], rtol=0, atol=1e-4 if k == "inverse_covariance" else 1e-6,
+                                   err_msg=k)
 
 
 def _frontal(ict, seed):
