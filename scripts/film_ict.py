@@ -272,9 +272,22 @@ def key_weights(obj, weights: np.ndarray, first: int = 1) -> None:
             fc.update()
 
 
+TURN = (25.0, 15.0)
+"""The head turn a film may add (degrees): yaw ±25° once over the clip and pitch ±15° twice, about the neck."""
+
+
+def head_turn(n_frames: int, yaw: float = TURN[0], pitch: float = TURN[1]) -> np.ndarray:
+    """(F, 2) yaw and pitch in degrees: a turn to each side and two nods, from and back to facing the camera."""
+    t = np.linspace(0.0, 1.0, n_frames)
+    return np.c_[yaw * np.sin(2 * np.pi * t), pitch * np.sin(4 * np.pi * t)]
+
+
 def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, face: int | None = None,
-         folder: Path | None = None, render: bool = True):
+         folder: Path | None = None, render: bool = True, turn: bool = False, still: bool = False):
     """Render the ICT head performing :func:`performance` into ``out`` (PNG frames ``ict_0001.png`` …).
+
+    ``turn`` adds :func:`head_turn` about the neck (the head's pose changes, the camera stays);
+    ``still`` keeps the face at rest (all weights 0), so that a turn is all there is.
 
     The add-on must be importable as ``facedrive``; the current file is replaced. Returns (first frame's
     path, (F, 5) weights, (F, 15, 2) the fifteen points' true image positions in pixels (x right, y
@@ -297,18 +310,38 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     head.location = Vector((0.0, -0.10, 0.0)) - (nose - head.location)
     sample.add_studio(scene, size, size)
     scene.cycles.samples = samples
+    scene.cycles.use_animated_seed = turn     # a camera's noise changes each frame; one seed holds it on the screen
     scene.render.fps = FPS
     scene.frame_start, scene.frame_end = 1, n_frames
-    weights = performance(n_frames)
+    weights = np.zeros((n_frames, len(CHANNELS))) if still else performance(n_frames)
     key_weights(head, weights)
+    if turn:
+        # The neck: 1.2 eye distances behind the nose tip and 1.5 below it (the camera looks along +Y).
+        from facedrive.facedrive_addon.core.points import index_of
+
+        at = {k: head.matrix_world @ Vector(points[index_of(k)]) for k in ("N", "P9", "P10")}
+        e = (at["P9"] - at["P10"]).length
+        neck = bpy.data.objects.new("neck", None)
+        scene.collection.objects.link(neck)
+        neck.rotation_mode = "ZXY"
+        neck.location = at["N"] + Vector((0.0, 1.2 * e, -1.5 * e))
+        bpy.context.view_layer.update()
+        head.parent = neck
+        head.matrix_parent_inverse = neck.matrix_world.inverted()
+        for f, (y, p) in enumerate(head_turn(n_frames), start=1):
+            neck.rotation_euler = (math.radians(p), 0.0, math.radians(y))
+            neck.keyframe_insert("rotation_euler", frame=f)
     scene.frame_set(1)
     bpy.context.view_layer.update()
     v = ict.neutral if face is None else ict.sampled_face(face)
     shapes = [sum(ict.expressions[k] for k in keys) for keys in CHANNELS.values()]
     truth = np.empty((n_frames, len(points), 2))
     for f, row in enumerate(weights):
+        if turn:
+            scene.frame_set(f + 1)
+        m = head.matrix_world.copy()
         for j, p in enumerate(ict.points(v + sum(w * shape for w, shape in zip(row, shapes)))):
-            co = world_to_camera_view(scene, scene.camera, head.matrix_world @ Vector(p))
+            co = world_to_camera_view(scene, scene.camera, m @ Vector(p))
             truth[f, j] = co.x * size, (1.0 - co.y) * size
     r = scene.render
     if hasattr(r.image_settings, "media_type"):
@@ -316,6 +349,7 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     r.image_settings.file_format = "PNG"
     out.mkdir(parents=True, exist_ok=True)
     r.filepath = str(out / "ict_")
+    scene.frame_set(1)
     if render:
         t0 = time.perf_counter()
         bpy.ops.render.render(animation=True)
@@ -360,12 +394,15 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=360)
     ap.add_argument("--samples", type=int, default=16)
     ap.add_argument("--face", type=int, default=None, help="a sampled face's seed (default: ICT's neutral)")
+    ap.add_argument("--turn", action="store_true", help="the head also turns ±25° and nods ±15° (head_turn)")
+    ap.add_argument("--still", action="store_true", help="the face stays at rest (with --turn: a turn alone)")
     args = ap.parse_args(argv)
     from _addon import import_addon
 
     import_addon()
     out = Path(args.out)
-    path, weights, truth, _ = film(out, args.frames, args.size, args.samples, args.face)
+    path, weights, truth, _ = film(out, args.frames, args.size, args.samples, args.face, turn=args.turn,
+                                   still=args.still)
     frames = np.arange(1, len(weights) + 1)
     np.savetxt(out / "weights.csv", np.c_[frames, weights], delimiter=",",
                fmt=["%d"] + ["%.6f"] * 5, header="frame," + ",".join("fd_" + c for c in CHANNELS), comments="")
