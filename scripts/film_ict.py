@@ -310,7 +310,6 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     head.location = Vector((0.0, -0.10, 0.0)) - (nose - head.location)
     sample.add_studio(scene, size, size)
     scene.cycles.samples = samples
-    scene.cycles.use_animated_seed = turn     # a camera's noise changes each frame; one seed holds it on the screen
     scene.render.fps = FPS
     scene.frame_start, scene.frame_end = 1, n_frames
     weights = np.zeros((n_frames, len(CHANNELS))) if still else performance(n_frames)
