@@ -120,18 +120,26 @@ def ours(first_file, n, init, settings=None):
 GOALS = {"median": 0.030, "p95": 0.050, "lost": 0.02, "point": 0.05, "drift": 1.3}
 
 
-def score(pts, lost, gt68, dt):
-    """The row of figures for one track of one split."""
+CURVE_NAMES = ("mouth", "eyeL", "eyeR", "face", "brow")
+
+
+def curve_r(pts, lost, gt68):
+    """The five curves from a track against the curves from the annotation (same fit, neutral frame 1): r."""
     from facedrive_addon.core.curves import CurveParams, compute_curves
 
+    params = CurveParams(neutral=1)
+    ours = compute_curves(np.where(lost[..., None], np.nan, pts), valid=~lost, params=params)
+    theirs = compute_curves(fgnet_to_points(gt68), params=params)
+    return [np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1] for k in range(5)]
+
+
+def score(pts, lost, gt68, dt):
+    """The row of figures for one track of one split."""
     e = nme(pts, gt68)
     gt = fgnet_to_points(gt68)
     per = np.median(np.linalg.norm(pts - gt, axis=2) / eye_distance(gt68)[:, None], axis=0)
     worst = int(np.argmax(per))
-    params = CurveParams(neutral=1)
-    ours = compute_curves(np.where(lost[..., None], np.nan, pts), valid=~lost, params=params)
-    theirs = compute_curves(gt, params=params)
-    r = [np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1] for k in range(5)]
+    r = curve_r(pts, lost, gt68)
     return [f"{np.median(e):.3f}", f"{np.percentile(e, 95):.3f}", f"{100 * lost.mean():.1f}%",
             f"{P.POINTS[worst].id} {per[worst]:.3f}", f"{np.median(e[-100:]) / np.median(e[:100]):.2f}",
             " ".join(f"{x:.2f}" for x in r), f"{len(pts) / dt:.0f}"]
@@ -252,12 +260,16 @@ def main(argv=None):
         init = fgnet_to_points(lm)[0]
         pts, lost, dt = ours(first, n, init)
         table_rows.append([split, "FaceDrive"] + score(pts, lost, lm, dt))
-        meds = [np.median(nme(pts, lm))]
+        meds, rs = [np.median(nme(pts, lm))], [curve_r(pts, lost, lm)]
         for seed in range(1, args.jitter + 1):
             x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
-            meds.append(np.median(nme(ours(first, n, x0)[0], lm)))
+            p_j, l_j, _ = ours(first, n, x0)
+            meds.append(np.median(nme(p_j, lm)))
+            rs.append(curve_r(p_j, l_j, lm))
+        lo, hi = np.min(rs, axis=0), np.max(rs, axis=0)
         spread.append(f"{split}: FaceDrive median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, "
-                      f"min {min(meds):.4f}, max {max(meds):.4f}")
+                      f"min {min(meds):.4f}, max {max(meds):.4f}; curves r, lowest–highest: "
+                      + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo, hi)))
         p_lk, l_lk, t_lk = plain_lk(frame_files(first, n), init)
         table_rows.append([split, "plain LK (21 px, 3 levels)"] + score(p_lk, l_lk, lm, t_lk))
         if not args.no_libmv:

@@ -8,7 +8,7 @@ keeps points honest with four mechanisms, each cheap:
    shifted away from the part of the face that changes most (above the upper lip, below the lower
    lip and the lower lid, outward from the mouth and eye corners), so that most patches see skin
    whose appearance holds. Each patch votes for the point through its fixed offset, carried by the
-   head's current similarity transform; the point is the median of the votes of the patches that pass.
+   head's current map (point 4); the point is the median of the votes of the patches that pass.
 2. **Forward–backward checks.** A patch whose frame-to-frame flow does not come back to where it
    started is out of this frame's vote.
 3. **Re-anchoring to the neutral appearance.** Every patch is also matched against the first (the
@@ -16,8 +16,9 @@ keeps points honest with four mechanisms, each cheap:
    close it replaces the estimate, which removes the slow drift that chained flow accumulates. The
    lids and mouth corners, whose look changes with the expression, take a far correction only where
    the match looks as much like the first frame as the rigid face's matches do.
-4. **The face's own geometry.** A similarity transform of the whole head is followed (RANSAC on each
-   frame's motion of helper features on the rigid parts of the face, composed over the clip); it carries the patch offsets, re-seeds failed patches and predicts lost
+4. **The face's own geometry.** The head's motion is followed as a similarity, or an affine map where a
+   turn foreshortens the face (RANSAC on each frame's motion of helper features on the rigid parts of the
+   face, composed over the clip); it carries the patch offsets, re-seeds failed patches and predicts lost
    points. The lids keep their neutral place across the face (they move up and down it), and the
    lower-lip point is held on the mouth's midline.
 5. **Edges measured again.** Flow does not follow what changes fastest: an opening mouth leaves the
@@ -103,7 +104,7 @@ class TrackerSettings:
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
-        Helper features on the rigid parts of the face, for the head's similarity transform.
+        Helper features on the rigid parts of the face, for the head's map (similarity or affine).
     flat_frame_std : float
         A frame whose grey-level standard deviation is below this carries no image (grey/black).
     rest_share : float
@@ -144,6 +145,10 @@ class TrackerSettings:
         four: the same answer on a clip, at a quarter of the cost).
     shape_points : tuple of str
         The points the shape check may move (those whose slides it tells, tests/core/test_shape.py).
+    affine_gain : float
+        The head's frame-to-frame motion is taken as an affine map (a face turned out of the image plane,
+        foreshortened) instead of a similarity where the affine map's RANSAC fit holds more of the rigid
+        face's patches by at least this share of them.
     """
 
     work_eye_px: float = 100.0
@@ -173,6 +178,7 @@ class TrackerSettings:
     shape_miss: float = 0.05
     shape_follow: bool = True
     shape_points: tuple = ("P5", "P6", "P7", "P8", "P9", "P10", "P11", "P12", "P13", "P14")
+    affine_gain: float = 0.05
 
 
 CHOSEN_ON = {
@@ -191,6 +197,10 @@ CHOSEN_ON = {
                   "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
     "shape_follow": "speed: a fresh fit each frame gives the same figures (compared on dev2, where the check "
                     "acts) at four times the cost",
+    "affine_gain": "dev (0–0.15 tie) and rendered ICT-FaceKit heads turning ±25° and nodding ±15° (bench/"
+                   "bench_turn.py: the neutral and sampled faces 3 and 5, three starts each): "
+                   "median NME 0.087 with the similarity alone, 0.083 at 0, 0.081 at 0.02, 0.076 at 0.05, 0.102 "
+                   "at 0.1; the sample's closed loop is the same at every value (its head keeps still)",
     "shape_points": "ICT-FaceKit's scans (tests/core/test_shape.py: the points whose slides the shape tells); on "
                     "dev, moving the mouth points too costs the mouth curve (r against the annotation's)",
 }
@@ -259,7 +269,7 @@ class _Frame:
 
     grey: np.ndarray                       # this frame
     before: np.ndarray                     # (P, 2) patch positions in the last frame
-    head_before: np.ndarray                # (2, 3) the head's similarity (neutral → last frame)
+    head_before: np.ndarray                # (2, 3) the head's map (neutral → last frame)
     at: np.ndarray | None = None           # (P, 2) patch estimates in this frame
     ok: np.ndarray | None = None           # (P,) trusted estimates
     neutral: np.ndarray | None = None      # (P, 2) each patch matched to the neutral frame from its estimate
@@ -503,7 +513,7 @@ class FaceTracker:
 
         The stages, each a method over one :class:`_Frame`: frame-to-frame flow with its
         forward–backward check; one match of every patch against the neutral frame, which serves
-        re-anchoring and return to rest; the head's similarity; each point's vote; return to rest;
+        re-anchoring and return to rest; the head's map; each point's vote; return to rest;
         the face's constraints; re-seeding the patches for the next frame.
         """
         n = P.N_POINTS
@@ -577,13 +587,21 @@ class FaceTracker:
         f.anchored = aok
 
     def _follow_head(self, f: "_Frame") -> None:
-        """The head's motion since the last frame, composed onto the last estimate. (Fitting neutral →
+        """The head's motion since the last frame, composed onto the last estimate: a similarity, or an
+        affine map where that explains ``affine_gain`` more of the rigid face's patches (a turn or a nod
+        foreshortens the face; on a still head the extra freedom only fits noise). (Fitting neutral →
         now directly is unstable: after a while expressions and out-of-plane turns leave few helpers
-        consistent with one similarity, and RANSAC's pick jumps between frames.)"""
+        consistent with one map, and RANSAC's pick jumps between frames.)"""
         rows = self._head_rows[f.ok[self._head_rows]]
         if len(rows) >= 3:
-            D, _ = self._cv2.estimateAffinePartial2D(f.before[rows], f.at[rows], method=self._cv2.RANSAC,
-                                                     ransacReprojThreshold=self.fb_max)
+            cv2 = self._cv2
+            a, b = f.before[rows], f.at[rows]
+            D, sim = cv2.estimateAffinePartial2D(a, b, method=cv2.RANSAC, ransacReprojThreshold=self.fb_max)
+            # A face turning out of the image plane is foreshortened: an affine map, where it explains
+            # clearly more of the rigid face's motion than the similarity does.
+            A, aff = cv2.estimateAffine2D(a, b, method=cv2.RANSAC, ransacReprojThreshold=self.fb_max)
+            if A is not None and (D is None or aff.sum() > sim.sum() + self.settings.affine_gain * len(rows)):
+                D = A
             if D is not None and np.all(np.isfinite(D)):
                 old = f.head_before
                 self._head = np.hstack([D[:, :2] @ old[:, :2], (D[:, :2] @ old[:, 2] + D[:, 2])[:, None]])

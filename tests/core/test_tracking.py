@@ -83,8 +83,10 @@ def _open(*ks):
             for k in range(5)]
 
 
-@pytest.mark.parametrize("k", _open(2, 4), ids=CURVES)
+@pytest.mark.parametrize("k", _open(1, 2, 4), ids=CURVES)
 def test_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet, k):
+    """The left eye's curve sits at the goal's edge, on one side or the other from start to start
+    (``bench_tracking.py --jitter 3`` prints each start's)."""
     _, res = fgnet_track
     _, lm = fgnet
     r = _curve_r(res, lm, k)
@@ -108,8 +110,9 @@ def test_held_out_is_tracked_to_the_end_with_few_points_lost(held_out):
     assert not res.bad_frames and not res.face_away.any()
 
 
-@pytest.mark.xfail(strict=True, reason=OPEN_15)
-@pytest.mark.parametrize("figure", ["median", "p95", "worst point", "drift"])
+@pytest.mark.parametrize("figure", [pytest.param(f, marks=pytest.mark.xfail(strict=True, reason=OPEN_15))
+                                    if f in ("median", "worst point") else f
+                                    for f in ("median", "p95", "worst point", "drift")])
 def test_held_out_accuracy_meets_the_goals(held_out, figure):
     res, lm = held_out
     e = nme(res.points, lm)

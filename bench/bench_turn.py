@@ -1,0 +1,123 @@
+"""Tracking through head turns: rendered ICT-FaceKit faces (MIT; the neutral and two faces sampled from its
+identity shapes) that keep a neutral expression and turn ±25° and nod ±15° about the neck in two seconds
+(``scripts/film_ict.py --turn --still``, 240 px, the eye corners about 93 px apart), tracked from their
+true points on the first frame, as the tracker's settings are and with the head as a similarity only.
+
+    .venv/bin/python bench/bench_turn.py [--starts 3] [--out out/bench_turn] [--fresh]
+
+Per face and setting: median NME over the starts (the first start from the true points, the others moved
+by 0.3 px, Gaussian, per point), the share of point-frames lost, each point's median error, and the head
+rotation the pinhole pose (focal length known) recovers from the tracked points against the truth.
+The films are rendered once into ``--out`` (about 40 s each) and reused.
+Goals: issue 15's (median NME ≤ 0.030, no point's median above 0.05) and issue 18's (rotation within 2°).
+"""
+from _common import REPO, shared_data_dir, table  # noqa: E402  (sets the thread count first)
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(REPO / "scripts"))
+
+FACES = {"neutral": None, "sampled 3": 3, "sampled 5": 5}
+FRAMES, SIZE, SAMPLES = 50, 240, 8
+FOCAL_PX = 85.0 / 36.0 * SIZE     # the studio's 85 mm lens (sample.add_studio) on Blender's 36 mm sensor
+
+
+def films(out: Path, fresh: bool):
+    """Face name → the film's folder, rendered where it is not there yet."""
+    data = shared_data_dir()
+    folders = {}
+    for name, seed in FACES.items():
+        d = out / name.replace(" ", "_")
+        if fresh or not (d / "true_points.csv").is_file():
+            import subprocess
+
+            cmd = [sys.executable, str(REPO / "scripts" / "film_ict.py"), "--out", str(d), "--frames", str(FRAMES),
+                   "--size", str(SIZE), "--samples", str(SAMPLES), "--turn", "--still"]
+            if seed is not None:
+                cmd += ["--face", str(seed)]
+            env = None
+            if data is not None:
+                import os
+
+                env = dict(os.environ, FACEDRIVE_SHARED_DATA=str(data))
+            subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+        folders[name] = d
+    return folders
+
+
+def truth_of(folder: Path) -> np.ndarray:
+    return np.loadtxt(folder / "true_points.csv", delimiter=",", skiprows=1)[:, 1:].reshape(-1, 15, 2)
+
+
+def rotation_errors(pts: np.ndarray) -> np.ndarray:
+    """Degrees between the pose recovered from ``pts`` and the film's turn, per frame."""
+    from film_ict import head_turn
+    from scipy.spatial.transform import Rotation
+
+    from facedrive_addon.core.pose import head_pose
+
+    pose = head_pose(pts, centre=(SIZE / 2, SIZE / 2), focal_px=FOCAL_PX)
+    yp = head_turn(len(pts))
+    # The neck turns by yaw about the world's Z (up), then pitch about its X (Blender's ZXY order); in the
+    # pose's frame (x right, y down, z away from the camera, which looks along +Y) that is the yaw about
+    # y, then the pitch about x.
+    want = Rotation.from_euler("yx", yp, degrees=True)
+    got = Rotation.from_rotvec(pose.rotvec)
+    return np.degrees((want.inv() * got).magnitude())
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--starts", type=int, default=3)
+    ap.add_argument("--out", default=str(REPO / "out" / "bench_turn"))
+    ap.add_argument("--fresh", action="store_true", help="render the films again")
+    args = ap.parse_args(argv)
+    if shared_data_dir() is None:
+        print("bench_turn: ../shared/data is not here; nothing to measure")
+        return 0
+    from facedrive_addon.core import points as P
+    from facedrive_addon.core.tracking import TrackerSettings, track_clip
+    from facedrive_addon.core.video import open_source
+
+    folders = films(Path(args.out), args.fresh)
+    settings = {"tracker's settings": TrackerSettings(),
+                "similarity only": dataclasses.replace(TrackerSettings(), affine_gain=float("inf"))}
+    rows, per_point = [], []
+    for name, d in folders.items():
+        truth = truth_of(d)
+        e = np.linalg.norm(truth[:, P.index_of("P9")] - truth[:, P.index_of("P10")], axis=1)
+        rows.append([name, "true points", "0", "0.0%", "—", f"{np.median(rotation_errors(truth)):.2f}° / "
+                     f"{rotation_errors(truth).max():.2f}°"])
+        for label, st in settings.items():
+            meds, lost, pts_err, rot = [], [], [], []
+            for j in range(args.starts):
+                init = truth[0] + (np.random.default_rng(j).normal(0.0, 0.3, (15, 2)) if j else 0.0)
+                res = track_clip(open_source(d / "ict_0001.png"), init, settings=st)
+                err = np.linalg.norm(res.points - truth, axis=2) / e[:, None]
+                meds.append(np.median(err.mean(axis=1)))
+                lost.append(res.lost.mean())
+                pts_err.append(np.median(err, axis=0))
+                rot.append(rotation_errors(res.points))
+            per = np.median(pts_err, axis=0)
+            worst = int(np.argmax(per))
+            rot = np.array(rot)
+            rows.append([name, label, f"{np.median(meds):.3f} ({min(meds):.3f}–{max(meds):.3f})",
+                         f"{100 * np.mean(lost):.1f}%", f"{P.POINTS[worst].id} {per[worst]:.3f}",
+                         f"{np.median(rot):.2f}° / {rot.max():.2f}°"])
+            if label == "tracker's settings":
+                per_point.append([name] + [f"{v:.3f}" for v in per])
+    print(f"Head turns, {FRAMES} frames at {SIZE} px, {args.starts} starts per face")
+    table(rows, ["face", "tracked with", "median NME (range over starts)", "lost", "worst point (median)",
+                 "rotation error median / worst"])
+    print("\nEach point's median error (tracker's settings, median over the starts)")
+    table(per_point, ["face"] + [p.id for p in P.POINTS])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
