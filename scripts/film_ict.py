@@ -283,11 +283,13 @@ def head_turn(n_frames: int, yaw: float = TURN[0], pitch: float = TURN[1]) -> np
 
 
 def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, face: int | None = None,
-         folder: Path | None = None, render: bool = True, turn: bool = False, still: bool = False):
+         folder: Path | None = None, render: bool = True, turn: bool = False, still: bool = False,
+         new_seed: bool = False):
     """Render the ICT head performing :func:`performance` into ``out`` (PNG frames ``ict_0001.png`` …).
 
     ``turn`` adds :func:`head_turn` about the neck (the head's pose changes, the camera stays);
-    ``still`` keeps the face at rest (all weights 0), so that a turn is all there is.
+    ``still`` keeps the face at rest (all weights 0), so that a turn is all there is; ``new_seed`` renders
+    each frame with its own noise, as a camera's changes (by default one seed: the noise stays on the screen).
 
     The add-on must be importable as ``facedrive``; the current file is replaced. Returns (first frame's
     path, (F, 5) weights, (F, 15, 2) the fifteen points' true image positions in pixels (x right, y
@@ -310,6 +312,7 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     head.location = Vector((0.0, -0.10, 0.0)) - (nose - head.location)
     sample.add_studio(scene, size, size)
     scene.cycles.samples = samples
+    scene.cycles.use_animated_seed = new_seed
     scene.render.fps = FPS
     scene.frame_start, scene.frame_end = 1, n_frames
     weights = np.zeros((n_frames, len(CHANNELS))) if still else performance(n_frames)
@@ -395,13 +398,14 @@ def main(argv=None):
     ap.add_argument("--face", type=int, default=None, help="a sampled face's seed (default: ICT's neutral)")
     ap.add_argument("--turn", action="store_true", help="the head also turns ±25° and nods ±15° (head_turn)")
     ap.add_argument("--still", action="store_true", help="the face stays at rest (with --turn: a turn alone)")
+    ap.add_argument("--new-seed", action="store_true", help="each frame's own render noise, as a camera's")
     args = ap.parse_args(argv)
     from _addon import import_addon
 
     import_addon()
     out = Path(args.out)
     path, weights, truth, _ = film(out, args.frames, args.size, args.samples, args.face, turn=args.turn,
-                                   still=args.still)
+                                   still=args.still, new_seed=args.new_seed)
     frames = np.arange(1, len(weights) + 1)
     np.savetxt(out / "weights.csv", np.c_[frames, weights], delimiter=",",
                fmt=["%d"] + ["%.6f"] * 5, header="frame," + ",".join("fd_" + c for c in CHANNELS), comments="")
