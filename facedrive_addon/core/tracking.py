@@ -28,8 +28,9 @@ keeps points honest with four mechanisms, each cheap:
    moves with it) is matched up and down the face, aligned by the head, from its rest place carried
    by a nearby rigid point, as far as the expression scans of real faces move that point
    (:data:`SCAN_REACH`). The search runs at one canonical scale whatever the frame size. A lid found
-   there comes back after every blink; where the match is poor (a lid in the middle of a blink) flow
-   carries the point, kept within its reach.
+   there comes back after every blink. A closing upper lid covers the eye its strip holds below the
+   margin, so its rows above the margin are matched too and taken where they match better; where both
+   are poor flow carries the point, kept within its reach.
 6. **The shape of a real face.** Each frame the points are fitted (robustly) with the ways ICT-FaceKit's
    expression scans move them, seen turned and scaled (:mod:`.shape`); a lid, eye corner or brow that sits
    away from that shape has slid off its feature and is reported where the shape puts it. The flow
@@ -191,7 +192,12 @@ CHOSEN_ON = {
     "reach_margin": "dev (0.03 and 0.04 tie; the narrower)",
     "away_lost": "dev (the face is always in view there); tests/core/test_face_away.py checks it on dev2",
     "SCAN_REACH": "ICT-FaceKit's 53 expression scans (scripts/derive_scan_reach.py), no footage",
-    "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip)",
+    "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip); closed_bottom: a "
+                   "rendered ICT-FaceKit face sampled from its identities (seed 5, scripts/film_ict.py --face 5 "
+                   "--size 240 --samples 16), its eye curves against the known weights r 0.74/0.60 with the whole "
+                   "strip alone, 0.87/0.91 with the lid's own rows where the whole strip matches nowhere, "
+                   "0.97/0.91 with the better of the two; the sample's closed loop (eye RMSE 0.021/0.045 → "
+                   "0.018/0.039); dev the same (the lid's own rows win 7 of 2000 searches there)",
     "shape_miss": "ICT-FaceKit's scans: every point of every scan expression in full, on identities the shape "
                   "was not made from, sits nearer the fitted shape (tests/core/test_shape.py); dev: 0.001–0.066 "
                   "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
@@ -409,7 +415,10 @@ class FaceTracker:
             M = np.array([[sc, 0.0, x0[i, 0] - sc * hw], [0.0, sc, x0[i, 1] + sc * top]])
             tmpl = cv2.warpAffine(g0, M, (2 * hw + 1, bottom - top + 1),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
-            self._edges[i] = (tmpl, hw, top, lo, hi, c(spec.side), ix(spec.ref))
+            tmpls = [tmpl]
+            if spec.closed_bottom is not None:           # the lid's own rows, for when it covers the eye
+                tmpls.append(tmpl[:max(c(spec.closed_bottom) - top, 1) + 1])
+            self._edges[i] = (tmpls, hw, top, lo, hi, c(spec.side), ix(spec.ref))
         self._shape = FaceShape(x0)
         self._told = np.zeros(P.N_POINTS, bool)
         self._told[[ix(c) for c in settings.shape_points]] = True
@@ -640,13 +649,16 @@ class FaceTracker:
     def _measure_edges(self, f: "_Frame") -> None:
         """The lower lip and the lids found again on the image (mechanism 5 of the module's docstring):
         each one's strip of the neutral frame matched up and down the face in this frame, aligned by
-        the head, within its reach from its rest place; a lower lid never above its upper lid."""
+        the head, within its reach from its rest place (an upper lid's own rows, its skin and margin, where
+        they match better than the whole strip: closing, the lid covers the eye below its margin); a lower
+        lid never above its upper lid."""
         cv2 = self._cv2
         A, t = self._head[:, :2], self._head[:, 2]
         Ainv = np.linalg.inv(A)
         f.edge_found = np.zeros(P.N_POINTS, bool)
         sc = self._edge_scale
-        for i, (tmpl, hw, top, lo, hi, side, ref) in self._edges.items():
+        for i, (tmpls, hw, top, lo, hi, side, ref) in self._edges.items():
+            tmpl = tmpls[0]
             # In canonical pixels from the point's rest place, which moves with a nearby rigid point (a
             # nod moves the eyes against the face's similarity, which helpers all over the face set).
             rest = self.x0[i] + (f.est[ref] - t) @ Ainv.T - self.x0[ref]
@@ -659,10 +671,15 @@ class FaceTracker:
             M = np.hstack([A * sc, (A @ o + t)[:, None]])
             band = cv2.warpAffine(f.grey, M, (tmpl.shape[1] + 2 * side, tmpl.shape[0] + hi - lo),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
-            S = cv2.matchTemplate(band, tmpl, cv2.TM_CCOEFF_NORMED)
-            jx = int(np.argmax(S.max(axis=0)))
+            # The whole strip, or an upper lid's own rows where they match better (the lid covers the eye).
+            best = -np.inf
+            for tm in tmpls:
+                S_t = cv2.matchTemplate(band, tm, cv2.TM_CCOEFF_NORMED)
+                jx_t = int(np.argmax(S_t.max(axis=0)))
+                b_t = float(S_t[:, jx_t].max())
+                if np.isfinite(b_t) and b_t > best:
+                    S, jx, best = S_t, jx_t, b_t
             s = S[:, jx]
-            best = float(s.max())
             if not np.isfinite(best) or best < self.settings.edge_min_score:
                 continue
             peaks = [k for k in range(len(s)) if s[k] >= best - self.settings.edge_peak_margin
@@ -754,7 +771,10 @@ class _EdgeSpec:
     ``half_width``, ``top``, ``bottom``: the strip of the neutral frame matched (rows from the point);
     ``ref``: the rigid point whose motion carries the rest place (a nod moves the eyes and the mouth
     against the similarity that helpers all over the face set); ``side``: how far it is also looked for
-    across the face; ``closes_onto``: the lower lid an upper lid closes down onto in a blink.
+    across the face; ``closes_onto``: the lower lid an upper lid closes down onto in a blink;
+    ``closed_bottom``: the strip's rows down to this are matched too, and taken where they match better
+    (an upper lid's skin and margin: closing, it covers the iris and sclera below its margin, which the
+    whole strip holds, and the open lid's strip then matches nothing, or the crease above).
     """
 
     half_width: float
@@ -763,14 +783,15 @@ class _EdgeSpec:
     ref: str
     side: float = 0.0
     closes_onto: str | None = None
+    closed_bottom: float | None = None
 
 
 _EDGE_SPECS = {
     # The lower lip's outer edge is faint; the chin below it (the lip-chin fold and the chin) moves with
     # it as one piece when the jaw opens, and is what is matched.
     "P2": _EdgeSpec(0.20, 0.03, 0.35, "N"),
-    "P5": _EdgeSpec(0.05, -0.03, 0.03, "P9", 0.02, "P7"),
-    "P6": _EdgeSpec(0.05, -0.03, 0.03, "P10", 0.02, "P8"),
+    "P5": _EdgeSpec(0.05, -0.03, 0.03, "P9", 0.02, "P7", 0.0),
+    "P6": _EdgeSpec(0.05, -0.03, 0.03, "P10", 0.02, "P8", 0.0),
     "P7": _EdgeSpec(0.05, -0.03, 0.03, "P9", 0.02),
     "P8": _EdgeSpec(0.05, -0.03, 0.03, "P10", 0.02),
 }

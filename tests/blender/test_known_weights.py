@@ -23,11 +23,7 @@ FRAMES, SIZE, SAMPLES = 150, 240, 16
 FACES = {"neutral": None, "sampled": 3}
 R_MIN, RMSE_MAX = 0.9, 0.1
 CURVES = ("mouth", "eye_l", "eye_r", "face", "brow")
-LIDS = ("issue 15 open: in the blinks the upper lids come down 55–65% of the way (4.4 of 7.8 px at full "
-        "closure): the open lid's strip finds no match on the closed lid and flow falls behind")
 NOT_MET = {"neutral": {
-    "eye_l": LIDS,
-    "eye_r": LIDS,
     "face": "issue 15 open: when the jaw opens, the mouth corners are tracked where the lips meet, above the "
             "corners of the lips' outline that the jaw drags down (2.7 of 10.4 px), so the corners' rise over "
             "the jaw's share reads as a smile",
