@@ -197,7 +197,8 @@ CHOSEN_ON = {
                    "--size 240 --samples 16), its eye curves against the known weights r 0.74/0.60 with the whole "
                    "strip alone, 0.87/0.91 with the lid's own rows where the whole strip matches nowhere, "
                    "0.97/0.91 with the better of the two; the sample's closed loop (eye RMSE 0.021/0.045 → "
-                   "0.018/0.039); dev the same (the lid's own rows win 7 of 2000 searches there)",
+                   "0.018/0.039); dev: the lid's own rows win 7 of 2000 searches there, the same figures from the "
+                   "annotation's start, the left eye's curve 0.77–0.80 over four starts (0.80–0.81 before)",
     "shape_miss": "ICT-FaceKit's scans: every point of every scan expression in full, on identities the shape "
                   "was not made from, sits nearer the fitted shape (tests/core/test_shape.py); dev: 0.001–0.066 "
                   "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
