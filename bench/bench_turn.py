@@ -40,12 +40,8 @@ def films(out: Path, fresh: bool):
                    "--size", str(SIZE), "--samples", str(SAMPLES), "--turn", "--still"]
             if seed is not None:
                 cmd += ["--face", str(seed)]
-            env = None
-            if data is not None:
-                import os
-
-                env = dict(os.environ, FACEDRIVE_SHARED_DATA=str(data))
-            subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+            cmd += ["--data", str(data / "ict_facekit")]
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         folders[name] = d
     return folders
 
@@ -91,8 +87,8 @@ def main(argv=None):
     for name, d in folders.items():
         truth = truth_of(d)
         e = np.linalg.norm(truth[:, P.index_of("P9")] - truth[:, P.index_of("P10")], axis=1)
-        rows.append([name, "true points", "0", "0.0%", "—", f"{np.median(rotation_errors(truth)):.2f}° / "
-                     f"{rotation_errors(truth).max():.2f}°"])
+        rot = rotation_errors(truth)
+        rows.append([name, "true points", "0", "0.0%", "—", f"{np.median(rot):.2f}° / {rot.max():.2f}°"])
         for label, st in settings.items():
             meds, lost, pts_err, rot = [], [], [], []
             for j in range(args.starts):

@@ -399,12 +399,14 @@ def main(argv=None):
     ap.add_argument("--turn", action="store_true", help="the head also turns ±25° and nods ±15° (head_turn)")
     ap.add_argument("--still", action="store_true", help="the face stays at rest (with --turn: a turn alone)")
     ap.add_argument("--new-seed", action="store_true", help="each frame's own render noise, as a camera's")
+    ap.add_argument("--data", default=None, help="the ict_facekit folder (default: ../shared/data/ict_facekit)")
     args = ap.parse_args(argv)
     from _addon import import_addon
 
     import_addon()
     out = Path(args.out)
-    path, weights, truth, _ = film(out, args.frames, args.size, args.samples, args.face, turn=args.turn,
+    path, weights, truth, _ = film(out, args.frames, args.size, args.samples, args.face,
+                                   folder=Path(args.data) if args.data else None, turn=args.turn,
                                    still=args.still, new_seed=args.new_seed)
     frames = np.arange(1, len(weights) + 1)
     np.savetxt(out / "weights.csv", np.c_[frames, weights], delimiter=",",

@@ -673,12 +673,12 @@ class FaceTracker:
             band = cv2.warpAffine(f.grey, M, (tmpl.shape[1] + 2 * side, tmpl.shape[0] + hi - lo),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
             # The whole strip, or an upper lid's own rows where they match better (the lid covers the eye).
-            best = -np.inf
+            S = best = None
             for tm in tmpls:
                 S_t = cv2.matchTemplate(band, tm, cv2.TM_CCOEFF_NORMED)
                 jx_t = int(np.argmax(S_t.max(axis=0)))
                 b_t = float(S_t[:, jx_t].max())
-                if np.isfinite(b_t) and b_t > best:
+                if S is None or (np.isfinite(b_t) and not b_t <= best):     # NaN (a flat band) never wins
                     S, jx, best = S_t, jx_t, b_t
             s = S[:, jx]
             if not np.isfinite(best) or best < self.settings.edge_min_score:
