@@ -14,7 +14,8 @@ and on moving more or less in all than the scan (:data:`RATIO_COST`), its α hal
 Training faces: ICT identities :data:`TRAIN` (the neutral and the other identities are held out:
 ``bench/bench_scan_match.py`` reports them). Writes ``facedrive_addon/core/rig_fit.json`` (what was
 fitted, from which start, on which faces, and the training figures), which
-:data:`facedrive_addon.core.rigdef.DEFAULT_DEFINITION` applies. Takes about half an hour on two cores.
+:data:`facedrive_addon.core.rigdef.DEFAULT_DEFINITION` applies. Takes about an hour on two cores (the
+brow and face channels; the lids and the jaw are searched on the face area alone, in minutes).
 """
 from __future__ import annotations
 
@@ -79,11 +80,17 @@ CHANNELS = {
                         Knob("jaw.corner_weight", 0.0, 0.8),
                          Knob("jaw.corner_reach", 0.1, 1.5), Knob("jaw.corner_depth", 0.05, 0.8),
                          Knob("jaw.behind_fade", 0.05, 0.6), Knob("jaw.chin_drop", 0.1, 1.2),
-                         Knob("jaw.neck_fade", 0.1, 1.2)]),
+                         Knob("jaw.neck_fade", 0.1, 1.2), Knob("jaw.upper_middle", 0.0, 0.3),
+                         Knob("jaw.upper_corner", 0.0, 0.6), Knob("jaw.upper_reach", 0.1, 2.5),
+                         Knob("jaw.upper_height", 0.05, 1.0)]),
     "eyes": ("eye_l", [Knob("lids.meet", 0.05, 0.6), Knob("lids.upper_fold_deg", 15.0, 70.0),
                        Knob("lids.lower_fold_deg", 2.0, 60.0), Knob("lids.across.0", 0.1, 1.2),
                        Knob("lids.across.1", 0.8, 3.0), Knob("lids.shell.0", 1.0, 1.8),
-                       Knob("lids.shell.1", 1.2, 2.6)]),
+                       Knob("lids.shell.1", 1.2, 2.6), Knob("lids.slide", 0.0, 0.08),
+                       Knob("lids.slide_fold_deg", 5.0, 60.0), Knob("lids.slide_upper", 0.0, 1.2),
+                       Knob("lids.slide_upper_fold_deg", 3.0, 60.0),
+                       Knob("lids.slide_across.0", 0.0, 1.0), Knob("lids.slide_across.1", 0.5, 2.5),
+                       Knob("lids.slide_shift", -0.8, 0.6)]),
 }
 """Channel → (the curve it fits, its knobs). ``eyes`` fits both eyes' curves with one set of lid knobs;
 ``mouth`` the jaw weights' shape, then α (see the module docstring)."""
@@ -217,26 +224,86 @@ def with_contractions(definition, contractions: dict):
     return definition
 
 
-def lid_figures(ict, faces, definition):
+def lid_figures(ict, faces, definition, fast=False):
+    """Mean cosine and ratio of the closed lids (each eye's curve at 1) against ``eyeBlink``; ``fast``:
+    the lids' turns over the face area alone, as the driver makes them there (the search's objective:
+    no muscle moves with the eye curves, and what the rig leaves out, the parts beyond the skin, lies
+    outside the face area), else through the whole driver."""
+    from facedrive_addon.core.rotation import Rotor
+
     cos, ratio = [], []
     for face in faces:
-        drv = driver(ict, face, definition, lids_changed=True)
-        for curve in ("eye_l", "eye_r"):
-            c = np.zeros(len(CURVES))
-            c[CURVES.index(curve)] = 1.0
-            a, b = S.compare(drv.offsets(c).astype(np.float64), S.scan_field(ict, curve))
+        if fast:
+            reg = face.regions
+            lids = rigdef.lid_weights(reg.face, face.q, reg.radii, reg.eyeball, face_frame(face.landmarks),
+                                      definition.lids)
+            v = face.vertices[S.FACE_AREA]
+            frame = face_frame(face.landmarks)
+            fields = {}
+            for side, curve in (("L", "eye_l"), ("R", "eye_r")):
+                wu, wl, centre, up, lo, ws, s_axis, s_angle = lids[side]
+                off = np.zeros((len(v), 3), np.float32)
+                for w, axis, angle in ((wu, frame.axes[0], max(up, 0.0)), (wl, frame.axes[0], -max(lo, 0.0)),
+                                       (ws, frame.direction(s_axis), s_angle)):
+                    if angle and np.any(w[S.FACE_AREA]):
+                        Rotor(v, centre, axis, w[S.FACE_AREA]).offsets(angle, out=off)
+                full = np.zeros_like(face.vertices)
+                full[S.FACE_AREA] = off
+                fields[curve] = full
+        else:
+            drv = driver(ict, face, definition, lids_changed=True)
+            fields = {}
+            for curve in ("eye_l", "eye_r"):
+                c = np.zeros(len(CURVES))
+                c[CURVES.index(curve)] = 1.0
+                fields[curve] = drv.offsets(c).astype(np.float64)
+        for curve, off in fields.items():
+            a, b = S.compare(off, S.scan_field(ict, curve))
             cos.append(a)
             ratio.append(b)
     return float(np.mean(cos)), float(np.mean(ratio))
 
 
-def jaw_figures(ict, faces, definition, bends=False):
+_JAW_CACHE: dict = {}
+
+
+def _fast_jaw_offsets(ict, face, definition):
+    """The open jaw's offsets over the face area alone, as the driver makes them there: its weights
+    (:func:`rigdef.jaw_weights`, the parts inside the mouth by side) turned by the β that the mouth
+    curve at 1 gives (the AMPLITUDE linkage: β does not depend on the weights, so it is taken once per
+    face and α). No muscle moves with the mouth curve."""
+    from facedrive_addon.core.rotation import Rotor
+
+    reg = face.regions
+    key = (id(face), definition.jaw.alpha_deg, definition.jaw.mode, definition.jaw.omega)
+    if key not in _JAW_CACHE:
+        if definition.jaw.mode != "AMPLITUDE":
+            raise ValueError("the fast jaw figures need the AMPLITUDE linkage")
+        drv = driver(ict, face, definition)
+        inside = rigdef.mouth_parts(reg.face, np.asarray(ict.edges, np.int64).reshape(-1, 2), face.q, reg.half_mouth)
+        _JAW_CACHE[key] = (drv.jaw_angle(np.array([1.0, 0, 0, 0, 0])), drv.rig.jaw.pivot, drv.rig.jaw.axis, inside)
+    beta, pivot, axis, inside = _JAW_CACHE[key]
+    jaw = rigdef.jaw_weights(reg.face, face.q, reg.slit, reg.beyond, reg.half_mouth, reg.separate_lips,
+                             definition.jaw)
+    if definition.jaw.loose_parts:
+        jaw = np.where(np.isnan(inside), jaw, inside)
+    jaw[reg.eyeball] = 0.0
+    off = np.zeros_like(face.vertices)
+    off[S.FACE_AREA] = Rotor(face.vertices[S.FACE_AREA], pivot, axis, jaw[S.FACE_AREA].astype(np.float32)).offsets(beta)
+    return off
+
+
+def jaw_figures(ict, faces, definition, bends=False, fast=False):
     """Mean cosine and ratio of the open jaw (mouth = 1) against ``jawOpen`` over the faces; with
     ``bends``, also the mean count of face triangles turned over and the mean 99th percentile of the
-    bend between neighbouring ones (:func:`scan_match.folds`)."""
+    bend between neighbouring ones (:func:`scan_match.folds`); ``fast``: the jaw over the face area
+    alone (:func:`_fast_jaw_offsets`, the search's objective), else through the whole driver."""
     cos, ratio, flipped, bend = [], [], [], []
     for face in faces:
-        off = driver(ict, face, definition, jaw_changed=True).offsets(np.array([1.0, 0, 0, 0, 0])).astype(np.float64)
+        if fast:
+            off = _fast_jaw_offsets(ict, face, definition)
+        else:
+            off = driver(ict, face, definition, jaw_changed=True).offsets(np.array([1.0, 0, 0, 0, 0])).astype(np.float64)
         a, b = S.compare(off, S.scan_field(ict, "mouth"))
         cos.append(a)
         ratio.append(b)
@@ -251,7 +318,9 @@ def jaw_figures(ict, faces, definition, bends=False):
 FOLD_COST = 1e-3
 """Mouth fit: a face triangle turned over costs this much cosine."""
 RATIO_COST = 1.0
-"""… and the log of how far the open jaw's motion in all is from the scan's (its α is the scans' own)."""
+"""… and the log of how far the open jaw's motion in all is from the scan's (its α is the scans' own).
+The lids' fit pays it for the log of their mean ratio beyond :data:`RATIO_FREE`."""
+RATIO_FREE = 0.05
 BEND_COST, BEND_FREE = 5e-3, 12.0
 """… and each degree of the 99th-percentile bend between neighbouring triangles beyond what the scan's
 own jawOpen bends (12° on the neutral)."""
@@ -303,12 +372,17 @@ def fit_channel(ict, faces, definition, channel, maxfev):
         return d
 
     def objective(x):
+        f = _objective(x)
+        return f if np.isfinite(f) else 1.0     # a degenerate falloff (both ends at one value): the worst score
+
+    def _objective(x):
         try:
             d = shaped(x)
             if channel == "eyes":
-                return -lid_figures(ict, faces, d)[0]
+                cos, ratio = lid_figures(ict, faces, d, fast=True)
+                return -cos + RATIO_COST * max(abs(np.log(ratio)) - RATIO_FREE, 0.0)
             if channel == "mouth":
-                cos, ratio, flipped, bend = jaw_figures(ict, faces, d, bends=True)
+                cos, ratio, flipped, bend = jaw_figures(ict, faces, d, bends=True, fast=True)
                 return (-cos + FOLD_COST * flipped + BEND_COST * max(bend - BEND_FREE, 0.0)
                         + RATIO_COST * abs(np.log(ratio)))
             return -fit_contractions(ict, faces, d, curve)[1]
@@ -367,6 +441,9 @@ def main(argv=None):
     ap.add_argument("--channels", default="eyes,mouth,brow,face")
     ap.add_argument("--maxfev", type=int, default=800, help="shape evaluations per channel")
     ap.add_argument("--out", type=Path, default=rigdef.FIT_FILE)
+    ap.add_argument("--contractions-only", action="store_true",
+                    help="keep the muscles' shapes as the fit file holds them (rounded as written) and fit "
+                         "only the contractions of the given muscle channels (brow, face) again")
     a = ap.parse_args(argv)
     ict = ICT(a.data)
     old = json.loads(a.out.read_text()) if a.out.exists() else {}
@@ -376,8 +453,29 @@ def main(argv=None):
     fitted = set(old.get("fitted", []))
     for channel in a.channels.split(","):
         t0 = time.perf_counter()
+        if a.contractions_only:
+            if channel not in ("brow", "face"):
+                raise SystemExit(f"--contractions-only fits muscle channels (brow, face), not {channel!r}")
+            contractions, cos = fit_contractions(ict, faces, definition, CHANNELS[channel][0])
+            definition = with_contractions(definition, contractions)
+            report[channel] = {**report.get(channel, {}), "cosine": round(cos, 4),
+                               "contractions": {k: round(float(v), 5) for k, v in contractions.items()},
+                               "contractions_refit_for_written_shapes": True}
+            print(f"{channel}: contractions for the written shapes, training cosine {cos:.4f}")
+            for name, x in report[channel]["contractions"].items():
+                print(f"    {name + '.max_contraction':<40} {x:9.4f} E")
+            fitted |= {f"{m}.{f}" for m in report[channel]["contractions"] for f in ("max_contraction", "gain")}
+            continue
         definition, report[channel] = fit_channel(ict, faces, definition, channel, a.maxfev)
         fitted |= set(report[channel]["knobs"])
+        if report[channel]["contractions"]:
+            # The file holds the shapes rounded: the contractions are fitted again for those, so that
+            # they are the least-squares fit of the shapes as written.
+            definition = rigdef.apply_fit(definition, as_fit(definition, fitted))
+            contractions, report[channel]["cosine"] = fit_contractions(ict, faces, definition, CHANNELS[channel][0])
+            definition = with_contractions(definition, contractions)
+            report[channel]["cosine"] = round(report[channel]["cosine"], 4)
+            report[channel]["contractions"] = {k: round(float(v), 5) for k, v in contractions.items()}
         fitted |= {f"{m}.{f}" for m in report[channel]["contractions"] for f in ("max_contraction", "gain")}
         r = report[channel]
         print(f"{channel}: training cosine {r['cosine_before']} → {r['cosine']}, ratio {r['ratio']} "

@@ -60,11 +60,14 @@ def bake_keys(driver: FaceDriver, gains=None) -> list[BakedKey]:
         top = 2.0 * rig.jaw.alpha
         for k in range(1, JAW_SAMPLES + 1):
             keys.append(BakedKey(f"FD jaw {k:02d}", driver.jaw.offsets(top * k / JAW_SAMPLES), "jaw", k))
+    slides = {id(lid): rotor for lid, rotor in driver.slides}
     for s, (lid, upper, lower) in enumerate(driver.lids):
         for k in range(1, LID_SAMPLES + 1):
             c = k / LID_SAMPLES
             off = upper.offsets(c * lid.upper_angle)
             lower.offsets(-c * lid.lower_angle, out=off)
+            if id(lid) in slides:
+                slides[id(lid)].offsets(c * lid.slide_angle, out=off)
             keys.append(BakedKey(f"FD lid {lid.side} {k:02d}", off, "lid", k, s))
     return keys
 
@@ -118,10 +121,11 @@ def bake_error_bound(driver: FaceDriver) -> float:
         r = float(np.linalg.norm(driver.jaw._perp, axis=1).max())
         step = 2.0 * driver.rig.jaw.alpha / JAW_SAMPLES * float(driver.jaw.weights.max())
         bound += r * step ** 2 / 8.0
-    for lid, upper, lower in driver.lids:
-        for rot, ang in ((upper, lid.upper_angle), (lower, lid.lower_angle)):
-            if rot.index.size:
-                r = float(np.linalg.norm(rot._perp, axis=1).max())
-                step = abs(ang) / LID_SAMPLES * float(np.abs(rot.weights).max())
-                bound += r * step ** 2 / 8.0
+    turns = [(rot, ang) for lid, upper, lower in driver.lids for rot, ang in ((upper, lid.upper_angle), (lower, lid.lower_angle))]
+    turns += [(rot, lid.slide_angle) for lid, rot in driver.slides]
+    for rot, ang in turns:
+        if rot.index.size:
+            r = float(np.linalg.norm(rot._perp, axis=1).max())
+            step = abs(ang) / LID_SAMPLES * float(np.abs(rot.weights).max())
+            bound += r * step ** 2 / 8.0
     return bound

@@ -4,6 +4,7 @@
             + jaw rotation by β          β = linkage(θ2), θ2 from the mouth curve (or time);
                                          "OPENING": β that parts the lips by l1 × widest
             + lid rotations              upper and lower lid of each eye, by the eye's curve
+                                         (and, version 4 on, the lids' slide toward the nose)
 
 Every term is computed from the rest pose, so the result is a pure function of (rest, rig, curve
 values, gains, crank angle): deterministic, and independent of the order in which frames are visited.
@@ -51,6 +52,9 @@ class FaceDriver:
         self.lids = tuple(
             (lid, Rotor(p, lid.centre, lid.axis, lid.upper_weights), Rotor(p, lid.centre, lid.axis, lid.lower_weights))
             for lid in rig.eyelids)
+        self.slides = tuple((lid, Rotor(p, lid.centre, lid.slide_axis, lid.slide_weights))
+                            for lid in rig.eyelids if lid.slide_angle)
+        """Each lid pair that slides toward the nose (rig version 4 on): (its Eyelid, the slide's Rotor)."""
         self._rest = p
         self._layout()
         self._jaw_model()
@@ -98,7 +102,8 @@ class FaceDriver:
         speed of reading its terms once, instead of scattering into it vertex by vertex; only the
         four lids (a few hundred vertices) go by index. See :meth:`_pieces`."""
         jaw_idx = self.jaw.index if self.jaw is not None else np.zeros(0, np.int64)
-        parts = [self.muscles.active, jaw_idx] + [r.index for _, u, l in self.lids for r in (u, l)]
+        parts = ([self.muscles.active, jaw_idx] + [r.index for _, u, l in self.lids for r in (u, l)]
+                 + [r.index for _, r in self.slides])
         self.touched = np.unique(np.concatenate(parts)).astype(np.int64)
         first = int(self.touched[0]) if self.touched.size else 0
         last = int(self.touched[-1]) + 1 if self.touched.size else 0
@@ -126,11 +131,13 @@ class FaceDriver:
         # the other way), all of them one product over their vertices (each vertex once, so a vertex
         # two lids move sums both), added into the span by index.
         self._lid_terms, blocks = [], []             # per lid that turns: (its curve, terms of its series)
-        for lid, upper, lower in self.lids:
-            for rotor, angle in ((upper, lid.upper_angle), (lower, -lid.lower_angle)):
-                if angle and rotor.index.size:
-                    blocks.append((rotor.index, rotor.series(angle)))
-                    self._lid_terms.append((lid.curve, blocks[-1][1].shape[0]))
+        turns = [(lid, rotor, angle) for lid, upper, lower in self.lids
+                 for rotor, angle in ((upper, lid.upper_angle), (lower, -lid.lower_angle))]
+        turns += [(lid, rotor, lid.slide_angle) for lid, rotor in self.slides]
+        for lid, rotor, angle in turns:
+            if angle and rotor.index.size:
+                blocks.append((rotor.index, rotor.series(angle)))
+                self._lid_terms.append((lid.curve, blocks[-1][1].shape[0]))
         self._lid_rows = None
         if blocks:
             idx = np.unique(np.concatenate([i for i, _ in blocks]))

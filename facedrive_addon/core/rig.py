@@ -14,7 +14,7 @@ import numpy as np
 
 from .curves import CURVES, N_CURVES
 from .linkage import DEFAULT_OMEGA, JAW_MODES
-from .muscles import Muscle
+from .muscles import Muscle, _unit
 
 __all__ = ["RigMuscle", "Jaw", "Eyelid", "Rig"]
 
@@ -141,6 +141,13 @@ class Eyelid:
         Rotation of the upper lid, and (opposite sense) of the lower lid, at curve value 1, radians.
     upper_weights, lower_weights : (N,) float32
         Per-vertex weights, 1 at the lid margin falling off toward the brow / cheek.
+    slide_axis : (3,) float, optional
+        The eye's vertical axis through the same centre, oriented so that a positive turn moves the
+        front of the eye toward the nose: the lids' medial slide (rig version 4 on).
+    slide_angle : float
+        The slide's turn at curve value 1, radians (0: no slide).
+    slide_weights : (N,) float32, optional
+        Per-vertex weights of the slide (both lids' bands); required when ``slide_angle`` is not 0.
     """
 
     side: str
@@ -151,18 +158,27 @@ class Eyelid:
     lower_angle: float
     upper_weights: np.ndarray
     lower_weights: np.ndarray
+    slide_axis: np.ndarray | None = None
+    slide_angle: float = 0.0
+    slide_weights: np.ndarray | None = None
 
     def __post_init__(self):
         if self.side not in ("L", "R"):
             raise ValueError(f"eyelid side must be 'L' or 'R', got {self.side!r}")
         if not (0 <= int(self.curve) < N_CURVES):
             raise ValueError(f"eyelid curve must be 0…{N_CURVES - 1}, got {self.curve!r}")
-        for name in ("upper_angle", "lower_angle"):
+        for name in ("upper_angle", "lower_angle", "slide_angle"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0 <= v < math.pi):
                 raise ValueError(f"eyelid {name} must lie in [0, π) radians, got {v!r}")
         object.__setattr__(self, "upper_weights", _weights(self.upper_weights, None, "upper lid weights"))
         object.__setattr__(self, "lower_weights", _weights(self.lower_weights, None, "lower lid weights"))
+        if self.slide_angle:
+            if self.slide_axis is None or self.slide_weights is None:
+                raise ValueError("an eyelid that slides needs its slide axis and slide weights")
+            object.__setattr__(self, "slide_axis", _unit(self.slide_axis, "eyelid slide axis"))
+            object.__setattr__(self, "slide_weights", _weights(self.slide_weights, self.upper_weights.shape[0],
+                                                               "lid slide weights"))
 
 
 @dataclass(frozen=True, eq=False)

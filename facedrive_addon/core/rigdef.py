@@ -123,6 +123,13 @@ class JawDef:
     lateral_reach: float = 0.3     # E beyond the mouth corners where the cheeks' band is reached
     cheek_below: float = 0.05      # E: on the cheeks the band starts this far below the slit's height
     weight_max: float = 1.0        # the skin's weight where it follows the jaw most (the chin)
+    # Above the slit (version 4 on): the skin over the upper lip and beside the mouth corners, in front
+    # of the corners' depth, is drawn down by the opening jaw, a little at the lip's middle and more
+    # toward and beyond the corners, as in the scans' jawOpen. Both 0: the upper side stays.
+    upper_middle: float = 0.0      # the weight just above the slit at the lip's middle
+    upper_corner: float = 0.0      # … at and beyond the mouth corners
+    upper_reach: float = 1.0       # … reached from this share of the half mouth width inside the corners
+    upper_height: float = 0.3      # E above the slit where it has faded out
 
 
 @dataclass(frozen=True)
@@ -137,6 +144,16 @@ class LidDef:
     across: tuple[float, float] = (0.6, 1.1)   # full weight within the first share of the half eye width (from the centre), none beyond the second
     shell: tuple[float, float] = (1.35, 1.9)   # full weight out to the first multiple of the eyeball's radius, none beyond the second
     attach: float = 0.0                        # E: loose parts this near a lid (lashes, eye shells) ride it; 0: they stay
+    # The lids' slide toward the nose as the eye closes (version 4 on): the lower lid of a real blink
+    # hardly rises, it slides medially over the eyeball (as in ICT's eyeBlink scans), and the upper
+    # lid's margin with it. A turn about the eye's vertical axis through the eyeball centre, so that the
+    # skin slides over the ball, never into it.
+    slide: float = 0.0                         # E: how far the lids slide medially at curve 1, where fully weighted; 0: no slide
+    slide_fold_deg: float = 30.0               # how far below the lower margin the slide's weight falls to zero (angle about the eyeball centre)
+    slide_upper: float = 0.5                   # the slide's weight on the upper lid, against the lower lid's 1
+    slide_upper_fold_deg: float = 20.0         # how far above the upper margin the slide's weight falls to zero
+    slide_across: tuple[float, float] = (0.3, 1.0)   # full slide within the first share of the half eye width from its middle, none beyond the second
+    slide_shift: float = 0.0                   # the slide's middle, in shares of the half eye width from the eyeball centre (+: toward the outer corner)
 
 
 @dataclass(frozen=True)
@@ -262,6 +279,10 @@ def _load_fit(path: Path = FIT_FILE) -> dict:
     return json.loads(path.read_text()) if path.exists() else {}
 
 
+FIT_FILE_V3 = Path(__file__).with_name("rig_fit_v3.json")
+"""The fit of rig version 3, kept as it shipped (its lids only turned and its jaw left everything above
+the slit; version 4's lids also slide toward the nose, and its jaw draws the skin beside the corners)."""
+
 LID_ATTACH = 0.1
 """Version 3 on: loose parts within this of a lid (eye distances) ride it, as lashes and the thin shells
 over the eyes do in the scans (versions 1 and 2 left them where they were, and the lids closed through
@@ -271,6 +292,8 @@ SECOND_DEFINITION = apply_fit(BASE_DEFINITION, _load_fit(FIT_FILE_V2))
 CURRENT_BASE = replace(BASE_DEFINITION, lids=replace(BASE_DEFINITION.lids, attach=LID_ATTACH))
 """What the newest version adds to :data:`BASE_DEFINITION` beside the fit (lashes riding the lids): the
 definition the calibration fits."""
+THIRD_DEFINITION = apply_fit(CURRENT_BASE, _load_fit(FIT_FILE_V3))
+"""Rig version 3, as it shipped: :data:`CURRENT_BASE` with :data:`FIT_FILE_V3`."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
@@ -289,7 +312,8 @@ class Regions:
         Vertices of the upper / lower lip region (above / below the mouth slit, near the mouth).
     eyeball : (N,) bool
         Vertices on the eyeballs (never moved by muscles or lids).
-    lids : dict side → (upper (N,) float32, lower (N,) float32, centre (3,) object, upper_angle, lower_angle)
+    lids : dict side → (upper (N,) float32, lower (N,) float32, centre (3,) object, upper_angle, lower_angle,
+        slide (N,) float32, slide_axis (3,) face frame, slide_angle)
     separate_lips : bool
         Whether the mesh has separate lips (coincident but unconnected vertices along the slit). With
         fused lips the jaw weights blend across the lips, which then stretch as the mouth opens.
@@ -528,6 +552,12 @@ MOUTH_PART_SPAN = 0.3
 in one piece) is split vertex by vertex; smaller ones (a tooth) go whole to one side."""
 
 
+UPPER_GATE = 0.05
+"""E: the jaw's weight above the slit (:attr:`JawDef.upper_middle` …) fades in over this depth in front of
+the mouth corners' depth: behind it lie the lips' inner surfaces, which a scan-based head joins into one
+sheet inside the mouth, and which folded where that weight reached them."""
+
+
 def jaw_weights(f, q: dict, rel, beyond, half_mouth: float, separate: bool, J: JawDef) -> np.ndarray:
     """The jaw's per-vertex weights (N,) float64 from the vertices' face coordinates ``f``, their height
     above the mouth slit ``rel`` and their distance beyond the mouth corners ``beyond`` (both in E,
@@ -542,6 +572,11 @@ def jaw_weights(f, q: dict, rel, beyond, half_mouth: float, separate: bool, J: J
     # slit and the corners the weight falls to corner_weight.
     corner = _smoothstep(-J.corner_reach * half_mouth, 0.0, beyond) * (1.0 - _smoothstep(0.0, J.corner_depth, -rel))
     jaw_w *= 1.0 - (1.0 - J.corner_weight) * corner
+    if J.upper_middle or J.upper_corner:
+        toward = _smoothstep(-J.upper_reach * half_mouth, 0.0, beyond)
+        upper = (J.upper_middle + (J.upper_corner - J.upper_middle) * toward) * (1.0 - _smoothstep(0.0, J.upper_height, rel))
+        upper *= _smoothstep(q["P3"][2] - UPPER_GATE, q["P3"][2], w)     # the skin, not the lips' inner sheet
+        jaw_w = np.where(rel > 0, np.maximum(jaw_w, upper), jaw_w)
     pivot_w = q["JAW"][2]
     jaw_w *= _smoothstep(pivot_w - J.behind_fade, pivot_w + J.behind_fade, w)   # nothing behind the jaw joint
     chin_v = q["P2"][1] - J.chin_drop
@@ -578,7 +613,22 @@ def lid_weights(f, q: dict, radii: dict, eyeball, frame: FaceFrame, L: LidDef) -
         wl = (lower * across * shell * front).astype(np.float32)
         wu[eyeball] = 0.0
         wl[eyeball] = 0.0
-        lids[side] = (wu, wl, frame.to_object(c), a_up - a_meet, a_meet - a_lo)
+        # The slide: both lids' bands (reaching slide_fold_deg below the lower margin and
+        # slide_upper_fold_deg above the upper one), across a middle of its own. Toward the nose is −u
+        # for the left eye (its outer corner at +u), +u for the right.
+        out = 1.0 if q[corner_id][0] >= c[0] else -1.0
+        s_fold = math.radians(L.slide_fold_deg)
+        s_lower = (1.0 - _smoothstep(a_lo - 0.25 * s_fold, a_lo - s_fold, ang)) * (ang < a_meet)
+        s_lower = s_lower * (ang > a_lo - s_fold - 0.1)
+        s_across = 1.0 - _smoothstep(L.slide_across[0] * half_eye, L.slide_across[1] * half_eye,
+                                     np.abs(out * d[:, 0] - L.slide_shift * half_eye))
+        s_up_fold = math.radians(L.slide_upper_fold_deg)
+        s_upper = (1.0 - _smoothstep(a_up + 0.25 * s_up_fold, a_up + s_up_fold, ang)) * (ang > a_meet)
+        ws = ((s_lower + L.slide_upper * s_upper) * s_across * shell * front).astype(np.float32)
+        ws[eyeball] = 0.0
+        # A turn by +angle about −out·v moves the front of the eye (+w) by −out·u: toward the nose.
+        lids[side] = (wu, wl, frame.to_object(c), a_up - a_meet, a_meet - a_lo,
+                      ws, np.array([0.0, -out, 0.0]), L.slide / r if L.slide else 0.0)
     return lids
 
 
@@ -793,13 +843,17 @@ def build_rig(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINIT
         riders = _lid_riders(p, np.asarray(exclude, bool) & ~reg.eyeball, ~base_excl, edges,
                              definition.lids.attach * frame.unit, eyes)
     for side, curve in (("L", CURVES.index("eye_l")), ("R", CURVES.index("eye_r"))):
-        wu, wl, centre, up_angle, lo_angle = reg.lids[side]
+        wu, wl, centre, up_angle, lo_angle, ws, slide_axis, slide_angle = reg.lids[side]
         if exclude is not None:
             wu = np.where(np.asarray(exclude, bool), 0, wu)
             wl = np.where(np.asarray(exclude, bool), 0, wl)
+            ws = np.where(np.asarray(exclude, bool), 0, ws)
         if riders is not None:                     # lashes and eye shells turn with the lid they sit on
             rider, skin = riders
-            wu, wl = wu.copy(), wl.copy()
-            wu[rider], wl[rider] = wu[skin], wl[skin]
-        lids.append(Eyelid(side, curve, centre, frame.axes[0], max(up_angle, 0.0), max(lo_angle, 0.0), wu, wl))
+            wu, wl, ws = wu.copy(), wl.copy(), ws.copy()
+            wu[rider], wl[rider], ws[rider] = wu[skin], wl[skin], ws[skin]
+        slide = {} if not slide_angle else {"slide_axis": frame.direction(slide_axis), "slide_angle": slide_angle,
+                                            "slide_weights": ws}
+        lids.append(Eyelid(side, curve, centre, frame.axes[0], max(up_angle, 0.0), max(lo_angle, 0.0), wu, wl,
+                           **slide))
     return Rig(muscles=tuple(muscles), jaw=jaw, eyelids=tuple(lids))

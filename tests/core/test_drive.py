@@ -49,8 +49,10 @@ def test_mouth_curve_opens_the_jaw_and_parts_the_lips(sample_head, driver):
     head, rig = sample_head
     off = driver.offsets([1, 0, 0, 0, 0])
     upper, lower = head.groups["upper_lip_edge"], head.groups["lower_lip_edge"]
-    assert np.abs(off[upper]).max() < 1e-6                 # the upper lip stays
-    gap = np.linalg.norm(off[lower], axis=1)
+    # The lips part: the upper lip moves less than any point of the lower one (from rig version 4 the
+    # jaw draws the skin above the slit down a little, most at the corners, as a real jaw does).
+    up, gap = np.linalg.norm(off[upper], axis=1), np.linalg.norm(off[lower], axis=1)
+    assert up.max() < gap.min() and np.median(up) < 0.2 * np.median(gap)
     assert gap.min() > 0.004                                # the lower lip comes down by > 4 mm
     # A jaw-weight-1 vertex rotates by exactly β = 2α about the jaw axis.
     j = int(np.argmax(rig.jaw.weights))
@@ -67,29 +69,36 @@ def test_eye_curves_close_the_lids(sample_head, driver):
     idx = {k: int(np.argmin(np.linalg.norm(verts - lm[k], axis=1))) for k in ("P5", "P7", "P6", "P8")}
     open_l = np.linalg.norm(verts[idx["P5"]] - verts[idx["P7"]])
     closed = verts + driver.offsets([0, 1, 0, 0, 0])
-    assert np.linalg.norm(closed[idx["P5"]] - closed[idx["P7"]]) < 0.1 * open_l       # left lids meet
+    # The left lid margins meet: their height apart (the face's up axis), as the lids slide toward the
+    # nose by different amounts (rig version 4), as in a real blink.
+    up = rig.jaw.up / np.linalg.norm(rig.jaw.up)
+    assert abs((closed[idx["P5"]] - closed[idx["P7"]]) @ up) < 0.1 * open_l
     assert np.linalg.norm(closed[idx["P6"]] - closed[idx["P8"]]) == pytest.approx(
         np.linalg.norm(verts[idx["P6"]] - verts[idx["P8"]]), abs=1e-6)                 # right eye untouched
 
 
 def test_eye_curves_turn_each_lid_as_scipys_rotations_do_where_two_lids_share_vertices(sample_head):
     """The lids against scipy's rotations in float64, each lid's vertices turned by weight × curve ×
-    its angle (the lower lids the other way), summed where two lids move the same vertex (here every
-    lower lid also reaches into its upper lid's margin). Bound: float32's resolution of each vertex's
-    distance from its lid's axis, the accuracy the series is fitted to."""
+    its angle (the lower lids the other way) and slid toward the nose by its slide's turn about the eye's
+    vertical axis, summed where two lids move the same vertex (here every lower lid also reaches into its
+    upper lid's margin). Bound: float32's resolution of each vertex's distance from each axis, the
+    accuracy the series is fitted to."""
     from scipy.spatial.transform import Rotation
 
     head, rig = sample_head
     lids = tuple(dataclasses.replace(lid, lower_weights=lid.lower_weights + 0.5 * lid.upper_weights)
                  for lid in rig.eyelids)
     assert all(np.any((lid.upper_weights > 0) & (lid.lower_weights > 0)) for lid in lids)
+    assert all(lid.slide_angle > 0 for lid in lids)
     drv = FaceDriver(head.vertices, dataclasses.replace(rig, eyelids=lids))
     p = head.vertices.astype(np.float64)
     for c in ([0, 1, 0, 0, 0], [0, 0.3, 0.8, 0, 0], [0, 0.05, 0, 0, 0]):
         want, bound = np.zeros_like(p), np.zeros(len(p))
         for lid in lids:
-            k = lid.axis / np.linalg.norm(lid.axis)
-            for w, angle in ((lid.upper_weights, lid.upper_angle), (lid.lower_weights, -lid.lower_angle)):
+            for w, angle, axis in ((lid.upper_weights, lid.upper_angle, lid.axis),
+                                   (lid.lower_weights, -lid.lower_angle, lid.axis),
+                                   (lid.slide_weights, lid.slide_angle, lid.slide_axis)):
+                k = axis / np.linalg.norm(axis)
                 v = p - lid.centre
                 turn = Rotation.from_rotvec(np.outer(w.astype(np.float64) * c[lid.curve] * angle, k))
                 want += turn.apply(v) - v
@@ -198,7 +207,8 @@ def _reordered(head, rig, order):
     inv[order] = np.arange(order.size)
     jaw = dataclasses.replace(rig.jaw, weights=rig.jaw.weights[order],
                               lips=None if rig.jaw.lips is None else tuple(int(inv[v]) for v in rig.jaw.lips))
-    lids = tuple(dataclasses.replace(lid, upper_weights=lid.upper_weights[order], lower_weights=lid.lower_weights[order])
+    lids = tuple(dataclasses.replace(lid, upper_weights=lid.upper_weights[order], lower_weights=lid.lower_weights[order],
+                                     slide_weights=None if lid.slide_weights is None else lid.slide_weights[order])
                  for lid in rig.eyelids)
     muscles = tuple(dataclasses.replace(m, exclude=None if m.exclude is None else inv[np.asarray(m.exclude)])
                     for m in rig.muscles)
@@ -213,7 +223,8 @@ def split_face(sample_head, driver):
     moved = np.zeros(len(head.vertices), bool)
     moved[driver.touched] = True
     lids = np.zeros(len(head.vertices), bool)
-    lids[[i for lid in rig.eyelids for w in (lid.upper_weights, lid.lower_weights) for i in np.flatnonzero(w)]] = True
+    lids[[i for lid in rig.eyelids for w in (lid.upper_weights, lid.lower_weights, lid.slide_weights)
+          if w is not None for i in np.flatnonzero(w)]] = True
     low = moved & ~lids & (head.vertices[:, 2] < head.landmarks["P10"][2])
     order = np.concatenate([np.flatnonzero(low), np.flatnonzero(~moved), np.flatnonzero(moved & ~low)])
     rest, rig2 = _reordered(head, rig, order)

@@ -71,7 +71,7 @@ LASHES = slice(25351, 26719)
 """ICT's eyelashes: twelve strips of their own, on the lid margins (../shared/data/ict_facekit/README)."""
 
 
-@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("version", [2, 3, 4])
 def test_lashes_ride_the_closing_lid_and_the_eyeballs_stay(shared_data, version):
     """From rig version 3 the loose parts on a lid (lashes) turn with it, as the scan's eyeBlink_L
     moves them; version 2 left them where they were and the lid closed through them (kept as shipped).

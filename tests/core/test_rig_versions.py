@@ -50,12 +50,21 @@ REFERENCE_2 = {  # the same figures for version 2 (the scans' first fit), by the
     (0.3, 0.5, 0.2, 0.7, 0.4): (21.7058877, 0.109133751, -0.0582378537),
 }
 
+REFERENCE_3 = {  # the same figures for version 3 (the jaw's wider fade), by the rig of commit 67e9df8
+    (1, 0, 0, 0, 0): (43.6143831, 1.08708106, -19.3857535),
+    (0, 1, 0, 0, 0): (0.0965920078, 0.000456582972, -0.0648428609),
+    (0, 0, 0, 1, 0): (18.0912929, 0.114293433, 5.5728355),
+    (0, 0, 0, 0, 1): (3.63993625, 0.0241324383, 2.93471398),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (21.6591415, 0.107624444, -0.0299214906),
+}
 
-def test_version_2_deforms_as_it_did(small_head):
+
+@pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3)])
+def test_fitted_versions_deform_as_they_did(small_head, version, reference):
     h, exclude = small_head
-    rig = build_rig(h.vertices, h.landmarks, definition_of(2), exclude=exclude, edges=h.edges())
+    rig = build_rig(h.vertices, h.landmarks, definition_of(version), exclude=exclude, edges=h.edges())
     drv = FaceDriver(h.vertices, rig)
-    for curves, want in REFERENCE_2.items():
+    for curves, want in reference.items():
         o = drv.offsets(np.array(curves, float), rig.default_gains()).astype(np.float64)
         got = (np.abs(o).sum(), (o ** 2).sum(), o[:, 2].sum())
         np.testing.assert_allclose(got, want, rtol=1e-6, atol=2.0 ** -23 * want[0], err_msg=str(curves))
@@ -63,6 +72,6 @@ def test_version_2_deforms_as_it_did(small_head):
 
 def test_the_newest_version_is_the_default_definition():
     assert definition_of(RIG_VERSION) is DEFAULT_DEFINITION and definition_of(1) is FIRST_DEFINITION
-    assert definition_of(1) != DEFAULT_DEFINITION and definition_of(2) != DEFAULT_DEFINITION
+    assert all(definition_of(v) != DEFAULT_DEFINITION for v in range(1, RIG_VERSION))
     with pytest.raises(ValueError, match="rig version 7 is not one this FaceDrive knows"):
         definition_of(7)

@@ -19,11 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 HELD_OUT = (None,) + tuple(range(5, 50))
 """The ICT neutral and every identity outside the calibration's training set (identities 0–4)."""
 
-NOT_MET = {
-    "mouth": "issue 16 open: the jaw's weights reach a cosine of 0.88–0.92 (0.91 median) against jawOpen",
-    "eye_l": "issue 16 open: lids turning about the eyeball reach a cosine of 0.87 against eyeBlink",
-    "eye_r": "issue 16 open: lids turning about the eyeball reach a cosine of 0.87 against eyeBlink",
-}
+NOT_MET: dict[str, str] = {}
 """Channels whose goal is not met yet, with the reason (strict expected failures)."""
 
 
@@ -56,10 +52,14 @@ SAMPLED = range(20)
 first few is the neutral within a millimetre, so these are the other faces that differ."""
 
 NOT_MET_SAMPLED = {
-    "mouth": "issue 16 open: on sampled faces the jaw reaches a cosine of 0.90 median, 0.84 worst, against jawOpen",
-    "eye_l": "issue 16 open: on sampled faces the lids reach a cosine of 0.86 (0.79 worst) and ratios of 0.63–1.12",
-    "eye_r": "issue 16 open: on sampled faces the lids reach a cosine of 0.86 (0.79 worst) and ratios of 0.63–1.12",
-    "brow": "issue 16 open: on sampled faces the brow raisers reach a cosine of 0.92 median, 0.87 worst",
+    "mouth": "issue 16 open: on sampled faces the jaw reaches a cosine of 0.92 median, 0.86 worst, against jawOpen",
+    "eye_l": "issue 16 open: on sampled faces the lids reach a cosine of 0.90 median (0.82 worst) and ratios of "
+             "0.75–1.20; ICT's eyeBlink is one offset field for every face, and on these faces' wider or narrower "
+             "eyes it leaves the lids 0.008–0.036 E apart or pushes them past each other, where the rig closes "
+             "each face's own eye",
+    "eye_r": "issue 16 open: on sampled faces the lids reach a cosine of 0.90 median (0.83 worst) and ratios of "
+             "0.73–1.20 (see eye_l)",
+    "brow": "issue 16 open: on sampled faces the brow raisers reach a cosine of 0.92 median, 0.89 worst",
 }
 """The same on the sampled faces (bench/bench_scan_match.py prints them)."""
 
@@ -126,31 +126,34 @@ def jaw_folds(shared_data):
     import scan_match as S
     from ict import ICT
 
-    from facedrive_addon.core.rig_versions import definition_of
+    from facedrive_addon.core.rig_versions import RIG_VERSION, definition_of
 
     ict = ICT(shared_data / "ict_facekit")
     out = {}
     for face in FOLD_FACES:
         v = ict.face(face)
         out[face] = {version: S.folds(ict, v, v + S.channel_fields(ict, v, definition_of(version))["mouth"])
-                     for version in (2, 3)}
+                     for version in (2, 3, RIG_VERSION)}
         out[face]["scan"] = S.folds(ict, v, v + ict.expressions["jawOpen"])
     return out
 
 
 def test_the_open_jaw_folds_the_skin_over_its_angle_no_more(jaw_folds):
     """Rig version 2's jaw faded out within 0.14 eye distances of the jaw joint, and the skin over the
-    jaw's angle turned over (228–262 triangles); version 3's wider fade folds fewer than half as many."""
+    jaw's angle turned over (228–262 triangles); version 3's wider fade folds fewer than half as many,
+    and so does the newest version's."""
     for face, f in jaw_folds.items():
-        assert f[3][0] < 0.5 * f[2][0], (face, f)
+        assert f[3][0] < 0.5 * f[2][0] and f[max(f.keys() - {"scan"})][0] < 0.5 * f[2][0], (face, f)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: the open jaw still turns over 56–94 triangles of the "
-                                       "inner lips (the scan's jawOpen 26–32) and bends their edges by "
-                                       "31–51° (99th percentile)")
+@pytest.mark.xfail(strict=True, reason="issue 16 open: the open jaw still turns over 52–92 triangles of the "
+                                       "inner lips (the scan's jawOpen 26–34) and bends their edges by "
+                                       "32–48° (99th percentile), where the two lips' inner surfaces join "
+                                       "inside the mouth and the jaw's weight steps from one lip to the other")
 def test_the_open_jaw_bends_the_face_as_a_real_one(jaw_folds):
     """Issue 16's goal: no more of the face turns over than the scan's own jawOpen turns (the inner lips
     as the mouth parts), and the 99th percentile of the change of angle between neighbouring triangles
     stays within 30°."""
     for face, f in jaw_folds.items():
-        assert f[3][0] <= f["scan"][0] and f[3][1] <= 30.0, (face, f)
+        newest = f[max(f.keys() - {"scan"})]
+        assert newest[0] <= f["scan"][0] and newest[1] <= 30.0, (face, f)
