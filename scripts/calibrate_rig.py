@@ -280,7 +280,8 @@ def _fast_jaw_offsets(ict, face, definition):
         if definition.jaw.mode != "AMPLITUDE":
             raise ValueError("the fast jaw figures need the AMPLITUDE linkage")
         drv = driver(ict, face, definition)
-        inside = rigdef.mouth_parts(reg.face, np.asarray(ict.edges, np.int64).reshape(-1, 2), face.q, reg.half_mouth)
+        inside = rigdef.mouth_parts(reg.face, np.asarray(ict.edges, np.int64).reshape(-1, 2), face.q, reg.half_mouth,
+                                    definition.jaw.tilted_teeth)
         _JAW_CACHE[key] = (drv.jaw_angle(np.array([1.0, 0, 0, 0, 0])), drv.rig.jaw.pivot, drv.rig.jaw.axis, inside)
     beta, pivot, axis, inside = _JAW_CACHE[key]
     jaw = rigdef.jaw_weights(reg.face, face.q, reg.slit, reg.beyond, reg.half_mouth, reg.separate_lips,

@@ -120,6 +120,7 @@ class JawDef:
     chin_drop: float = 0.55        # E below the lower lip where the fade down the neck ends (weight 1 above)
     neck_fade: float = 0.35        # E: … and below which the neck does not follow at all
     loose_parts: bool = True       # teeth, gums, tongue as parts of their own follow the jaw by side (mouth_parts)
+    tilted_teeth: bool = False     # … told apart across the tilted cut that separates them best (version 4 on)
     lateral_reach: float = 0.3     # E beyond the mouth corners where the cheeks' band is reached
     cheek_below: float = 0.05      # E: on the cheeks the band starts this far below the slit's height
     weight_max: float = 1.0        # the skin's weight where it follows the jaw most (the chin)
@@ -289,11 +290,14 @@ over the eyes do in the scans (versions 1 and 2 left them where they were, and t
 them)."""
 SECOND_DEFINITION = apply_fit(BASE_DEFINITION, _load_fit(FIT_FILE_V2))
 """Rig version 2, as it shipped: :data:`BASE_DEFINITION` with :data:`FIT_FILE_V2`."""
-CURRENT_BASE = replace(BASE_DEFINITION, lids=replace(BASE_DEFINITION.lids, attach=LID_ATTACH))
-"""What the newest version adds to :data:`BASE_DEFINITION` beside the fit (lashes riding the lids): the
-definition the calibration fits."""
-THIRD_DEFINITION = apply_fit(CURRENT_BASE, _load_fit(FIT_FILE_V3))
-"""Rig version 3, as it shipped: :data:`CURRENT_BASE` with :data:`FIT_FILE_V3`."""
+THIRD_BASE = replace(BASE_DEFINITION, lids=replace(BASE_DEFINITION.lids, attach=LID_ATTACH))
+"""What version 3 added to :data:`BASE_DEFINITION` beside its fit (lashes riding the lids)."""
+THIRD_DEFINITION = apply_fit(THIRD_BASE, _load_fit(FIT_FILE_V3))
+"""Rig version 3, as it shipped: :data:`THIRD_BASE` with :data:`FIT_FILE_V3`."""
+CURRENT_BASE = replace(THIRD_BASE, jaw=replace(THIRD_BASE.jaw, tilted_teeth=True))
+"""What the newest version adds beside the fit: version 3's, and the tilted cut between upper and lower
+mouth parts (:func:`mouth_parts`; not fitted, it moves nothing of the face area the scans are compared
+over). The definition the calibration fits."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
@@ -466,7 +470,8 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
     jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, definition.jaw)
     pivot_w = q["JAW"][2]
     if edges is not None and definition.jaw.loose_parts:
-        inside = mouth_parts(f, np.asarray(edges, dtype=np.int64).reshape(-1, 2), q, half_mouth)
+        inside = mouth_parts(f, np.asarray(edges, dtype=np.int64).reshape(-1, 2), q, half_mouth,
+                             definition.jaw.tilted_teeth)
         jaw_w = np.where(np.isnan(inside), jaw_w, inside)
     jaw_w[eyeball] = 0.0
     near_mouth = (np.abs(u - mouth_u) < 1.35 * half_mouth) & (v > q["P2"][1] - 0.45) & (v < q["N"][1]) \
@@ -504,7 +509,7 @@ def part_members(label: np.ndarray) -> list[np.ndarray]:
     return np.split(order, np.cumsum(np.bincount(label))[:-1])
 
 
-def mouth_parts(f, edges, q: dict, half_mouth: float) -> np.ndarray:
+def mouth_parts(f, edges, q: dict, half_mouth: float, tilted: bool = False) -> np.ndarray:
     """Jaw weights of the parts inside the mouth that are not the skin (teeth, gums, tongue made as
     pieces of their own): (N,) float, NaN for every other vertex.
 
@@ -512,6 +517,11 @@ def mouth_parts(f, edges, q: dict, half_mouth: float) -> np.ndarray:
     behind the lips) are told upper from lower where their heights leave the widest gap (the teeth of
     the two jaws); a lower part follows the jaw whole (weight 1), an upper one stays (0). A part that
     reaches across that gap (gums and tongue in one piece) is split there, vertex by vertex.
+
+    ``tilted`` (version 4 on): the heights are taken across a plane tilted front to back, the tilt
+    that leaves the widest gap (:data:`TEETH_TILTS`). The teeth meet along a bite that rises toward
+    the back of the mouth: where each tooth is a part of its own, the upper front teeth hang lower than
+    the lower back ones, and a level cut sent them down with the jaw.
     """
     n = len(f)
     out = np.full(n, np.nan)
@@ -529,22 +539,37 @@ def mouth_parts(f, edges, q: dict, half_mouth: float) -> np.ndarray:
               and chin_v < centre[k, 1] < q["N"][1] and centre[k, 2] < lips_w]
     if not inside:
         return out
-    heights = np.sort(centre[inside, 1])
+    slope = 0.0
+    if tilted and len(inside) >= 2:         # the tilt whose cut leaves the widest gap (level on a tie)
+        widest = -1.0
+        for b in TEETH_TILTS:
+            g = np.diff(np.sort(centre[inside, 1] - b * centre[inside, 2])).max()
+            if g > widest + 1e-9 or (abs(g - widest) <= 1e-9 and abs(b) < abs(slope)):
+                widest, slope = g, b
+    height = f[:, 1] - slope * f[:, 2]
+    centre_h = centre[:, 1] - slope * centre[:, 2]
+    heights = np.sort(centre_h[inside])
     if len(heights) >= 2:
         gaps = np.diff(heights)
         split = float(heights[np.argmax(gaps)] + 0.5 * gaps.max())
     else:                                   # one part: the gap in its own vertices' heights
-        vv = np.sort(f[label == inside[0], 1])
+        vv = np.sort(height[label == inside[0]])
         gaps = np.diff(vv)
         split = float(vv[np.argmax(gaps)] + 0.5 * gaps.max()) if len(vv) > 1 else float(vv[0]) - 1.0
     for k in inside:
         member = label == k
-        lo, hi = f[member, 1].min(), f[member, 1].max()
-        if lo < split < hi and hi - lo > MOUTH_PART_SPAN:
-            out[member] = 1.0 - _smoothstep(split - 0.03, split + 0.03, f[member, 1])
+        lo, hi = height[member].min(), height[member].max()
+        tall = np.ptp(f[member, 1]) > MOUTH_PART_SPAN       # its own height: a tilted cut lengthens a tooth
+        if lo < split < hi and tall:
+            out[member] = 1.0 - _smoothstep(split - 0.03, split + 0.03, height[member])
         else:
-            out[member] = 1.0 if centre[k, 1] < split else 0.0
+            out[member] = 1.0 if centre_h[k] < split else 0.0
     return out
+
+
+TEETH_TILTS = np.tan(np.radians(np.arange(-60.0, 61.0, 1.0)))
+"""The tilts tried for the cut between upper and lower mouth parts (:func:`mouth_parts`): height less
+this times depth, for tilts from −60° to 60° in 1° steps."""
 
 
 MOUTH_PART_SPAN = 0.3

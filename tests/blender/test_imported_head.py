@@ -152,7 +152,7 @@ def test_lower_teeth_and_tongue_follow_the_jaw_upper_teeth_and_eyes_stay(bl, ict
     off = np.linalg.norm(drv.offsets(np.array([1.0, 0, 0, 0, 0]), drv.rig.default_gains(), None), axis=1)
     e = ict.eye_distance(ict.neutral)
     chin = off[ict.landmarks68[8]]
-    lower_incisor, upper_tooth, lower_molar = slice(19814, 19952), slice(17039, 17230), slice(19247, 19426)
+    lower_incisor, upper_teeth, lower_molar = slice(19814, 19952), slice(17039, 19247), slice(19247, 19426)
     assert off[lower_incisor].min() > 0.5 * chin and off[lower_molar].min() > 0.3 * chin
-    assert off[upper_tooth].max() < 0.01 * e
+    assert off[upper_teeth].max() < 0.01 * e          # every upper tooth, the front ones that hang low too
     assert off[21451:24591].max() < 1e-6 * e                       # the eyeballs

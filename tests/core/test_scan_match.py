@@ -157,3 +157,29 @@ def test_the_open_jaw_bends_the_face_as_a_real_one(jaw_folds):
     for face, f in jaw_folds.items():
         newest = f[max(f.keys() - {"scan"})]
         assert newest[0] <= f["scan"][0] and newest[1] <= 30.0, (face, f)
+
+
+UPPER_TEETH, LOWER_TEETH = slice(17039, 19247), slice(19247, 21451)
+"""ICT's teeth, sixteen parts of their own each (../shared/data/README.md)."""
+
+
+@pytest.mark.parametrize("face", [None, 27])
+def test_the_upper_teeth_stay_and_the_lower_ones_follow_the_jaw(shared_data, face):
+    """The bite rises toward the back of the mouth: ICT's upper front teeth hang lower than its lower
+    back ones. Version 3's level cut between upper and lower parts sent the upper front teeth down with
+    the jaw (kept as it shipped); from version 4 the cut is tilted to the widest gap, and every upper
+    tooth stays while every lower one follows."""
+    from ict import ICT
+
+    from facedrive_addon.core.rig_versions import RIG_VERSION, definition_of
+    from facedrive_addon.core.rigdef import build_rig, loose_parts_inside
+
+    import scan_match as S
+
+    ict = ICT(shared_data / "ict_facekit")
+    v = ict.face(face)
+    exclude = loose_parts_inside(v, ict.edges)[0]
+    weights = {version: build_rig(v, S.true_landmarks(ict, v), definition_of(version), exclude=exclude,
+                                  edges=ict.edges).jaw.weights for version in (3, RIG_VERSION)}
+    assert weights[3][UPPER_TEETH].max() == 1.0                       # as version 3 shipped
+    assert weights[RIG_VERSION][UPPER_TEETH].max() == 0.0 and weights[RIG_VERSION][LOWER_TEETH].min() == 1.0
