@@ -23,7 +23,7 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -145,6 +145,7 @@ class Face:
     regions: rigdef.Regions
     q: dict
     unit: float
+    jaw_cache: dict = field(default_factory=dict)   # (α, mode, ω) → what _fast_jaw_offsets takes once
 
 
 def load_face(ict: ICT, identity, definition) -> Face:
@@ -212,6 +213,15 @@ def fit_contractions(ict, faces, definition, curve):
     return dict(zip(names, x)), float(np.mean(cosines))
 
 
+def refit_contractions(ict, faces, definition, channel) -> tuple:
+    """The channel's contractions fitted again for its shapes as the fit file rounds them (the file's
+    contractions are then the least-squares fit of the shapes as written): the definition with them,
+    the training cosine, the rounded contractions."""
+    contractions, cos = fit_contractions(ict, faces, definition, CHANNELS[channel][0])
+    return (with_contractions(definition, contractions), round(cos, 4),
+            {k: round(float(v), 5) for k, v in contractions.items()})
+
+
 def with_contractions(definition, contractions: dict):
     """The definition with each muscle contracting by its fitted amount (E) at curve 1: its
     max_contraction at gain 1; a muscle the fit leaves out (0) keeps its contraction and gets gain 0, so
@@ -264,9 +274,6 @@ def lid_figures(ict, faces, definition, fast=False):
     return float(np.mean(cos)), float(np.mean(ratio))
 
 
-_JAW_CACHE: dict = {}
-
-
 def _fast_jaw_offsets(ict, face, definition):
     """The open jaw's offsets over the face area alone, as the driver makes them there: its weights
     (:func:`rigdef.jaw_weights`, the parts inside the mouth by side) turned by the β that the mouth
@@ -275,15 +282,15 @@ def _fast_jaw_offsets(ict, face, definition):
     from facedrive_addon.core.rotation import Rotor
 
     reg = face.regions
-    key = (id(face), definition.jaw.alpha_deg, definition.jaw.mode, definition.jaw.omega)
-    if key not in _JAW_CACHE:
+    key = (definition.jaw.alpha_deg, definition.jaw.mode, definition.jaw.omega)
+    if key not in face.jaw_cache:
         if definition.jaw.mode != "AMPLITUDE":
             raise ValueError("the fast jaw figures need the AMPLITUDE linkage")
         drv = driver(ict, face, definition)
         inside = rigdef.mouth_parts(reg.face, np.asarray(ict.edges, np.int64).reshape(-1, 2), face.q, reg.half_mouth,
                                     definition.jaw.tilted_teeth)
-        _JAW_CACHE[key] = (drv.jaw_angle(np.array([1.0, 0, 0, 0, 0])), drv.rig.jaw.pivot, drv.rig.jaw.axis, inside)
-    beta, pivot, axis, inside = _JAW_CACHE[key]
+        face.jaw_cache[key] = (drv.jaw_angle(np.array([1.0, 0, 0, 0, 0])), drv.rig.jaw.pivot, drv.rig.jaw.axis, inside)
+    beta, pivot, axis, inside = face.jaw_cache[key]
     jaw = rigdef.jaw_weights(reg.face, face.q, reg.slit, reg.beyond, reg.half_mouth, reg.separate_lips,
                              definition.jaw)
     if definition.jaw.loose_parts:
@@ -457,10 +464,8 @@ def main(argv=None):
         if a.contractions_only:
             if channel not in ("brow", "face"):
                 raise SystemExit(f"--contractions-only fits muscle channels (brow, face), not {channel!r}")
-            contractions, cos = fit_contractions(ict, faces, definition, CHANNELS[channel][0])
-            definition = with_contractions(definition, contractions)
-            report[channel] = {**report.get(channel, {}), "cosine": round(cos, 4),
-                               "contractions": {k: round(float(v), 5) for k, v in contractions.items()},
+            definition, cos, contractions = refit_contractions(ict, faces, definition, channel)
+            report[channel] = {**report.get(channel, {}), "cosine": cos, "contractions": contractions,
                                "contractions_refit_for_written_shapes": True}
             print(f"{channel}: contractions for the written shapes, training cosine {cos:.4f}")
             for name, x in report[channel]["contractions"].items():
@@ -472,11 +477,8 @@ def main(argv=None):
         if report[channel]["contractions"]:
             # The file holds the shapes rounded: the contractions are fitted again for those, so that
             # they are the least-squares fit of the shapes as written.
-            definition = rigdef.apply_fit(definition, as_fit(definition, fitted))
-            contractions, report[channel]["cosine"] = fit_contractions(ict, faces, definition, CHANNELS[channel][0])
-            definition = with_contractions(definition, contractions)
-            report[channel]["cosine"] = round(report[channel]["cosine"], 4)
-            report[channel]["contractions"] = {k: round(float(v), 5) for k, v in contractions.items()}
+            definition, report[channel]["cosine"], report[channel]["contractions"] = refit_contractions(
+                ict, faces, rigdef.apply_fit(definition, as_fit(definition, fitted)), channel)
         fitted |= {f"{m}.{f}" for m in report[channel]["contractions"] for f in ("max_contraction", "gain")}
         r = report[channel]
         print(f"{channel}: training cosine {r['cosine_before']} → {r['cosine']}, ratio {r['ratio']} "
