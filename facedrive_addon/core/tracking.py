@@ -22,10 +22,11 @@ keeps points honest with four mechanisms, each cheap:
    points. The lids keep their neutral place across the face (they move up and down it), and the
    lower-lip point is held on the mouth's midline.
 5. **Edges measured again.** Flow does not follow what changes fastest: an opening mouth leaves the
-   lower lip's patches behind, and a blink drags the lower lid's onto the upper lid, where they stay.
-   So every frame the lower lip and the four lid points are looked for again on the image: a strip of
-   the neutral frame across each one's edge (the lid margin; the chin below the lower lip, which
-   moves with it) is matched up and down the face, aligned by the head, from its rest place carried
+   lower lip's patches behind, a blink drags the lower lid's onto the upper lid, where they stay, and
+   the upper lip's patches on the skin above it slide up the philtrum over a long clip. So every frame
+   the lips' middles and the four lid points are looked for again on the image: a strip of the neutral
+   frame across each one's edge (the lid margin; the upper lip's border with the skin above it; the
+   chin below the lower lip, which moves with it) is matched up and down the face, aligned by the head, from its rest place carried
    by a nearby rigid point, as far as the expression scans of real faces move that point
    (:data:`SCAN_REACH`). The search runs at one canonical scale whatever the frame size. A lid found
    there comes back after every blink. A closing upper lid covers the eye its strip holds below the
@@ -192,7 +193,11 @@ CHOSEN_ON = {
     "reach_margin": "dev (0.03 and 0.04 tie; the narrower)",
     "away_lost": "dev (the face is always in view there); tests/core/test_face_away.py checks it on dev2",
     "SCAN_REACH": "ICT-FaceKit's 53 expression scans (scripts/derive_scan_reach.py), no footage",
-    "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip); closed_bottom: a "
+    "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip); the upper lip's strip on "
+                   "rendered ICT-FaceKit faces performing the known weights (the neutral and sampled face 3, "
+                   "scripts/film_ict.py --size 360 --samples 16; P1's worst error 0.031/0.035 E without it, 0.004/"
+                   "0.005 with it), dev ties (0.011 median for P1 with every strip tried, the same as without); "
+                   "closed_bottom: a "
                    "rendered ICT-FaceKit face sampled from its identities (seed 5, scripts/film_ict.py --face 5 "
                    "--size 240 --samples 16), its eye curves against the known weights r 0.74/0.60 with the whole "
                    "strip alone, 0.87/0.91 with the lid's own rows where the whole strip matches nowhere, "
@@ -397,7 +402,7 @@ class FaceTracker:
         # The patches whose far corrections must pass the residual test: the lids and mouth corners.
         changing = np.r_[self._vert, ix("P3"), ix("P4")]
         self._gated = (self.n_helpers + changing[:, None] * self.n_patches + np.arange(self.n_patches)).ravel()
-        # Edge strips of the lower lip and the lids (neutral frame) and how far each is looked for, in
+        # Edge strips of the lips and the lids (neutral frame) and how far each is looked for, in
         # canonical pixels: as far as the scans move it (SCAN_REACH) and a margin for where the rest
         # place is taken from.
         self._edge_scale = e / EDGE_EYE_PX          # neutral-frame pixels per canonical pixel
@@ -419,7 +424,7 @@ class FaceTracker:
             tmpls = [tmpl]
             if spec.closed_bottom is not None:           # the lid's own rows, for when it covers the eye
                 tmpls.append(tmpl[:max(c(spec.closed_bottom) - top, 1) + 1])
-            self._edges[i] = (tmpls, hw, top, lo, hi, c(spec.side), ix(spec.ref))
+            self._edges[i] = (tmpls, hw, top, lo, hi, c(spec.side), ix(spec.ref), spec.keep_across)
         self._shape = FaceShape(x0)
         self._told = np.zeros(P.N_POINTS, bool)
         self._told[[ix(c) for c in settings.shape_points]] = True
@@ -648,7 +653,7 @@ class FaceTracker:
                 f.conf[i] = max(f.conf[i], rok[i].mean())
 
     def _measure_edges(self, f: "_Frame") -> None:
-        """The lower lip and the lids found again on the image (mechanism 5 of the module's docstring):
+        """The lips' middles and the lids found again on the image (mechanism 5 of the module's docstring):
         each one's strip of the neutral frame matched up and down the face in this frame, aligned by
         the head, within its reach from its rest place (an upper lid's own rows, its skin and margin, where
         they match better than the whole strip: closing, the lid covers the eye below its margin); a lower
@@ -658,7 +663,7 @@ class FaceTracker:
         Ainv = np.linalg.inv(A)
         f.edge_found = np.zeros(P.N_POINTS, bool)
         sc = self._edge_scale
-        for i, (tmpls, hw, top, lo, hi, side, ref) in self._edges.items():
+        for i, (tmpls, hw, top, lo, hi, side, ref, keep_across) in self._edges.items():
             tmpl = tmpls[0]
             # In canonical pixels from the point's rest place, which moves with a nearby rigid point (a
             # nod moves the eyes against the face's similarity, which helpers all over the face set).
@@ -667,7 +672,7 @@ class FaceTracker:
             # Never outside its reach (flow that slipped onto the brow in a blink comes back).
             u[1] = min(max(u[1], lo), hi)
             f.est[i] = A @ (rest + sc * u) + t
-            cx = min(max(int(round(u[0])), -side), side) if side else 0
+            cx = u[0] if keep_across else min(max(int(round(u[0])), -side), side) if side else 0
             o = rest + sc * np.array([cx - hw - side, lo + top])           # the band's corner
             M = np.hstack([A * sc, (A @ o + t)[:, None]])
             band = cv2.warpAffine(f.grey, M, (tmpl.shape[1] + 2 * side, tmpl.shape[0] + hi - lo),
@@ -775,7 +780,9 @@ class _EdgeSpec:
     across the face; ``closes_onto``: the lower lid an upper lid closes down onto in a blink;
     ``closed_bottom``: the strip's rows down to this are matched too, and taken where they match better
     (an upper lid's skin and margin: closing, it covers the iris and sclera below its margin, which the
-    whole strip holds, and the open lid's strip then matches nothing, or the crease above).
+    whole strip holds, and the open lid's strip then matches nothing, or the crease above);
+    ``keep_across``: the strip is matched where flow puts the point across the face (and the point stays
+    there), not at its rest place's.
     """
 
     half_width: float
@@ -785,20 +792,24 @@ class _EdgeSpec:
     side: float = 0.0
     closes_onto: str | None = None
     closed_bottom: float | None = None
+    keep_across: bool = False
 
 
 _EDGE_SPECS = {
     # The lower lip's outer edge is faint; the chin below it (the lip-chin fold and the chin) moves with
     # it as one piece when the jaw opens, and is what is matched.
     "P2": _EdgeSpec(0.20, 0.03, 0.35, "N"),
+    # The upper lip's border: the skin above it and the lip's top, not down to the slit (an opening mouth
+    # changes what lies below the lip). It keeps the place across the face that flow gives it.
+    "P1": _EdgeSpec(0.15, -0.10, 0.03, "N", keep_across=True),
     "P5": _EdgeSpec(0.05, -0.03, 0.03, "P9", 0.02, "P7", 0.0),
     "P6": _EdgeSpec(0.05, -0.03, 0.03, "P10", 0.02, "P8", 0.0),
     "P7": _EdgeSpec(0.05, -0.03, 0.03, "P9", 0.02),
     "P8": _EdgeSpec(0.05, -0.03, 0.03, "P10", 0.02),
 }
 
-SCAN_REACH = {"P2": (0.104, 0.393), "P5": (0.035, 0.087), "P6": (0.035, 0.087), "P7": (0.021, 0.021),
-              "P8": (0.021, 0.021)}
+SCAN_REACH = {"P1": (0.068, 0.062), "P2": (0.104, 0.393), "P5": (0.035, 0.087), "P6": (0.035, 0.087),
+              "P7": (0.021, 0.021), "P8": (0.021, 0.021)}
 """How far each edge point moves up and down the face, in eye distances, over the 53 expression scans of
 ICT-FaceKit (MIT; light-stage scans of real faces): the reach of its edge search.
 ``scripts/derive_scan_reach.py`` computes it; tests/core/test_scan_reach.py checks this table against it."""
