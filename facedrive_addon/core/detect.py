@@ -5,9 +5,11 @@ No model file is downloaded: the face and the eyes are found with the Haar casca
 local image evidence refines what it can — the pupils (darkest blob in each eye box), the lids
 (grey-level edges above and below the pupil), the brows (darkest band above each eye), the lips
 (the red-chroma blob of the mouth: its top, bottom and ends). Where the eye cascade finds no pair, the
-pupils are looked for as the darkest spots where a face box has its eyes. Each point carries a
-confidence saying how it was found (1 refined by evidence, 0.5 template on the eyes, 0.25 template on
-the face box).
+pupils are looked for as the darkest spots where a face box has its eyes. The points no evidence placed
+(the eye corners and the nose tip always) are then put where a real face has them given the ones that
+were (:mod:`.face_points`: a model of faces sampled from ICT-FaceKit's scanned identities, fitted to the
+found points and, lightly, the template's). Each point carries a confidence saying how it was found
+(1 refined by evidence, 0.5 placed from the face on the eyes, 0.25 on the face box alone).
 
 Template proportions are anthropometric averages in units of the distance D between the eye
 centres, y down from the eye line (Farkas, *Anthropometry of the Head and Face*, adult means:
@@ -22,8 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import points as P
+from .face_points import FacePoints
 
 __all__ = ["Detection", "NoFaceError", "detect_points", "check_upright", "TEMPLATE"]
+
+TEMPLATE_WEIGHT = 0.1
+"""The weight of a point the template placed (against 1 for one image evidence placed) in the fit of a
+real face's points (:mod:`.face_points`) that then places it: enough to hold the fit where evidence is
+scarce. Chosen on FGNet frames 0–999 (every 20th frame)."""
 
 UPRIGHT_MAX_ROLL_DEG = 60.0
 """The largest head roll (in the image plane) the tracker is started on; beyond, the points are taken
@@ -244,14 +252,19 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
     if img.ndim == 3:
         lips = _lips(img, to_img, d, ux, vy)
         if lips is None:
-            notes.append("the lips could not be told from the skin: mouth points are the template's")
+            notes.append("the lips could not be told from the skin: the mouth points are placed from the rest "
+                         "of the face")
         else:
             top, bottom, end_a, end_b = lips                    # end_a: image-left end
             pts[ix("P1")], pts[ix("P2")] = top, bottom
             left_c, right_c = (end_b, end_a) if not mirrored else (end_a, end_b)
             pts[ix("P3")], pts[ix("P4")] = left_c, right_c
             conf[[ix("P1"), ix("P2"), ix("P3"), ix("P4")]] = 1.0
-    # The outer eye corners follow the refined lids' width where both lids were found.
+    # The points no image evidence placed (the eye corners and the nose tip always; the lips, lids or
+    # brows where they were not found) go where a real face fitted to those it did place has them.
+    found_here = conf >= 1.0
+    fitted, _ = FacePoints().fit(pts, np.where(found_here, 1.0, TEMPLATE_WEIGHT), mirrored=mirrored)
+    pts[~found_here] = fitted[~found_here]
     inside = (pts[:, 0] >= 0) & (pts[:, 0] < w_img) & (pts[:, 1] >= 0) & (pts[:, 1] < h_img)
     if not inside.all():
         notes.append("some points fall outside the image: " +
