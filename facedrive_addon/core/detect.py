@@ -333,6 +333,12 @@ def _lids(grey, pupil, d, down):
     return lu[ku + 1], ll[kl + 1]
 
 
+SLIT_GAP = 4
+"""Columns of the mouth window (0.02 D each) that the slit may fade over and still be followed (chosen on
+FGNet frames 0–999, every 10th frame: the lips were found on 97, 98, 100 and 100 of 100 frames with 0,
+2, 4 and 6)."""
+
+
 def _lips(bgr, to_img, d, ux, vy):
     """The mouth from its slit and the lips' red chroma: top, bottom, image-left end, image-right end.
 
@@ -365,17 +371,36 @@ def _lips(bgr, to_img, d, ux, vy):
     centre = np.abs(us) < 0.15
     if depth[centre].mean() < 10.0:                       # no slit to be seen
         return None
-    # The slit: walk outward from the middle while the valley stays deep and continuous.
+    # The slit: followed outward from its deepest column near the middle, along the deepest valley within
+    # three rows of where it was (a smile curves it, and where teeth show the lips' two inner edges are
+    # both valleys: the deepest row of a column may jump between them), while it stays deep; a gap of up to
+    # SLIT_GAP columns (a tooth, the tongue) is stepped over.
     thr = 0.35 * depth[centre].mean()
-    mid = len(us) // 2
+    c0 = np.flatnonzero(centre)
+    start = int(c0[np.argmax(depth[c0])])
     ends = []
     for step in (-1, 1):
-        k = mid
-        while 0 < k < len(us) - 1 and depth[k + step] > thr and abs(rows[k + step] - rows[k]) <= 3:
-            k += step
+        k, r = start, int(rows[start])
+        while True:
+            for jump in range(1, SLIT_GAP + 2):
+                kk = k + step * jump
+                if not 0 <= kk < len(us):
+                    break
+                lo = max(r - 3, 0)
+                seg = valley[lo: r + 4, kk]
+                j = int(np.argmax(seg))
+                if seg[j] > thr:
+                    break
+            else:
+                break
+            if not (0 <= kk < len(us)) or not seg[j] > thr:
+                break
+            rows[k + step: kk + step: step] = lo + j
+            k, r = kk, lo + j
         ends.append(k)
     if us[ends[1]] - us[ends[0]] < 0.35:
         return None
+    mid = len(us) // 2
     slit_v = vs[rows[mid - 2: mid + 3]].mean()
     kr = int(np.argmin(np.abs(vs - slit_v)))
     col = c[:, mid - 2: mid + 3].mean(axis=1)
