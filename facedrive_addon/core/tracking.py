@@ -42,7 +42,8 @@ keeps points honest with four mechanisms, each cheap:
 
 Every point in every frame has a confidence (the share of its patches that voted); a point whose
 confidence is too low, that leaves the image, or whose frame failed to decode or carries no image
-(a grey or black frame) is flagged *lost*: its position is then the head-motion prediction, and the
+(a grey or black frame) is flagged *lost*: its position is then where the face's shape has it given the
+other points (mechanism 6; the head-motion prediction where too few are left or the frame is bad), and the
 curves bridge it. Hand-placed positions (``hints``) are truth on their frames and re-seed the flock.
 
 Coordinates are image pixels of the full-size frame (x right, y down), in :mod:`.points` order.
@@ -738,7 +739,9 @@ class FaceTracker:
         robust fit of the scans' expressions to all the points) has slid off its feature: it is reported
         where the shape has it. The tracker's own state is left as it is (a correction of a point that
         was right would otherwise be carried on by the flow), so the report follows the image again as
-        soon as the point's patches agree with the face."""
+        soon as the point's patches agree with the face. A lost point of any kind is reported where the
+        shape has it too (on rendered heads turning ±25°, bench/bench_turn.py, the median NME per face
+        0.067–0.085 with lost points at the head's prediction, 0.046–0.053 at the shape's)."""
         f.report, f.report_conf = f.est.copy(), f.conf.copy()
         tau = self.settings.shape_miss
         if not tau:
@@ -747,6 +750,11 @@ class FaceTracker:
         off = ~f.lost & (miss > tau) & self._told
         f.report[off] = fitted[off]
         f.report_conf[off] = np.minimum(f.conf[off], 0.5)
+        # A lost point is reported where the shape has it given the others (the fit ran: enough of them),
+        # not where the head's map carries its last place: a turn out of the image plane bends that map
+        # most where the face is farthest from its middle, the mouth and brow corners it loses first.
+        if f.lost.any() and np.isfinite(miss[~f.lost]).all():
+            f.report[f.lost] = fitted[f.lost]
 
     def _reseed(self, f: "_Frame") -> None:
         """The patches for the next frame: those that did not vote (or voted far off) re-seeded on their
@@ -869,7 +877,8 @@ class TrackResult:
     frames : (F,) int
         0-based clip frame indices.
     points : (F, 15, 2) float64
-        Full-size image pixels; where ``lost`` the head-motion prediction (see :meth:`points_or_nan`).
+        Full-size image pixels; where ``lost`` a prediction (the face's shape, or the head's motion; see
+        :meth:`points_or_nan`).
     confidence : (F, 15) float64
     lost : (F, 15) bool
     bad_frames : list of int
