@@ -123,6 +123,18 @@ def test_held_out_accuracy_meets_the_goals(held_out, figure):
     assert value <= goal, (figure, value)
 
 
+@pytest.mark.parametrize("pid", ["P1", "P2"])
+def test_held_out_lips_stay_on_their_edges(held_out, pid):
+    """The lips' middles, looked for again on the image every frame, do not slide over the 2000 held-out
+    frames (the upper lip's patches on the philtrum did: 0.061 before its border was searched): each
+    one's median error within the goal for a point, in the first half and in the second."""
+    res, lm = held_out
+    i = P.index_of(pid)
+    err = np.linalg.norm(res.points[:, i] - fgnet_to_points(lm)[:, i], axis=1) / eye_distance(lm)
+    halves = [float(np.median(h)) for h in np.array_split(err, 2)]
+    assert max(halves) <= POINT_MEDIAN_MAX, (pid, halves)
+
+
 @pytest.mark.parametrize("k", _open(0, 1, 2), ids=CURVES)
 def test_held_out_curves_follow_the_annotation_curves(held_out, k):
     res, lm = held_out
