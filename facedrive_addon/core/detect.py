@@ -33,6 +33,11 @@ TEMPLATE_WEIGHT = 0.1
 real face's points (:mod:`.face_points`) that then places it: enough to hold the fit where evidence is
 scarce. Chosen on FGNet frames 0–999 (every 20th frame)."""
 
+LID_MISS = 0.05
+"""An eye's lids found both farther than this (eye distances) from the face fitted to every point found
+are taken as found on something else. Chosen on FGNet frames 0–999 (every 10th frame's worst 0.097 with
+none, 0.091 at 0.05, 0.095 at 0.08, 0.097 at 0.12; every 100th frame's worst 0.053, 0.041, 0.041, 0.053)."""
+
 UPRIGHT_MAX_ROLL_DEG = 60.0
 """The largest head roll (in the image plane) the tracker is started on; beyond, the points are taken
 as a face on its side or upside down (a rotated video)."""
@@ -263,7 +268,16 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
     # The points no image evidence placed (the eye corners and the nose tip always; the lips, lids or
     # brows where they were not found) go where a real face fitted to those it did place has them.
     found_here = conf >= 1.0
-    fitted, _ = FacePoints().fit(pts, np.where(found_here, 1.0, TEMPLATE_WEIGHT), mirrored=mirrored)
+    fitted, miss = FacePoints().fit(pts, np.where(found_here, 1.0, TEMPLATE_WEIGHT), mirrored=mirrored)
+    # An eye whose two lids both sit away from that face had its edges found on something else (the
+    # brow, the lashes' shadow, a pupil found off the eye): its lids are that face's too.
+    for a, b in (("P5", "P7"), ("P6", "P8")):
+        pair = [ix(a), ix(b)]
+        if found_here[pair].all() and (miss[pair] > LID_MISS).all():
+            found_here[pair] = False
+            conf[pair] = base_conf
+            notes.append(f"the lids {a} and {b} were not found where a face has them: they are placed from "
+                         "the rest of the face")
     pts[~found_here] = fitted[~found_here]
     inside = (pts[:, 0] >= 0) & (pts[:, 0] < w_img) & (pts[:, 1] >= 0) & (pts[:, 1] < h_img)
     if not inside.all():

@@ -177,10 +177,10 @@ def test_eyes_the_cascade_misses_are_found_as_pupils(fgnet):
     assert np.median(np.linalg.norm(det.points - gt, axis=1)) < np.median(np.linalg.norm(on_box - gt, axis=1))
 
 
-@pytest.mark.xfail(strict=True, reason=OPEN_15)
-@pytest.mark.parametrize("split", ["dev", "dev2"])
+@pytest.mark.parametrize("split", ["dev", pytest.param("dev2", marks=pytest.mark.xfail(strict=True, reason=OPEN_15))])
 def test_automatic_start_anywhere_in_a_clip(shared_data, split):
-    """A start from every 100th frame, not only frame 0 (bench/bench_tracking.py prints the figures)."""
+    """A start from every 100th frame, not only frame 0 (bench/bench_tracking.py prints the figures; the
+    detector's constants are chosen on dev, so dev2 is the figure that counts)."""
     if split == "dev":
         root = shared_data / "fgnet_talking_face_dev"
         first, lm = root / "frames" / "franck_00000.jpg", np.load(root / "landmarks68_frames0000-0999.npy")
