@@ -437,7 +437,7 @@ def face_mostly_away(ctx):
 
 
 @refusal("A very dark clip", "Track & Drive",
-         "The face was lost in 91% of point-frames of 'dark.avi' (the clip is very dark: its first frame's mean "
+         "The face was lost in 88% of point-frames of 'dark.avi' (the clip is very dark: its first frame's mean "
          "grey is 7 of 255), more than Max Lost (50%): nothing was written; correct markers in the Clip Editor, "
          "or raise Max Lost to accept the track")
 def dark_clip(ctx):
