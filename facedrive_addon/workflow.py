@@ -120,7 +120,8 @@ class TrackJob:
         self.first_grey = float(first.mean())
         if missing.any():
             try:
-                det = detect_points(first, mirrored=self.mirrored, frame_label=f"the first frame of '{clip.name}'")
+                det = detect_points(first, mirrored=self.mirrored, frame_label=f"the first frame of '{clip.name}'",
+                                    known=init)
             except NoFaceError as exc:
                 raise StepError(str(exc)) from None
             init[missing] = det.points[missing]

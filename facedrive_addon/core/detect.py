@@ -162,7 +162,8 @@ def _cascade(name):
     return c
 
 
-def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = "the frame") -> Detection:
+def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = "the frame",
+                  known=None) -> Detection:
     """Find the fifteen points on one frame.
 
     Parameters
@@ -173,6 +174,9 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
         Mirrored (selfie) footage.
     frame_label : str
         How to name the frame in messages.
+    known : (15, 2) float, optional
+        Points already placed (by hand: image pixels, NaN where not): kept as they are, and the points
+        placed from the face's shape are placed given them too.
 
     Raises
     ------
@@ -267,13 +271,20 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
             conf[[ix("P1"), ix("P2"), ix("P3"), ix("P4")]] = 1.0
     # The points no image evidence placed (the eye corners and the nose tip always; the lips, lids or
     # brows where they were not found) go where a real face fitted to those it did place has them.
+    given = np.zeros(P.N_POINTS, bool)
+    if known is not None:
+        k = np.asarray(known, dtype=np.float64)
+        if k.shape != (P.N_POINTS, 2):
+            raise ValueError(f"known points must have shape ({P.N_POINTS}, 2), got {k.shape}")
+        given = np.isfinite(k).all(axis=1)
+        pts[given], conf[given] = k[given], 1.0
     found_here = conf >= 1.0
     fitted, miss = FacePoints().fit(pts, np.where(found_here, 1.0, TEMPLATE_WEIGHT), mirrored=mirrored)
     # An eye whose two lids both sit away from that face had its edges found on something else (the
     # brow, the lashes' shadow, a pupil found off the eye): its lids are that face's too.
     for a, b in (("P5", "P7"), ("P6", "P8")):
         pair = [ix(a), ix(b)]
-        if found_here[pair].all() and (miss[pair] > LID_MISS).all():
+        if found_here[pair].all() and not given[pair].any() and (miss[pair] > LID_MISS).all():
             found_here[pair] = False
             conf[pair] = base_conf
             notes.append(f"the lids {a} and {b} were not found where a face has them: they are placed from "

@@ -193,6 +193,28 @@ def test_automatic_start_anywhere_in_a_clip(shared_data, split):
     assert worst <= AUTO_START_MAX, worst
 
 
+def test_automatic_start_places_the_rest_given_hand_placed_points(fgnet):
+    """A user placed the eye corners and the nose tip by hand: they are kept exactly, and the other points,
+    placed given them, are within the goal (the median over them) on every 100th frame."""
+    import cv2
+
+    frames, lm = fgnet
+    gt, e = fgnet_to_points(lm), eye_distance(lm)
+    hand = [P.index_of(p) for p in ("P9", "P10", "N")]
+    rest = [i for i in range(P.N_POINTS) if i not in hand]
+    worst = 0.0
+    for i in range(0, len(frames), 100):
+        known = np.full((P.N_POINTS, 2), np.nan)
+        known[hand] = gt[i, hand]
+        det = detect_points(cv2.imread(str(frames[i])), known=known)
+        np.testing.assert_array_equal(det.points[hand], gt[i, hand])
+        assert np.all(det.confidence[hand] == 1.0)
+        worst = max(worst, float(np.median(np.linalg.norm(det.points[rest] - gt[i, rest], axis=1)) / e[i]))
+    assert worst <= AUTO_START_MAX, worst
+    with pytest.raises(ValueError, match="known points"):
+        detect_points(cv2.imread(str(frames[0])), known=np.zeros((3, 2)))
+
+
 @pytest.mark.parametrize("clip", ["bbaf2n.mpg", "lwbsza.mpg"])
 def test_grid_clips_track_to_the_end(shared_data, clip):
     import cv2
