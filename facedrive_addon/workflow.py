@@ -209,7 +209,12 @@ class TrackJob:
         res = self.result()
         msg = f"tracked '{self.clip.name}': {res.summary(with_bad=False)}"
         if self.auto_points:
-            msg += f"; placed automatically on the first frame: {len(self.auto_points)} point(s)"
+            hand = [p.id for p in P.POINTS if p.id not in self.auto_points]
+            which = ("all 15 points" if not hand else f"all but {', '.join(hand)}" if len(hand) < len(self.auto_points)
+                     else ', '.join(self.auto_points))
+            msg += f"; placed automatically on the first frame: {which}"
+            if self.init_notes:
+                msg += " (" + "; ".join(self.init_notes) + ")"
         return msg
 
     def apply(self) -> None:

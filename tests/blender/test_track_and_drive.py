@@ -81,6 +81,38 @@ def test_track_then_fit_step_by_step(bl, head, grid_clip):
     assert bl.ops.facedrive.drive() == {"FINISHED"} and head.facedrive.driving
 
 
+def test_first_frame_markers_placed_by_hand_are_kept_and_the_rest_found(bl, head, grid_clip):
+    """Two markers placed by hand on the first frame (the eye corners, where the detector would have
+    guessed): Track Clip keeps them where they were put, finds the other thirteen, and says which."""
+    import cv2
+
+    from facedrive.facedrive_addon import workflow
+    from facedrive.facedrive_addon.core import points as P
+    from facedrive.facedrive_addon.core.detect import detect_points
+
+    clip = bl.data.movieclips.load(str(grid_clip))
+    scene = bl.context.scene
+    scene.active_clip = clip
+    w, h = clip.size
+    cap = cv2.VideoCapture(str(grid_clip))
+    ok, first = cap.read()
+    cap.release()
+    assert ok
+    guess = detect_points(first).points
+    placed = {}
+    for pid in ("P9", "P10"):
+        x, y = guess[P.index_of(pid)] + (1.5, -1.0)             # the user's own placement, not the guess
+        track = clip.tracking.tracks.new(name=P.track_name(P.POINTS[P.index_of(pid)]), frame=1)
+        track.markers.find_frame(1).co = (x / w, 1.0 - y / h)
+        placed[pid] = (x / w, 1.0 - y / h)
+    summary = workflow.track_clip(clip, scene)
+    assert "placed automatically on the first frame: all but P9, P10" in summary, summary
+    assert len(clip.tracking.tracks) == 15
+    for pid, co in placed.items():
+        track = next(t for t in clip.tracking.tracks if t.name == P.track_name(P.POINTS[P.index_of(pid)]))
+        assert tuple(track.markers.find_frame(1, exact=True).co) == pytest.approx(co, abs=1e-6)
+
+
 def test_retracking_keeps_hand_placed_markers(bl, head, grid_clip):
     scene = drive_grid(bl, head, grid_clip)
     clip = scene.active_clip
