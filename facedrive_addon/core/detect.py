@@ -364,6 +364,21 @@ FGNet frames 0–999, every 10th frame: the lips were found on 97, 98, 100 and 1
 2, 4 and 6)."""
 
 
+def _slit_step(valley, k, r, step, thr):
+    """The slit's next column from column ``k`` at row ``r`` going ``step`` (±1): ``(column, row)`` of the
+    first of the next ``SLIT_GAP + 1`` columns whose deepest valley within three rows of ``r`` is deeper
+    than ``thr``, or None (the slit ends, or the window does)."""
+    for kk in range(k + step, k + step * (SLIT_GAP + 2), step):
+        if not 0 <= kk < valley.shape[1]:
+            return None
+        lo = max(r - 3, 0)
+        seg = valley[lo: r + 4, kk]
+        j = int(np.argmax(seg))
+        if seg[j] > thr:
+            return kk, lo + j
+    return None
+
+
 def _lips(bgr, to_img, d, ux, vy):
     """The mouth from its slit and the lips' red chroma: top, bottom, image-left end, image-right end.
 
@@ -406,22 +421,10 @@ def _lips(bgr, to_img, d, ux, vy):
     ends = []
     for step in (-1, 1):
         k, r = start, int(rows[start])
-        while True:
-            for jump in range(1, SLIT_GAP + 2):
-                kk = k + step * jump
-                if not 0 <= kk < len(us):
-                    break
-                lo = max(r - 3, 0)
-                seg = valley[lo: r + 4, kk]
-                j = int(np.argmax(seg))
-                if seg[j] > thr:
-                    break
-            else:
-                break
-            if not (0 <= kk < len(us)) or not seg[j] > thr:
-                break
-            rows[k + step: kk + step: step] = lo + j
-            k, r = kk, lo + j
+        while (found := _slit_step(valley, k, r, step, thr)) is not None:
+            kk, r = found
+            rows[k + step: kk + step: step] = r             # the gap stepped over lies on the slit's row
+            k = kk
         ends.append(k)
     if us[ends[1]] - us[ends[0]] < 0.35:
         return None
