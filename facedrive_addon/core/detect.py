@@ -4,11 +4,11 @@ No model file is downloaded: the face and the eyes are found with the Haar casca
 ``cv2.data.haarcascades``; a proportional face template placed on the eyes gives every point; then
 local image evidence refines what it can — the pupils (darkest blob in each eye box), the lids
 (grey-level edges above and below the pupil), the brows (darkest band above each eye), the lips
-(the red-chroma blob of the mouth: its top, bottom and ends). Where the eye cascade finds no pair, the
-pupils are looked for as the darkest spots where a face box has its eyes. The points no evidence placed
-(the eye corners and the nose tip always) are then put where a real face has them given the ones that
-were (:mod:`.face_points`: a model of faces sampled from ICT-FaceKit's scanned identities, fitted to the
-found points and, lightly, the template's). Each point carries a confidence saying how it was found
+(the slit between them: its ends, and each lip's highlight beside its middle), the nose tip (above the
+nostrils). Where the eye cascade finds no pair, the pupils are looked for as the darkest spots where a
+face box has its eyes. The points no evidence placed (the eye corners always) are then put where a
+real face has them given the ones that were (:mod:`.face_points`: a model of faces sampled from
+ICT-FaceKit's scanned identities, fitted to the found points and, lightly, the template's). Each point carries a confidence saying how it was found
 (1 refined by evidence, 0.5 placed from the face on the eyes, 0.25 on the face box alone).
 
 Template proportions are anthropometric averages in units of the distance D between the eye
@@ -37,6 +37,21 @@ LID_MISS = 0.05
 """An eye's lids found both farther than this (eye distances) from the face fitted to every point found
 are taken as found on something else. Chosen on FGNet frames 0–999 (every 10th frame's worst 0.097 with
 none, 0.091 at 0.05, 0.095 at 0.08, 0.097 at 0.12; every 100th frame's worst 0.053, 0.041, 0.041, 0.053)."""
+
+NOSE_ABOVE_NOSTRILS = 0.13
+"""The nose tip's height above the midpoint of the nostrils, in pupil distances (D) along the eye frame's
+up. Chosen on FGNet frames 0–999 (every 10th frame: the median of the annotated tip's height, −0.131 D,
+its interquartile range 0.017 D; the tip's offset across the face, +0.035 D, varies with the head's turn
+and is left at 0)."""
+
+NOSTRIL_MIN_CONTRAST = 12.0
+"""How much darker (grey levels) than the skin around them the two nostrils must both be to place the nose
+tip from them."""
+
+NOSTRILS_APART, NOSTRILS_OFF_MIDDLE = (0.22, 0.42), 0.25
+"""The nostrils' distance apart (D) and how far their middle may sit from the pupils' middle across the face
+(D). On FGNet frames 0–999 the markup has them 0.29–0.35 D apart and their middle within ±0.11 D (1st–99th
+percentile); the margins are for other faces and larger turns."""
 
 UPRIGHT_MAX_ROLL_DEG = 60.0
 """The largest head roll (in the image plane) the tracker is started on; beyond, the points are taken
@@ -257,19 +272,23 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
                 if found is not None:
                     pts[ix(pid)] = found
                     conf[ix(pid)] = 1.0
-    # Lips from red chroma (colour frames only).
-    if img.ndim == 3:
-        lips = _lips(img, to_img, d, ux, vy)
-        if lips is None:
-            notes.append("the lips could not be told from the skin: the mouth points are placed from the rest "
-                         "of the face")
-        else:
-            top, bottom, end_a, end_b = lips                    # end_a: image-left end
-            pts[ix("P1")], pts[ix("P2")] = top, bottom
-            left_c, right_c = (end_b, end_a) if not mirrored else (end_a, end_b)
-            pts[ix("P3")], pts[ix("P4")] = left_c, right_c
-            conf[[ix("P1"), ix("P2"), ix("P3"), ix("P4")]] = 1.0
-    # The points no image evidence placed (the eye corners and the nose tip always; the lips, lids or
+        # The nose tip: above the middle of the nostrils, the two small dark blobs below the eyes.
+        nostrils = _nostrils(grey, to_img, d)
+        if nostrils is not None:
+            pts[ix("N")] = nostrils.mean(axis=0) - NOSE_ABOVE_NOSTRILS * d * vy
+            conf[ix("N")] = 1.0
+    # Lips from the slit between them.
+    lips = _lips(grey, to_img, d, ux, vy)
+    if lips is None:
+        notes.append("no slit between the lips was found: the mouth points are placed from the rest "
+                     "of the face")
+    else:
+        top, bottom, end_a, end_b = lips                    # end_a: image-left end
+        pts[ix("P1")], pts[ix("P2")] = top, bottom
+        left_c, right_c = (end_b, end_a) if not mirrored else (end_a, end_b)
+        pts[ix("P3")], pts[ix("P4")] = left_c, right_c
+        conf[[ix("P1"), ix("P2"), ix("P3"), ix("P4")]] = 1.0
+    # The points no image evidence placed (the eye corners always; the nose tip, lips, lids or
     # brows where they were not found) go where a real face fitted to those it did place has them.
     given = np.zeros(P.N_POINTS, bool)
     if known is not None:
@@ -345,6 +364,38 @@ def _darkest_along(grey, a, b, d):
     return line[k]
 
 
+def _nostrils(grey, to_img, d):
+    """The two nostrils: the pair of small dark blobs, side by side below the eyes (NOSTRILS_APART apart,
+    at most 0.08 D apart in height, their middle within NOSTRILS_OFF_MIDDLE of the pupils'), that are both
+    the most darker than the skin around them, as (2, 2) image points (image-left first), or None where
+    no such pair is dark enough."""
+    import cv2
+    from scipy.ndimage import maximum_filter
+
+    step = 0.02
+    us, vs = np.arange(-0.45, 0.45 + 1e-9, step), np.arange(0.40, 1.0 + 1e-9, step)
+    g = cv2.GaussianBlur(grey, (0, 0), max(d / 60.0, 0.8))
+    U, V = np.meshgrid(us, vs)
+    org, ex, ey = to_img(0.0, 0.0), to_img(1.0, 0.0) - to_img(0.0, 0.0), to_img(0.0, 1.0) - to_img(0.0, 0.0)
+    X = (org[0] + U * ex[0] + V * ey[0]).astype(np.float32)
+    Y = (org[1] + U * ex[1] + V * ey[1]).astype(np.float32)
+    w = cv2.remap(g, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+    dark = cv2.GaussianBlur(w, (0, 0), 4.0) - w             # a blob's darkness against the skin 0.08 D around
+    rows, cols = np.nonzero((dark == maximum_filter(dark, size=5)) & (dark > 0))
+    best, pair = NOSTRIL_MIN_CONTRAST, None
+    for a in range(len(cols)):
+        for b in range(len(cols)):
+            across, height = us[cols[b]] - us[cols[a]], abs(vs[rows[b]] - vs[rows[a]])
+            if NOSTRILS_APART[0] <= across <= NOSTRILS_APART[1] and height <= 0.08 \
+                    and abs(us[cols[a]] + us[cols[b]]) <= 2 * NOSTRILS_OFF_MIDDLE:
+                s = min(dark[rows[a], cols[a]], dark[rows[b], cols[b]])
+                if s > best:
+                    best, pair = s, (a, b)
+    if pair is None:
+        return None
+    return np.array([to_img(us[cols[k]], vs[rows[k]]) for k in pair])
+
+
 def _lids(grey, pupil, d, down):
     """Upper and lower lid points over a pupil: the strongest dark-to-light edges above and below."""
     up_a, up_b = pupil, pupil - 0.22 * d * down
@@ -379,28 +430,40 @@ def _slit_step(valley, k, r, step, thr):
     return None
 
 
-def _lips(bgr, to_img, d, ux, vy):
-    """The mouth from its slit and the lips' red chroma: top, bottom, image-left end, image-right end.
+LIP_REACH = (0.16, 0.20)
+"""How far above and below the slit (D) each lip's highlight is looked for."""
+
+TEETH_REACH, TEETH_EDGE_DEPTH = 0.2, 0.3
+"""Where teeth show between the lips, the other lip's edge against them is looked for within TEETH_REACH
+(D) of the slit: a valley at least TEETH_EDGE_DEPTH as deep as the slit's. Chosen on FGNet frames 0–999,
+every 10th frame (the upper lip's point on the teeth in 8 laughing frames with none; in 5 with 0.3; in 6
+and 8 with 0.2 and 0.5)."""
+
+UPPER_LIP_BELOW_HIGHLIGHT = 0.03
+"""The upper lip's middle point (the markup's) below the upper lip's highlight, in D. Chosen on FGNet
+frames 0–999, every 10th frame (the signed height error's median −0.022 E with 0, −0.008 with 0.02 D,
+−0.001 with 0.03 D, +0.006 with 0.04 D)."""
+
+
+def _lips(grey, to_img, d, ux, vy):
+    """The mouth from its slit: top, bottom, image-left end, image-right end.
 
     The slit is the darkest valley running across the mouth; its ends (where the valley fades) are
-    the corners. Along the slit's middle, the lips are where red chroma stays above halfway between
-    the lip next to the slit and the skin beyond it.
+    the corners. Halfway between them, each lip's middle is at the lip's highlight: the brightest row
+    next to the slit (the lips' outer borders, red against skin, are too faint a signal in compressed
+    chroma: they put the lips' middles 0.05–0.06 E off on FGNet's frames).
     """
     import cv2
 
-    grey = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
-    cr = cv2.cvtColor(bgr, cv2.COLOR_BGR2YCrCb)[..., 1]
     grey = cv2.GaussianBlur(grey, (0, 0), max(d / 60.0, 0.8))
-    cr = cv2.GaussianBlur(cr, (0, 0), max(d / 60.0, 0.8))
     # Rectified mouth window in the eye frame: columns along u, rows along v.
     us = np.linspace(-0.75, 0.75, 76)
-    vs = np.linspace(0.85, 1.5, 66)
+    vs = np.linspace(0.85, 1.65, 81)
     U, V = np.meshgrid(us, vs)
     org = to_img(0.0, 0.0)
     X = (org[0] + U * d * ux[0] + V * d * vy[0]).astype(np.float32)
     Y = (org[1] + U * d * ux[1] + V * d * vy[1]).astype(np.float32)
     g = cv2.remap(grey, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
-    c = cv2.remap(cr, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
     # Valley depth: how much darker a row is than the rows 0.06 D above and below it (a slit is a
     # narrow valley; a beard's or a shadow's broad darkness is not).
     dk = 6
@@ -428,25 +491,31 @@ def _lips(bgr, to_img, d, ux, vy):
         ends.append(k)
     if us[ends[1]] - us[ends[0]] < 0.35:
         return None
-    mid = len(us) // 2
+    mid = (ends[0] + ends[1]) // 2                        # the lips' middle: halfway between the slit's ends
     slit_v = vs[rows[mid - 2: mid + 3]].mean()
     kr = int(np.argmin(np.abs(vs - slit_v)))
-    col = c[:, mid - 2: mid + 3].mean(axis=1)
-    # Upper lip: from the slit upward until the chroma falls halfway to the skin's.
-    skin_up, skin_dn = col[:max(kr - 20, 1)].min(), col[min(kr + 25, len(vs) - 1):].min()
-    lip_up, lip_dn = col[max(kr - 6, 0): kr].max(initial=col[kr]), col[kr + 1: kr + 8].max(initial=col[kr])
-    k_up = kr
-    while k_up > 0 and col[k_up - 1] > 0.5 * (lip_up + skin_up):
-        k_up -= 1
-    k_dn = kr
-    while k_dn < len(vs) - 1 and col[k_dn + 1] > 0.5 * (lip_dn + skin_dn):
-        k_dn += 1
-    if lip_up - skin_up < 3.0 or lip_dn - skin_dn < 3.0:
-        k_up, k_dn = None, None
+    # The lips' middles: the brightest rows of the lips' middle column next to the slit (each lip's
+    # highlight), within LIP_REACH of it; the upper lip's point sits UPPER_LIP_BELOW_HIGHLIGHT under its own.
+    col = g[:, mid - 2: mid + 3].mean(axis=1)
+    step = vs[1] - vs[0]
+    # Where teeth show, the slit found may be the edge of either lip against them: the lip beyond the
+    # teeth starts at the other edge, a valley of its own past the teeth, which are brighter than it.
+    vcol = valley[:, mid - 2: mid + 3].mean(axis=1)
+    reach, m = int(round(TEETH_REACH / step)), int(round(LIP_REACH[0] / step))
+    deep = lambda k: (vcol[k] > TEETH_EDGE_DEPTH * vcol[kr] and vcol[k] >= vcol[k - 1]  # noqa: E731
+                      and vcol[k] >= vcol[k + 1])
+    kr_up = next((k for k in range(kr - 3, max(kr - reach, 1), -1)
+                  if deep(k) and col[k + 1: kr].max() > col[max(k - m, 0): k].max(initial=0)), kr)
+    kr_dn = next((k for k in range(kr + 3, min(kr + reach, len(vs) - 2))
+                  if deep(k) and col[kr + 1: k].max() > col[k + 1: k + 1 + m].max(initial=0)), kr)
+    up_lo = max(kr_up - m, 0)
+    k_up = up_lo + int(np.argmax(col[up_lo: max(kr_up - 1, up_lo + 1)]))
+    dn_hi = min(kr_dn + int(round(LIP_REACH[1] / step)), len(vs) - 1)
+    k_dn = kr_dn + 2 + int(np.argmax(col[kr_dn + 2: dn_hi + 1])) if dn_hi > kr_dn + 2 else kr_dn
 
     def img(ku, kv):
         return to_img(us[ku], vs[kv])
 
-    top = img(mid, k_up) if k_up is not None else to_img(0.0, slit_v - 0.12)
-    bottom = img(mid, k_dn) if k_dn is not None else to_img(0.0, slit_v + 0.14)
+    top = to_img(us[mid], vs[k_up] + UPPER_LIP_BELOW_HIGHLIGHT)
+    bottom = img(mid, k_dn)
     return top, bottom, img(ends[0], rows[ends[0]]), img(ends[1], rows[ends[1]])
