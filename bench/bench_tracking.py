@@ -206,11 +206,12 @@ def frame_files(first, n):
     return out
 
 
-def auto_start(first, lm, every=100):
-    """The detector's placement on every ``every``-th frame of a split, against the annotation."""
+def auto_start(first, lm, every=100, shift_x=0.0):
+    """The detector's placement on every ``every``-th frame of a split, against the annotation (moved by
+    ``shift_x`` pixels)."""
     from facedrive_addon.core.detect import NoFaceError, detect_points
 
-    gt = fgnet_to_points(lm)
+    gt = fgnet_to_points(lm) + np.array([shift_x, 0.0])
     e = eye_distance(lm)
     med, mean, missed = [], [], 0
     for i, img in open_source(first).frames(0, len(lm), colour=True):
@@ -223,7 +224,8 @@ def auto_start(first, lm, every=100):
             continue
         med.append(np.median(err))
         mean.append(err.mean())
-    return (f"{first.split('/')[-1] if isinstance(first, str) else first}: {len(med)} frames, median over the "
+    moved = f" (the markup moved by {shift_x:+.1f} px)" if shift_x else ""
+    return (f"{first.split('/')[-1] if isinstance(first, str) else first}{moved}: {len(med)} frames, median over the "
             f"points {np.median(med):.3f} (worst frame {max(med):.3f}), mean over the points {np.median(mean):.3f}"
             f"; no face found on {missed}")
 
@@ -280,6 +282,12 @@ def main(argv=None):
           "within 0.05 eye-corner distances, on every 100th frame):")
     for split in [sp for sp in args.splits if sp in ("dev", "dev2")]:
         print("  " + auto_start(*splits(data, folder)[split]))
+        if split == "dev2":
+            # The held-out copy's markup is offset from its video (bench/bench_markup.py measures it from the
+            # face's outline and the pupils): the same placement against the markup moved by that offset.
+            from bench_markup import dev2_shift, markup_shift_px
+
+            print("  " + auto_start(*splits(data, folder)[split], shift_x=markup_shift_px(*dev2_shift(data))))
     print("\nAccuracy, each tracker from the annotation on the split's first frame "
           f"(goals: {GOALS}; curves r ≥ 0.9 mouth/face/brow, ≥ 0.8 eyes)")
     table(table_rows, ["split", "tracker", "median NME", "p95", "lost", "worst point", "drift",
