@@ -272,6 +272,15 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
                 if found is not None:
                     pts[ix(pid)] = found
                     conf[ix(pid)] = 1.0
+            # The brow's outer end: followed along the band from its middle to where it fades (the
+            # tail's place across the face varies with the face and its turn; the fixed line above is
+            # what is left where the band cannot be followed).
+            mid_id, end_id = ("P11", "P13") if (side > 0) != mirrored else ("P12", "P14")
+            if conf[ix(mid_id)] >= 1.0:
+                tail = _brow_tail(grey, to_img, d, side, pts[ix(mid_id)])
+                if tail is not None:
+                    pts[ix(end_id)] = tail
+                    conf[ix(end_id)] = 1.0
         # The nose tip: above the middle of the nostrils, the two small dark blobs below the eyes.
         nostrils = _nostrils(grey, to_img, d)
         if nostrils is not None:
@@ -394,6 +403,53 @@ def _nostrils(grey, to_img, d):
     if pair is None:
         return None
     return np.array([to_img(us[cols[k]], vs[rows[k]]) for k in pair])
+
+
+BROW_TAIL_DEPTH, BROW_TAIL_BEYOND = 0.2, 0.03
+"""A brow is followed outward while its band stays at least BROW_TAIL_DEPTH as dark (against the skin
+0.08 D above and below) as at its middle; its outer end is BROW_TAIL_BEYOND (D) past the last column
+that is. Chosen on FGNet frames 0–999, every 10th frame (90th percentile of the two ends' errors: 0.080
+and 0.267 E from the fixed line; 0.066 / 0.097 following to 0.3 of the depth, 0.058 / 0.075 to 0.2,
+0.055 / 0.086 to 0.1; with 0.2, 0.053 / 0.058 with 0.03 D beyond, 0.062 / 0.051 with 0.05)."""
+
+
+def _brow_tail(grey, to_img, d, side, start):
+    """A brow's outer end: its dark band followed column by column (0.02 D) from ``start`` (its middle)
+    toward ``side`` (±1: image right / left), within two rows of where it was and over gaps of up to two
+    columns, while it stays BROW_TAIL_DEPTH as dark as at the start; or None where there is no band."""
+    import cv2
+
+    org, ex, ey = to_img(0.0, 0.0), to_img(1.0, 0.0) - to_img(0.0, 0.0), to_img(0.0, 1.0) - to_img(0.0, 0.0)
+    rel = np.linalg.solve(np.column_stack([ex, ey]), np.asarray(start, dtype=np.float64) - org)
+    us = np.arange(side * rel[0], 1.25, 0.02)               # distance across, outward from the start
+    vs = np.arange(-0.75, 0.15 + 1e-9, 0.01)
+    g = cv2.GaussianBlur(grey, (0, 0), max(d / 50.0, 0.8))
+    U, V = np.meshgrid(side * us, vs)
+    X = (org[0] + U * ex[0] + V * ey[0]).astype(np.float32)
+    Y = (org[1] + U * ex[1] + V * ey[1]).astype(np.float32)
+    w = cv2.remap(g, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+    k = 8
+    valley = np.full_like(w, -np.inf)
+    valley[k:-k] = np.minimum(w[:-2 * k], w[2 * k:]) - w[k:-k]
+    r = int(np.argmin(np.abs(vs - rel[1])))
+    lo = max(r - 3, 0)
+    r = lo + int(np.argmax(valley[lo: r + 4, 0]))
+    if not valley[r, 0] > 5.0:                                # no band at the brow's middle
+        return None
+    thr, c, last = BROW_TAIL_DEPTH * valley[r, 0], 0, None
+    while True:
+        for cc in range(c + 1, min(c + 4, len(us))):
+            lo = max(r - 2, 0)
+            j = int(np.argmax(valley[lo: r + 3, cc]))
+            if valley[lo + j, cc] > thr:
+                c, r = cc, lo + j
+                last = (c, r)
+                break
+        else:
+            break
+    if last is None:
+        return None
+    return to_img(side * (us[last[0]] + BROW_TAIL_BEYOND), vs[last[1]])
 
 
 def _lids(grey, pupil, d, down):
