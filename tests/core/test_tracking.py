@@ -177,7 +177,13 @@ def test_eyes_the_cascade_misses_are_found_as_pupils(fgnet):
     assert np.median(np.linalg.norm(det.points - gt, axis=1)) < np.median(np.linalg.norm(on_box - gt, axis=1))
 
 
-@pytest.mark.parametrize("split", ["dev", pytest.param("dev2", marks=pytest.mark.xfail(strict=True, reason=OPEN_15))])
+HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.093, a smile whose mouth corners are found "
+                       "inside the lips' ends (0.069 against this copy's markup moved by the 3.5 px that "
+                       "bench/bench_markup.py finds it off its video)")
+
+
+@pytest.mark.parametrize("split", ["dev", pytest.param("dev2", marks=pytest.mark.xfail(strict=True,
+                                                                                        reason=HELD_OUT_AUTO_START))])
 def test_automatic_start_anywhere_in_a_clip(shared_data, split):
     """A start from every 100th frame, not only frame 0 (bench/bench_tracking.py prints the figures; the
     detector's constants are chosen on dev, so dev2 is the figure that counts)."""
