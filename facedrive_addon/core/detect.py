@@ -373,6 +373,27 @@ def _darkest_along(grey, a, b, d):
     return line[k]
 
 
+def _window(grey, to_img, us, vs, blur_px):
+    """The grey image, blurred by ``blur_px`` (Gaussian sigma), sampled in the eye frame: row i, column j
+    at ``to_img(us[j], vs[i])`` (D units, image-side across, down from the eye line)."""
+    import cv2
+
+    g = cv2.GaussianBlur(grey, (0, 0), blur_px)
+    org, ex, ey = to_img(0.0, 0.0), to_img(1.0, 0.0) - to_img(0.0, 0.0), to_img(0.0, 1.0) - to_img(0.0, 0.0)
+    U, V = np.meshgrid(us, vs)
+    X = (org[0] + U * ex[0] + V * ey[0]).astype(np.float32)
+    Y = (org[1] + U * ex[1] + V * ey[1]).astype(np.float32)
+    return cv2.remap(g, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+
+
+def _valleys(w, k):
+    """How much darker each row of a window is than both the rows ``k`` above and below it (−inf within
+    ``k`` of its edges): a narrow dark band (a slit, a brow) is a deep valley, a broad shadow is not."""
+    out = np.full_like(w, -np.inf)
+    out[k:-k] = np.minimum(w[:-2 * k], w[2 * k:]) - w[k:-k]
+    return out
+
+
 def _nostrils(grey, to_img, d):
     """The two nostrils: the pair of small dark blobs, side by side below the eyes (NOSTRILS_APART apart,
     at most 0.08 D apart in height, their middle within NOSTRILS_OFF_MIDDLE of the pupils'), that are both
@@ -383,12 +404,7 @@ def _nostrils(grey, to_img, d):
 
     step = 0.02
     us, vs = np.arange(-0.45, 0.45 + 1e-9, step), np.arange(0.40, 1.0 + 1e-9, step)
-    g = cv2.GaussianBlur(grey, (0, 0), max(d / 60.0, 0.8))
-    U, V = np.meshgrid(us, vs)
-    org, ex, ey = to_img(0.0, 0.0), to_img(1.0, 0.0) - to_img(0.0, 0.0), to_img(0.0, 1.0) - to_img(0.0, 0.0)
-    X = (org[0] + U * ex[0] + V * ey[0]).astype(np.float32)
-    Y = (org[1] + U * ex[1] + V * ey[1]).astype(np.float32)
-    w = cv2.remap(g, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+    w = _window(grey, to_img, us, vs, max(d / 60.0, 0.8))
     dark = cv2.GaussianBlur(w, (0, 0), 4.0) - w             # a blob's darkness against the skin 0.08 D around
     rows, cols = np.nonzero((dark == maximum_filter(dark, size=5)) & (dark > 0))
     best, pair = NOSTRIL_MIN_CONTRAST, None
@@ -417,20 +433,11 @@ def _brow_tail(grey, to_img, d, side, start):
     """A brow's outer end: its dark band followed column by column (0.02 D) from ``start`` (its middle)
     toward ``side`` (±1: image right / left), within two rows of where it was and over gaps of up to two
     columns, while it stays BROW_TAIL_DEPTH as dark as at the start; or None where there is no band."""
-    import cv2
-
     org, ex, ey = to_img(0.0, 0.0), to_img(1.0, 0.0) - to_img(0.0, 0.0), to_img(0.0, 1.0) - to_img(0.0, 0.0)
     rel = np.linalg.solve(np.column_stack([ex, ey]), np.asarray(start, dtype=np.float64) - org)
     us = np.arange(side * rel[0], 1.25, 0.02)               # distance across, outward from the start
     vs = np.arange(-0.75, 0.15 + 1e-9, 0.01)
-    g = cv2.GaussianBlur(grey, (0, 0), max(d / 50.0, 0.8))
-    U, V = np.meshgrid(side * us, vs)
-    X = (org[0] + U * ex[0] + V * ey[0]).astype(np.float32)
-    Y = (org[1] + U * ex[1] + V * ey[1]).astype(np.float32)
-    w = cv2.remap(g, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
-    k = 8
-    valley = np.full_like(w, -np.inf)
-    valley[k:-k] = np.minimum(w[:-2 * k], w[2 * k:]) - w[k:-k]
+    valley = _valleys(_window(grey, to_img, side * us, vs, max(d / 50.0, 0.8)), 8)    # 0.08 D
     r = int(np.argmin(np.abs(vs - rel[1])))
     lo = max(r - 3, 0)
     r = lo + int(np.argmax(valley[lo: r + 4, 0]))
@@ -509,22 +516,13 @@ def _lips(grey, to_img, d, ux, vy):
     next to the slit (the lips' outer borders, red against skin, are too faint a signal in compressed
     chroma: they put the lips' middles 0.05–0.06 E off on FGNet's frames).
     """
-    import cv2
-
-    grey = cv2.GaussianBlur(grey, (0, 0), max(d / 60.0, 0.8))
     # Rectified mouth window in the eye frame: columns along u, rows along v.
     us = np.linspace(-0.75, 0.75, 76)
     vs = np.linspace(0.85, 1.65, 81)
-    U, V = np.meshgrid(us, vs)
-    org = to_img(0.0, 0.0)
-    X = (org[0] + U * d * ux[0] + V * d * vy[0]).astype(np.float32)
-    Y = (org[1] + U * d * ux[1] + V * d * vy[1]).astype(np.float32)
-    g = cv2.remap(grey, X, Y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
-    # Valley depth: how much darker a row is than the rows 0.06 D above and below it (a slit is a
-    # narrow valley; a beard's or a shadow's broad darkness is not).
-    dk = 6
-    valley = np.full_like(g, -np.inf)
-    valley[dk:-dk] = np.minimum(g[:-2 * dk], g[2 * dk:]) - g[dk:-dk]
+    g = _window(grey, to_img, us, vs, max(d / 60.0, 0.8))
+    # Valley depth against the rows 0.06 D above and below (a slit is a narrow valley; a beard's or a
+    # shadow's broad darkness is not).
+    valley = _valleys(g, 6)
     rows = np.argmax(valley, axis=0)
     depth = valley[rows, np.arange(len(us))]
     centre = np.abs(us) < 0.15
