@@ -287,7 +287,7 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
             pts[ix("N")] = nostrils.mean(axis=0) - NOSE_ABOVE_NOSTRILS * d * vy
             conf[ix("N")] = 1.0
     # Lips from the slit between them.
-    lips = _lips(grey, to_img, d, ux, vy)
+    lips = _lips(grey, to_img, d)
     if lips is None:
         notes.append("no slit between the lips was found: the mouth points are placed from the rest "
                      "of the face")
@@ -508,7 +508,7 @@ frames 0–999, every 10th frame (the signed height error's median −0.022 E wi
 −0.001 with 0.03 D, +0.006 with 0.04 D)."""
 
 
-def _lips(grey, to_img, d, ux, vy):
+def _lips(grey, to_img, d):
     """The mouth from its slit: top, bottom, image-left end, image-right end.
 
     The slit is the darkest valley running across the mouth; its ends (where the valley fades) are
