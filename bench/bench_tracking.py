@@ -2,7 +2,8 @@
 
     .venv/bin/python bench/bench_tracking.py [--splits ...] [--jitter 2] [--speed-frames 300] [--repeat 3]
 
-The splits (every tracker initialised from the annotation on the split's first frame):
+The splits (every tracker initialised from the annotation on the split's first frame, and FaceDrive also
+from its own automatic placement there, as a user without markers runs it):
 
 - ``dev``: FGNet frames 0–999 at 720×576, the split the tracker's constants are chosen on
   (:data:`facedrive_addon.core.tracking.CHOSEN_ON` says which was chosen where; the run prints it);
@@ -272,6 +273,12 @@ def main(argv=None):
         spread.append(f"{split}: FaceDrive median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, "
                       f"min {min(meds):.4f}, max {max(meds):.4f}; curves r, lowest–highest: "
                       + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo, hi)))
+        # As a user without markers runs it: started from the automatic placement on the first frame.
+        from facedrive_addon.core.detect import detect_points
+
+        placed = detect_points(next(iter(open_source(first).frames(0, 1, colour=True)))[1]).points
+        p_a, l_a, t_a = ours(first, n, placed)
+        table_rows.append([split, "FaceDrive, automatic start"] + score(p_a, l_a, lm, t_a))
         p_lk, l_lk, t_lk = plain_lk(frame_files(first, n), init)
         table_rows.append([split, "plain LK (21 px, 3 levels)"] + score(p_lk, l_lk, lm, t_lk))
         if not args.no_libmv:
