@@ -3,13 +3,14 @@
 No model file is downloaded: the face and the eyes are found with the Haar cascades under
 ``cv2.data.haarcascades``; a proportional face template placed on the eyes gives every point; then
 local image evidence refines what it can — the pupils (darkest blob in each eye box), the lids
-(grey-level edges above and below the pupil), the brows (darkest band above each eye), the lips
-(the slit between them: its ends, and each lip's highlight beside its middle), the nose tip (above the
-nostrils). Where the eye cascade finds no pair, the pupils are looked for as the darkest spots where a
-face box has its eyes. The points no evidence placed (the eye corners always) are then put where a
-real face has them given the ones that were (:mod:`.face_points`: a model of faces sampled from
-ICT-FaceKit's scanned identities, fitted to the found points and, lightly, the template's). Each point carries a confidence saying how it was found
-(1 refined by evidence, 0.5 placed from the face on the eyes, 0.25 on the face box alone).
+(grey-level edges above and below the pupil), the brows (darkest band above each eye, followed out to
+its end), the lips (the slit between them: its ends, and each lip's highlight beside its middle), the
+nose tip (above the nostrils). Where the eye cascade finds no pair, the pupils are looked for as the
+darkest spots where a face box has its eyes. The points no evidence placed (the eye corners always) are
+then put where a real face has them given the ones that were (:mod:`.face_points`: a model of faces
+sampled from ICT-FaceKit's scanned identities, fitted to the found points and, lightly, the
+template's). Each point carries a confidence saying how it was found (1 refined by evidence, 0.5 placed
+from the face on the eyes, 0.25 on the face box alone).
 
 Template proportions are anthropometric averages in units of the distance D between the eye
 centres, y down from the eye line (Farkas, *Anthropometry of the Head and Face*, adult means:
@@ -396,9 +397,9 @@ def _valleys(w, k):
 
 def _nostrils(grey, to_img, d):
     """The two nostrils: the pair of small dark blobs, side by side below the eyes (NOSTRILS_APART apart,
-    at most 0.08 D apart in height, their middle within NOSTRILS_OFF_MIDDLE of the pupils'), that are both
-    the most darker than the skin around them, as (2, 2) image points (image-left first), or None where
-    no such pair is dark enough."""
+    at most 0.08 D apart in height, their middle within NOSTRILS_OFF_MIDDLE of the pupils') whose lighter
+    one is the darkest against the skin around it, as (2, 2) image points (image-left first), or None
+    where no pair is at least NOSTRIL_MIN_CONTRAST dark."""
     import cv2
     from scipy.ndimage import maximum_filter
 
