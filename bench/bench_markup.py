@@ -88,10 +88,11 @@ def offsets(first, lm, every=10):
 
 
 def dev2_shift(data, every=10):
-    """The horizontal offset (dev2 pixels) of dev2's markup from its video: the median over the features
-    of what dev2 adds to dev's feature − markup."""
+    """Frames 0–999's and dev2's feature − markup (:func:`offsets`), and dev2's median eye distance in
+    pixels: :func:`markup_shift_px` makes dev2's offset of them."""
     dev, dev2 = data / "fgnet_talking_face_dev", data / "fgnet_talking_face_dev2"
-    lm, lm2 = np.load(dev / "landmarks68_frames0000-0999.npy"), np.load(dev2 / "fgnet_2000_3999_landmarks68_360x288.npy")
+    lm = np.load(dev / "landmarks68_frames0000-0999.npy")
+    lm2 = np.load(dev2 / "fgnet_2000_3999_landmarks68_360x288.npy")
     ref = offsets(str(sorted((dev / "frames").glob("franck_*.jpg"))[0]), lm, every)
     held = offsets(str(dev2 / "fgnet_2000_3999.avi"), lm2, every)
     return ref, held, float(np.median(eye_distance(lm2)))
@@ -120,6 +121,8 @@ def main(argv=None):
 
 
 def markup_shift_px(ref, held, e2):
+    """dev2's horizontal offset from its markup (its pixels, + right): the median over the features of
+    what dev2 adds to frames 0–999's feature − markup."""
     return float(np.median([held[k][0] - ref[k][0] for k in ref]) * e2)
 
 
