@@ -199,18 +199,25 @@ def test_automatic_start_anywhere_in_a_clip(shared_data, split):
     assert worst <= AUTO_START_MAX, worst
 
 
+@pytest.fixture(scope="module")
+def held_out_placements(shared_data):
+    """The automatic placement on every 50th held-out frame: (frames, 15) errors in eye distances."""
+    root = shared_data / "fgnet_talking_face_dev2"
+    lm = np.load(root / "fgnet_2000_3999_landmarks68_360x288.npy")
+    gt, e = fgnet_to_points(lm), eye_distance(lm)
+    return np.array([np.linalg.norm(detect_points(img).points - gt[i], axis=1) / e[i]
+                     for i, img in open_source(root / "fgnet_2000_3999.avi").frames(0, len(lm), colour=True)
+                     if i % 50 == 0])
+
+
 @pytest.mark.parametrize("pid", ["N", "P1", "P2"])
-def test_automatic_start_finds_the_nose_tip_and_the_lips_middles_on_held_out_frames(shared_data, pid):
+def test_automatic_start_finds_the_nose_tip_and_the_lips_middles_on_held_out_frames(held_out_placements, pid):
     """The nose tip found above the nostrils, the lips' middles at each lip's highlight beside the slit
     (before: the nose tip placed from the rest of the face, 0.09 E off on the median held-out frame, the
     lips' middles from their red chroma, 0.06 and 0.09 E): each one's median error over every 50th
     held-out frame within the goal for a point (against the markup as it is, which bench/bench_markup.py
     finds 3.5 px off this copy's video: the figure carries it)."""
-    root = shared_data / "fgnet_talking_face_dev2"
-    lm = np.load(root / "fgnet_2000_3999_landmarks68_360x288.npy")
-    gt, e, k = fgnet_to_points(lm), eye_distance(lm), P.index_of(pid)
-    err = [np.linalg.norm(detect_points(img).points[k] - gt[i, k]) / e[i]
-           for i, img in open_source(root / "fgnet_2000_3999.avi").frames(0, len(lm), colour=True) if i % 50 == 0]
+    err = held_out_placements[:, P.index_of(pid)]
     assert np.median(err) <= POINT_MEDIAN_MAX, (pid, np.round(err, 3))
 
 
