@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from facedrive_addon.core import points as P
+from facedrive_addon.core.detect import NoFaceError, detect_points
 from facedrive_addon.core.tracking import track_clip
 from facedrive_addon.core.video import open_source
 
@@ -210,8 +211,6 @@ def frame_files(first, n):
 def auto_start(first, lm, every=100, shift_x=0.0):
     """The detector's placement on every ``every``-th frame of a split, against the annotation (moved by
     ``shift_x`` pixels)."""
-    from facedrive_addon.core.detect import NoFaceError, detect_points
-
     gt = fgnet_to_points(lm) + np.array([shift_x, 0.0])
     e = eye_distance(lm)
     med, mean, missed = [], [], 0
@@ -274,8 +273,6 @@ def main(argv=None):
                       f"min {min(meds):.4f}, max {max(meds):.4f}; curves r, lowest–highest: "
                       + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo, hi)))
         # As a user without markers runs it: started from the automatic placement on the first frame.
-        from facedrive_addon.core.detect import detect_points
-
         placed = detect_points(next(iter(open_source(first).frames(0, 1, colour=True)))[1]).points
         p_a, l_a, t_a = ours(first, n, placed)
         table_rows.append([split, "FaceDrive, automatic start"] + score(p_a, l_a, lm, t_a))
