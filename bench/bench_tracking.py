@@ -262,15 +262,21 @@ def main(argv=None):
         init = fgnet_to_points(lm)[0]
         pts, lost, dt = ours(first, n, init)
         table_rows.append([split, "FaceDrive"] + score(pts, lost, lm, dt))
-        meds, rs = [np.median(nme(pts, lm))], [curve_r(pts, lost, lm)]
-        for seed in range(1, args.jitter + 1):
-            x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
-            p_j, l_j, _ = ours(first, n, x0)
-            meds.append(np.median(nme(p_j, lm)))
+        meds, drifts, rs = [], [], []
+        for seed in range(args.jitter + 1):
+            if seed:
+                x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
+                p_j, l_j, _ = ours(first, n, x0)
+            else:
+                p_j, l_j = pts, lost
+            e_j = nme(p_j, lm)
+            meds.append(np.median(e_j))
+            drifts.append(np.median(e_j[-100:]) / np.median(e_j[:100]))
             rs.append(curve_r(p_j, l_j, lm))
         lo, hi = np.min(rs, axis=0), np.max(rs, axis=0)
         spread.append(f"{split}: FaceDrive median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, "
-                      f"min {min(meds):.4f}, max {max(meds):.4f}; curves r, lowest–highest: "
+                      f"min {min(meds):.4f}, max {max(meds):.4f}; drift {min(drifts):.2f}–{max(drifts):.2f}; "
+                      "curves r, lowest–highest: "
                       + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo, hi)))
         # As a user without markers runs it: started from the automatic placement on the first frame.
         placed = detect_points(next(iter(open_source(first).frames(0, 1, colour=True)))[1]).points

@@ -138,6 +138,13 @@ class TrackerSettings:
     edge_peak_margin : float
         Of the strip's peaks that score within this of the best, the one nearest the point's estimate
         from flow is taken (a lid's margin and its crease can look alike).
+    lip_jump_max : float
+        A lip's strip match may move the lip at most this far from where flow put it in one frame
+        (eye distances); a match farther off is not taken. The lips' matches correct flow by 0.025
+        at most on dev, where flow follows the lips; a match 0.1 away is another feature that looks
+        like the strip (the chin's lower edge under a pressed lower lip, the upper teeth's edge under a
+        smiling upper lip), not a lip that flow lost in one frame. The lids have no such limit: flow
+        slips off them in a blink, and the match brings them back.
     reach_margin : float
         Added to the scans' reach (:data:`SCAN_REACH`) up and down: room for the rest place's own error.
     shape_miss : float
@@ -178,6 +185,7 @@ class TrackerSettings:
     edge_min_score: float = 0.6
     reach_margin: float = 0.03
     edge_peak_margin: float = 0.1
+    lip_jump_max: float = 0.05
     shape_miss: float = 0.05
     shape_follow: bool = True
     shape_points: tuple = ("P5", "P6", "P7", "P8", "P9", "P10", "P11", "P12", "P13", "P14")
@@ -192,6 +200,9 @@ CHOSEN_ON = {
     "edge_min_score": "dev (0.5 and 0.6 tie) and the sample's closed loop (at 0.5 a lid sticks to its crease "
                       "in the blink during the smile)",
     "reach_margin": "dev (0.03 and 0.04 tie; the narrower)",
+    "lip_jump_max": "dev and rendered ICT-FaceKit faces performing the known weights (scripts/film_ict.py, the "
+                    "neutral and sampled face 3 at 360 px): the lips' matches correct flow by 0.025 E at most on "
+                    "dev and 0.017 on the films; twice the largest (dev ties at every value from 0.025 up)",
     "away_lost": "dev (the face is always in view there); tests/core/test_face_away.py checks it on dev2",
     "SCAN_REACH": "ICT-FaceKit's 53 expression scans (scripts/derive_scan_reach.py), no footage",
     "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip); the upper lip's strip on "
@@ -425,7 +436,8 @@ class FaceTracker:
             tmpls = [tmpl]
             if spec.closed_bottom is not None:           # the lid's own rows, for when it covers the eye
                 tmpls.append(tmpl[:max(c(spec.closed_bottom) - top, 1) + 1])
-            self._edges[i] = (tmpls, hw, top, lo, hi, c(spec.side), ix(spec.ref), spec.keep_across)
+            jump = settings.lip_jump_max * EDGE_EYE_PX if pid in ("P1", "P2") else np.inf
+            self._edges[i] = (tmpls, hw, top, lo, hi, c(spec.side), ix(spec.ref), spec.keep_across, jump)
         self._shape = FaceShape(x0)
         self._told = np.zeros(P.N_POINTS, bool)
         self._told[[ix(c) for c in settings.shape_points]] = True
@@ -664,7 +676,7 @@ class FaceTracker:
         Ainv = np.linalg.inv(A)
         f.edge_found = np.zeros(P.N_POINTS, bool)
         sc = self._edge_scale
-        for i, (tmpls, hw, top, lo, hi, side, ref, keep_across) in self._edges.items():
+        for i, (tmpls, hw, top, lo, hi, side, ref, keep_across, jump) in self._edges.items():
             tmpl = tmpls[0]
             # In canonical pixels from the point's rest place, which moves with a nearby rigid point (a
             # nod moves the eyes against the face's similarity, which helpers all over the face set).
@@ -693,6 +705,8 @@ class FaceTracker:
                      and (k == 0 or s[k] >= s[k - 1]) and (k == len(s) - 1 or s[k] >= s[k + 1])]
             k = min(peaks, key=lambda k: abs(lo + k - u[1]))
             dy = _parabola(s, k)
+            if abs(lo + k + dy - u[1]) > jump:          # another feature that looks like the lip's strip
+                continue
             dx = _parabola(S[k], jx) if side else 0.0
             e_i = A @ (o + sc * np.array([hw + jx + dx, -top + k + dy])) + t
             f.est[i] = e_i

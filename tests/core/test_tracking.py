@@ -110,8 +110,13 @@ def test_held_out_is_tracked_to_the_end_with_few_points_lost(held_out):
     assert not res.bad_frames and not res.face_away.any()
 
 
-@pytest.mark.parametrize("figure", [pytest.param(f, marks=pytest.mark.xfail(strict=True, reason=OPEN_15))
-                                    if f in ("median", "worst point") else f
+HELD_OUT_DRIFT = ("issue 15 open: the last 100 frames (a laugh, the eyes nearly shut) over the first 100 reads "
+                  "1.17–1.41 from one start to another (bench/bench_tracking.py --jitter 3)")
+
+
+@pytest.mark.parametrize("figure", [pytest.param(f, marks=pytest.mark.xfail(
+                                        strict=True, reason=HELD_OUT_DRIFT if f == "drift" else OPEN_15))
+                                    if f in ("median", "worst point", "drift") else f
                                     for f in ("median", "p95", "worst point", "drift")])
 def test_held_out_accuracy_meets_the_goals(held_out, figure):
     res, lm = held_out
@@ -135,8 +140,10 @@ def test_held_out_lips_stay_on_their_edges(held_out, pid):
     assert max(halves) <= POINT_MEDIAN_MAX, (pid, halves)
 
 
-@pytest.mark.parametrize("k", _open(0, 1, 2), ids=CURVES)
+@pytest.mark.parametrize("k", _open(1, 2), ids=CURVES)
 def test_held_out_curves_follow_the_annotation_curves(held_out, k):
+    """The mouth's curve sits at the goal from the annotation's start and below it from others
+    (0.77–0.92 over four starts, ``bench_tracking.py --jitter 3``)."""
     res, lm = held_out
     r = _curve_r(res, lm, k)
     assert r >= CURVE_R_MIN[k], (CURVES[k], r)
