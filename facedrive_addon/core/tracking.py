@@ -140,11 +140,11 @@ class TrackerSettings:
         from flow is taken (a lid's margin and its crease can look alike).
     lip_jump_max : float
         A lip's strip match may move the lip at most this far from where flow put it in one frame
-        (eye distances); a match farther off is not taken. The lips' matches correct flow by 0.025
-        at most on dev, where flow follows the lips; a match 0.1 away is another feature that looks
-        like the strip (the chin's lower edge under a pressed lower lip, the upper teeth's edge under a
-        smiling upper lip), not a lip that flow lost in one frame. The lids have no such limit: flow
-        slips off them in a blink, and the match brings them back.
+        (eye distances); a match farther off is not taken: where flow follows the lips their matches
+        correct it by little (``CHOSEN_ON`` says how little), and a match far off is another feature
+        that looks like the strip (the chin's lower edge under a pressed lower lip, the upper teeth's
+        edge under a smiling upper lip), not a lip that flow lost in one frame. The lids have no such
+        limit: flow slips off them in a blink, and the match brings them back.
     reach_margin : float
         Added to the scans' reach (:data:`SCAN_REACH`) up and down: room for the rest place's own error.
     shape_miss : float
