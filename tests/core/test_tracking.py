@@ -77,9 +77,10 @@ def _curve_r(res, lm, k):
     return np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1]
 
 
-def _open(*ks):
-    """The curves 0…4, those in ``ks`` marked as goals not met yet."""
-    return [pytest.param(k, marks=pytest.mark.xfail(strict=True, reason=OPEN_15)) if k in ks else k
+def _open(*ks, reasons=None):
+    """The curves 0…4, those in ``ks`` (and in ``reasons``, with their own reason) marked as goals not met yet."""
+    reasons = {**{k: OPEN_15 for k in ks}, **(reasons or {})}
+    return [pytest.param(k, marks=pytest.mark.xfail(strict=True, reason=reasons[k])) if k in reasons else k
             for k in range(5)]
 
 
@@ -111,7 +112,7 @@ def test_held_out_is_tracked_to_the_end_with_few_points_lost(held_out):
 
 
 HELD_OUT_DRIFT = ("issue 15 open: the last 100 frames (a laugh, the eyes nearly shut) over the first 100 reads "
-                  "1.17–1.41 from one start to another (bench/bench_tracking.py --jitter 3)")
+                  "1.24–1.60 from one start to another (bench/bench_tracking.py --jitter 3)")
 
 
 @pytest.mark.parametrize("figure", [pytest.param(f, marks=pytest.mark.xfail(
@@ -157,8 +158,7 @@ HELD_OUT_MOUTH = ("issue 15 open: the held-out mouth curve reads r 0.86 from the
                   "says why; bench/bench_tracking.py --jitter 3 prints the figure over four starts)")
 
 
-@pytest.mark.parametrize("k", [pytest.param(0, marks=pytest.mark.xfail(strict=True, reason=HELD_OUT_MOUTH))]
-                         + _open(1, 2)[1:], ids=CURVES)
+@pytest.mark.parametrize("k", _open(1, 2, reasons={0: HELD_OUT_MOUTH}), ids=CURVES)
 def test_held_out_curves_follow_the_annotation_curves(held_out, k):
     """The five curves on the held-out frames (``bench_tracking.py --jitter 3`` prints each start's)."""
     res, lm = held_out
