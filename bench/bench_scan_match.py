@@ -8,6 +8,10 @@ fitted on (``scripts/calibrate_rig.py`` fits on identities 0–4), then the medi
 those; then the same over faces sampled from all 50 identity shapes (``ICT.sampled_face``, seeds
 0–19: one identity shape alone above the first few is the neutral within a millimetre, so these are the
 fair test of other faces). Goal: cosine ≥ 0.90 and ratio within 0.8–1.25 on every channel.
+
+After each table, the open jaw's folds on the same faces (``scripts/scan_match.py``'s ``folds``): how many
+of the face's triangles turn over and the 99th percentile of the bend between neighbours, against the
+scan's own jawOpen on that face. Goal: no more triangles turned than the scan turns, the bend within 30°.
 """
 from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
@@ -33,20 +37,43 @@ def main():
     from facedrive_addon.core.curves import CURVES
 
     held_out = [None] + [i for i in range(len(ict.identities)) if i not in TRAIN]
-    figures = {}
+    figures, folds = {}, {}
     for face in held_out:
-        figures[face] = S.match(ict, face)
+        figures[face], folds[face] = _measure(S, ict, ict.face(face))
     header = ["face"] + [f"fd_{c} cos / ratio" for c in CURVES]
     rows = [["neutral" if f is None else f"identity {f:02d}"] + [f"{m.cosine:.2f} / {m.ratio:.2f}" for m in ms]
             for f, ms in list(figures.items())[:SHOWN + 1]]
     print(f"ICT neutral and {len(held_out) - 1} identities the rig was not fitted on (fitted on {list(TRAIN)})")
     _summarise(rows, figures, header, CURVES)
-    sampled = {seed: S.match_face(ict, ict.sampled_face(seed)) for seed in range(SAMPLED)}
+    _folds(folds)
+    sampled, sampled_folds = {}, {}
+    for seed in range(SAMPLED):
+        sampled[seed], sampled_folds[seed] = _measure(S, ict, ict.sampled_face(seed))
     rows = [[f"sampled face {f:02d}"] + [f"{m.cosine:.2f} / {m.ratio:.2f}" for m in ms]
             for f, ms in list(sampled.items())[:SHOWN]]
     print(f"\n{SAMPLED} faces sampled from ICT's identity shapes (seeds 0–{SAMPLED - 1})")
     _summarise(rows, sampled, header, CURVES)
+    _folds(sampled_folds)
     return 0
+
+
+def _measure(S, ict, v):
+    """The channels' matches on the face ``v`` and the open jaw's folds, FaceDrive's and the scan's."""
+    fields = S.channel_fields(ict, v)
+    matches = [S.Match(c, *S.compare(fields[c], S.scan_field(ict, c))) for c in fields]
+    return matches, (S.folds(ict, v, v + fields["mouth"]), S.folds(ict, v, v + ict.expressions["jawOpen"]))
+
+
+def _folds(folds):
+    ours = np.array([f[0][:2] for f in folds.values()])
+    scan = np.array([f[1][:2] for f in folds.values()])
+    table([[f"median of {len(folds)}", f"{np.median(ours[:, 0]):.0f}", f"{np.median(scan[:, 0]):.0f}",
+            f"{np.median(ours[:, 1]):.1f}", f"{np.median(scan[:, 1]):.1f}"],
+           ["worst", f"{ours[:, 0].max():.0f}", f"{scan[:, 0].max():.0f}", f"{ours[:, 1].max():.1f}",
+            f"{scan[:, 1].max():.1f}"]],
+          ["open jaw", "triangles turned over", "scan's jawOpen", "bend p99 (°)", "scan's"])
+    met = np.all(ours[:, 0] <= scan[:, 0]) and np.all(ours[:, 1] <= 30.0)
+    print(f"goal (no more turned over than the scan, bend within 30° on every face): {'met' if met else 'not met'}")
 
 
 def _summarise(rows, figures, header, curves):

@@ -6,17 +6,20 @@ Version 1: the hand-placed rig of the first releases (linear brow muscles, lids 
 hand, no parts inside the mouth following the jaw). Version 2: the first fit to ICT-FaceKit's scans
 (``scripts/calibrate_rig.py``; :data:`.rigdef.SECOND_DEFINITION`). Version 3:
 :data:`.rigdef.THIRD_DEFINITION`, the jaw refitted (a wider fade at the jaw joint: the skin over the
-jaw's angle no longer folds). Version 4: :data:`.rigdef.DEFAULT_DEFINITION`, refitted with the lids'
+jaw's angle no longer folds). Version 4: :data:`.rigdef.FOURTH_DEFINITION`, refitted with the lids'
 slide toward the nose (a real blink's lower lid slides medially more than it rises) and the jaw drawing
-the skin above the slit down beside the mouth corners. Never edit a shipped version: add one.
+the skin above the slit down beside the mouth corners. Version 5: :data:`.rigdef.DEFAULT_DEFINITION`,
+version 4's fit with the jaw's weights made smooth where split lips' surfaces join (inside the mouth,
+at the corners), which version 4 folded. Never edit a shipped version: add one.
 """
 from __future__ import annotations
 
-from .rigdef import DEFAULT_DEFINITION, FIRST_DEFINITION, SECOND_DEFINITION, THIRD_DEFINITION, RigDefinition
+from .rigdef import (DEFAULT_DEFINITION, FIRST_DEFINITION, FOURTH_DEFINITION, SECOND_DEFINITION, THIRD_DEFINITION,
+                     RigDefinition)
 
 __all__ = ["RIG_VERSION", "FIRST_DEFINITION", "definition_of"]
 
-RIG_VERSION = 4
+RIG_VERSION = 5
 """The version new rigs get."""
 
 
@@ -29,6 +32,8 @@ def definition_of(version: int) -> RigDefinition:
     if version == 3:
         return THIRD_DEFINITION
     if version == 4:
+        return FOURTH_DEFINITION
+    if version == 5:
         return DEFAULT_DEFINITION
     raise ValueError(f"rig version {version} is not one this FaceDrive knows (1 … {RIG_VERSION}): the file was "
                      "rigged by a newer FaceDrive; update the add-on, or Set Up Rig again")

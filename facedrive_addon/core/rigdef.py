@@ -35,7 +35,7 @@ from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
-           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
+           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "FOURTH_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
            "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "part_members", "mirror_id"]
 
 
@@ -131,6 +131,11 @@ class JawDef:
     upper_corner: float = 0.0      # … at and beyond the mouth corners
     upper_reach: float = 1.0       # … reached from this share of the half mouth width inside the corners
     upper_height: float = 0.3      # E above the slit where it has faded out
+    # Where split lips' surfaces are one sheet (inside the mouth, at the corners: an edge joins a vertex
+    # above the slit to one below it), the weights within this geodesic reach (E) of those edges are
+    # made harmonic along the surface, so the opening stretches that sheet instead of folding it
+    # (:func:`smooth_across_joins`; version 5 on). 0: the weight steps there as the sides have it.
+    join_reach: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -294,10 +299,22 @@ THIRD_BASE = replace(BASE_DEFINITION, lids=replace(BASE_DEFINITION.lids, attach=
 """What version 3 added to :data:`BASE_DEFINITION` beside its fit (lashes riding the lids)."""
 THIRD_DEFINITION = apply_fit(THIRD_BASE, _load_fit(FIT_FILE_V3))
 """Rig version 3, as it shipped: :data:`THIRD_BASE` with :data:`FIT_FILE_V3`."""
-CURRENT_BASE = replace(THIRD_BASE, jaw=replace(THIRD_BASE.jaw, tilted_teeth=True))
-"""What the newest version adds beside the fit: version 3's, and the tilted cut between upper and lower
-mouth parts (:func:`mouth_parts`; not fitted, it moves nothing of the face area the scans are compared
-over). The definition the calibration fits."""
+FOURTH_BASE = replace(THIRD_BASE, jaw=replace(THIRD_BASE.jaw, tilted_teeth=True))
+"""What version 4 added beside its fit: version 3's, and the tilted cut between upper and lower mouth parts
+(:func:`mouth_parts`; not fitted, it moves nothing of the face area the scans are compared over)."""
+FIT_FILE_V4 = Path(__file__).with_name("rig_fit_v4.json")
+"""The fit of rig version 4, kept as it shipped (its jaw's weight stepped from one lip to the other where
+the lips' inner surfaces join, and folded them)."""
+FOURTH_DEFINITION = apply_fit(FOURTH_BASE, _load_fit(FIT_FILE_V4))
+"""Rig version 4, as it shipped: :data:`FOURTH_BASE` with :data:`FIT_FILE_V4`."""
+
+JOIN_REACH = 0.1
+"""E: version 5's :attr:`JawDef.join_reach`. Chosen on the calibration's training faces (ICT identities
+0–4) among 0.03–0.2, where their jawOpen cosine is highest; ``bench/bench_scan_match.py`` reports the
+held-out faces."""
+CURRENT_BASE = replace(FOURTH_BASE, jaw=replace(FOURTH_BASE.jaw, join_reach=JOIN_REACH))
+"""What the newest version adds beside the fit: version 4's, and the jaw's weights made smooth where the
+lips' surfaces join (:func:`smooth_across_joins`). The definition the calibration fits."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
@@ -468,6 +485,9 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                 near = (np.abs(rel) < 0.04) & (beyond < 0.02) & (side != 0)
                 rel = np.where(near, side * (np.abs(rel) + 0.003), rel)
     jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, definition.jaw)
+    if separate and definition.jaw.join_reach > 0:
+        jaw_w = smooth_across_joins(p, np.asarray(edges, dtype=np.int64).reshape(-1, 2), jaw_w, rel > 0,
+                                    definition.jaw.join_reach * frame.unit)
     pivot_w = q["JAW"][2]
     if edges is not None and definition.jaw.loose_parts:
         inside = mouth_parts(f, np.asarray(edges, dtype=np.int64).reshape(-1, 2), q, half_mouth,
@@ -483,6 +503,53 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
     return Regions(face=f, jaw=jaw_w.astype(np.float32), upper_lip=upper_lip, lower_lip=lower_lip,
                    eyeball=eyeball, lids=lids, separate_lips=separate, radii=radii, slit=rel, beyond=beyond,
                    half_mouth=float(half_mouth))
+
+
+def smooth_across_joins(p, edges, weights, upper, reach: float) -> np.ndarray:
+    """Jaw weights ``weights`` (N,) made harmonic near where split lips' surfaces are one sheet.
+
+    Split lips lie on each other in front, but a mesh joins them somewhere: inside the mouth (a
+    scan-based head's lips curl in and meet) and at the corners. There an edge joins a vertex of the
+    upper side (``upper``) to one of the lower, and the weight steps across it from the upper lip's to
+    the lower lip's: the opening jaw pulls that one row of triangles through itself, and they turn
+    over (rig version 4 did). Every vertex within ``reach`` (object units, along the
+    edges) of such an edge gets instead the weight that solves Laplace's equation on the mesh (edges
+    weighted by their inverse length), held at the weights around that zone: the weight goes from one
+    lip's to the other's evenly along the joining sheet, which stretches as a real mouth's does.
+    Nothing changes where the sides meet only across the split (no edge), nor on a part that has no
+    such edge or lies wholly within reach of one.
+    """
+    from scipy.sparse import coo_matrix, diags
+    from scipy.sparse.csgraph import connected_components, dijkstra
+    from scipy.sparse.linalg import spsolve
+
+    w = np.asarray(weights, dtype=np.float64)
+    a, b = edges[:, 0], edges[:, 1]
+    seeds = np.unique(edges[upper[a] != upper[b]])
+    if seeds.size == 0 or reach <= 0:
+        return w
+    n = len(p)
+    length = np.linalg.norm(p[a] - p[b], axis=1) + 1e-12
+    rows = np.concatenate([a, np.full(seeds.size, n)])           # one virtual source joined to every seed
+    cols = np.concatenate([b, seeds])
+    vals = np.concatenate([length, np.full(seeds.size, 1e-12)])
+    graph = coo_matrix((vals, (rows, cols)), shape=(n + 1, n + 1)).tocsr()
+    zone = np.isfinite(dijkstra(graph, directed=False, indices=[n], limit=reach)[0, :n])
+    k = 1.0 / length
+    W = coo_matrix((np.concatenate([k, k]), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)).tocsr()
+    _, part = connected_components(W, directed=False)
+    held = np.zeros(part.max() + 1, dtype=bool)
+    held[part[~zone]] = True
+    zone &= held[part]                      # a part wholly within reach (a small piece) has nothing to hold it
+    inside = np.flatnonzero(zone)
+    if inside.size == 0:
+        return w
+    degree = np.asarray(W.sum(axis=1)).ravel()
+    Wz = W[inside]
+    A = (diags(degree[inside]) - Wz[:, inside]).tocsc()
+    out = w.copy()
+    out[inside] = spsolve(A, Wz[:, np.flatnonzero(~zone)] @ w[~zone])
+    return out
 
 
 def _parts(n: int, edges):

@@ -59,7 +59,16 @@ REFERENCE_3 = {  # the same figures for version 3 (the jaw's wider fade), by the
 }
 
 
-@pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3)])
+REFERENCE_4 = {  # the same figures for version 4 (lids that slide, the jaw drawing the skin above the slit), by the rig of commit ad061fe
+    (1, 0, 0, 0, 0): (46.7580309, 1.13814023, -22.4616482),
+    (0, 1, 0, 0, 0): (0.135315831, 0.000517138487, -0.0631560189),
+    (0, 0, 0, 1, 0): (15.4177308, 0.0909597483, 6.41696927),
+    (0, 0, 0, 0, 1): (3.31887254, 0.0148639724, 2.1972173),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (20.2456547, 0.0943265849, -0.402047716),
+}
+
+
+@pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3), (4, REFERENCE_4)])
 def test_fitted_versions_deform_as_they_did(small_head, version, reference):
     h, exclude = small_head
     rig = build_rig(h.vertices, h.landmarks, definition_of(version), exclude=exclude, edges=h.edges())

@@ -167,3 +167,77 @@ def test_loose_parts_inside_the_head_are_the_sample_heads_own_exclusions(sample_
     assert parts > 0 and np.array_equal(mask, want)
     one = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
     assert loose_parts_inside(one, [[0, 1], [1, 2], [2, 3]]) == (pytest.approx(np.zeros(4, bool)), 0)
+
+
+def _grid(n=21):
+    """An n × n grid of unit squares in the plane z = 0, as vertices and edges (rows of v = const)."""
+    u, v = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
+    p = np.stack([u.ravel(), v.ravel(), np.zeros(n * n)], axis=1)
+    idx = np.arange(n * n).reshape(n, n)
+    edges = np.concatenate([np.stack([idx[:, :-1].ravel(), idx[:, 1:].ravel()], 1),
+                            np.stack([idx[:-1, :].ravel(), idx[1:, :].ravel()], 1)])
+    return p, edges
+
+
+def test_a_weight_step_where_the_lips_join_becomes_an_even_ramp_along_the_sheet():
+    """A sheet joining the two lips (the rows above v = 10 the upper side, at weight 0; the rest the
+    lower, at 1): the weights within reach of the joining edges come to an even ramp between the two
+    sides' weights, and nothing beyond reach changes."""
+    from facedrive_addon.core.rigdef import smooth_across_joins
+
+    p, edges = _grid()
+    upper = p[:, 1] > 10
+    w = np.where(upper, 0.0, 1.0)
+    out = smooth_across_joins(p, edges, w, upper, reach=3.0)
+    far = np.abs(p[:, 1] - 10.5) > 4.0
+    np.testing.assert_array_equal(out[far], w[far])
+    column = out[p[:, 0] == 10][np.argsort(p[p[:, 0] == 10, 1])]      # up one column, v = 0 … 20
+    changed = np.flatnonzero(column != w[p[:, 0] == 10][np.argsort(p[p[:, 0] == 10, 1])])
+    lo, hi = changed.min() - 1, changed.max() + 1                      # the rows that hold the ramp
+    assert lo <= 8 and hi >= 13                                         # reach 3 from the rows 10 and 11
+    np.testing.assert_allclose(column[lo:hi + 1], np.linspace(1.0, 0.0, hi - lo + 1), atol=1e-9)
+
+
+def test_sides_that_meet_only_across_a_split_or_on_a_piece_within_reach_keep_their_weights():
+    """No edge joins the two sides (a cut mouth, its lips apart): nothing changes. A small piece wholly
+    within reach of a joining edge has nothing around it to hold the weights: it keeps its own."""
+    from facedrive_addon.core.rigdef import smooth_across_joins
+
+    p, edges = _grid()
+    upper = p[:, 1] > 10
+    w = np.where(upper, 0.0, 1.0)
+    cut = edges[upper[edges[:, 0]] == upper[edges[:, 1]]]
+    np.testing.assert_array_equal(smooth_across_joins(p, cut, w, upper, reach=3.0), w)
+    piece = np.array([[0, 1], [1, 2], [2, 3]]) + len(p)              # a four-vertex piece, split in two sides
+    p2 = np.concatenate([p, [[0, 30, 0], [0, 31, 0], [0, 32, 0], [0, 33, 0]]])
+    upper2 = np.concatenate([upper, [False, False, True, True]])
+    w2 = np.concatenate([w, [1.0, 1.0, 0.0, 0.0]])
+    out = smooth_across_joins(p2, np.concatenate([edges, piece]), w2, upper2, reach=10.0)
+    np.testing.assert_array_equal(out[-4:], w2[-4:])
+    assert np.all(np.isfinite(out))
+
+
+def _triangles(faces):
+    return np.array([(f[0], f[k], f[k + 1]) for f in faces for k in range(1, len(f) - 1)])
+
+
+@pytest.mark.parametrize("topology", ["latlong", "ico"])
+def test_the_open_jaw_turns_no_triangle_of_the_face_over(topology):
+    """Issue 16: when the jaw opens as far as it goes, no triangle of the face turns over, on the sample
+    head's split lips (quads, the slit cut) and on its triangulated variant (an icosphere's triangles)."""
+    from facedrive_addon.core.drive import FaceDriver
+    from facedrive_addon.samples.head import HeadParams, make_head
+
+    h = make_head(HeadParams(topology=topology))
+    exclude = np.zeros(len(h.vertices), bool)
+    exclude[h.groups["exclude"]] = True
+    rig = build_rig(h.vertices, h.landmarks, exclude=exclude, edges=h.edges())
+    moved = h.vertices + FaceDriver(h.vertices, rig).offsets(np.array([1.0, 0, 0, 0, 0]), rig.default_gains())
+    t = _triangles(h.faces)
+    t = t[~exclude[t].any(axis=1)]
+
+    def normals(x):
+        return np.cross(x[t[:, 1]] - x[t[:, 0]], x[t[:, 2]] - x[t[:, 0]])
+
+    turned = np.einsum("ij,ij->i", normals(h.vertices), normals(moved)) < 0
+    assert not turned.any(), face_frame(h.landmarks).to_face(h.vertices[t[turned]].mean(axis=1))

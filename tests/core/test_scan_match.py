@@ -52,7 +52,6 @@ SAMPLED = range(20)
 first few is the neutral within a millimetre, so these are the other faces that differ."""
 
 NOT_MET_SAMPLED = {
-    "mouth": "issue 16 open: on sampled faces the jaw reaches a cosine of 0.92 median, 0.86 worst, against jawOpen",
     "eye_l": "issue 16 open: on sampled faces the lids reach a cosine of 0.90 median (0.82 worst) and ratios of "
              "0.75–1.20; ICT's eyeBlink is one offset field for every face, and on these faces' wider or narrower "
              "eyes it leaves the lids 0.008–0.036 E apart or pushes them past each other, where the rig closes "
@@ -133,7 +132,7 @@ def jaw_folds(shared_data):
     for face in FOLD_FACES:
         v = ict.face(face)
         out[face] = {version: S.folds(ict, v, v + S.channel_fields(ict, v, definition_of(version))["mouth"])
-                     for version in (2, 3, RIG_VERSION)}
+                     for version in (2, 3, 4, RIG_VERSION)}
         out[face]["scan"] = S.folds(ict, v, v + ict.expressions["jawOpen"])
     return out
 
@@ -146,10 +145,6 @@ def test_the_open_jaw_folds_the_skin_over_its_angle_no_more(jaw_folds):
         assert f[3][0] < 0.5 * f[2][0] and f[max(f.keys() - {"scan"})][0] < 0.5 * f[2][0], (face, f)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: the open jaw still turns over 52–92 triangles of the "
-                                       "inner lips (the scan's jawOpen 26–34) and bends their edges by "
-                                       "32–48° (99th percentile), where the two lips' inner surfaces join "
-                                       "inside the mouth and the jaw's weight steps from one lip to the other")
 def test_the_open_jaw_bends_the_face_as_a_real_one(jaw_folds):
     """Issue 16's goal: no more of the face turns over than the scan's own jawOpen turns (the inner lips
     as the mouth parts), and the 99th percentile of the change of angle between neighbouring triangles
