@@ -20,8 +20,10 @@ Two stages:
    - the nose tip is the frontmost skin near the placed one;
    - brows are hair, not shape: the placed face's brows stay (and are named as not confirmed);
    - the lip middles are read from the skin's profile down the midline (the slit between the lips, the
-     upper lip's frontmost point, the lower lip's outline below its frontmost point); the mouth corners
-     keep the placed face's points, put onto the skin in front.
+     upper lip's frontmost point, the lower lip's outline below its frontmost point); where the lips are
+     split (two surfaces lying on each other, as the rig finds them), the slit is looked for at their
+     seam's height, and the mouth corners go up or down with the lip middles; else the corners keep the
+     placed face's points. Either way they are put onto the skin in front.
 
    Every point read is put onto the nearest skin vertex (the one nearest the placed face's depth among
    those within :data:`SNAP` of the point in the front view).
@@ -57,6 +59,14 @@ LIP_REACH = 0.1
 constants were chosen on): beyond it the skin coming forward is the chin's or the nose's."""
 SLIT_WIDTH = 0.04
 """How far up and down (eye distances) the mouth's slit is a notch in the profile."""
+SEAM_SEARCH = 0.25
+"""How far up and down from the placed lip middles' midpoint (eye distances) a seam between split lips
+is looked for."""
+SEAM_MIDLINE = 0.04
+"""The seam's pairs within this of the midline (eye distances) give its height there."""
+SEAM_SLIT = 0.03
+"""Where the lips are split, the slit's notch is looked for within this of the seam's height (eye
+distances): the seam lies inside the mouth, behind the notch the front view sees."""
 LOWER_LIP_BELOW_FRONT = 0.06
 """The lower lip's middle point (its outline, ICT's landmark 57) lies this far below the lower lip's
 frontmost point on the midline, eye distances (chosen on faces sampled from ICT's identities, seeds
@@ -355,22 +365,50 @@ def _eye(view: _FrontView, balls, placed, side, notes):
     return got
 
 
-def _lip_middles(view: "_FrontView", placed) -> dict:
+def _seam_height(q, tris, skin_v, placed) -> float | None:
+    """The height (v) at the face's midline of the seam between split lips, where the mesh has one: lips
+    made as two surfaces lying on each other show as vertex pairs nearer than ``rigdef.SEAM_GAP`` that
+    the mesh does not join by a short path (as the rig finds them). None for fused lips, or a seam that
+    does not cross the midline near the placed mouth."""
+    from .rigdef import SEAM_GAP, _seam_pairs
+
+    u = 0.5 * (placed["P1"][0] + placed["P2"][0])
+    mid = 0.5 * (placed["P1"][1] + placed["P2"][1])
+    half = 0.5 * abs(placed["P3"][0] - placed["P4"][0])
+    f = q[skin_v]
+    zone = skin_v[(np.abs(f[:, 0] - u) < half) & (np.abs(f[:, 1] - mid) < SEAM_SEARCH)
+                  & (f[:, 2] > min(placed["P3"][2], placed["P4"][2]) - 0.3)]
+    if zone.size < 2:
+        return None
+    e = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    pairs = _seam_pairs(q, np.unique(e, axis=0), zone, SEAM_GAP)
+    if len(pairs) == 0:
+        return None
+    m = 0.5 * (q[zone[pairs[:, 0]]] + q[zone[pairs[:, 1]]])
+    near = m[np.abs(m[:, 0] - u) < SEAM_MIDLINE]
+    return float(np.median(near[:, 1])) if len(near) >= 3 else None
+
+
+def _lip_middles(view: "_FrontView", placed, seam=None) -> dict:
     """The lip middles P1, P2 read from the skin's profile down the face's midline: the mouth's slit is
-    the sharpest notch (or a gap) within :data:`SLIT_SEARCH` of the placed lip middles' midpoint, the
-    upper lip's middle the frontmost point climbing up from it, the lower lip's outline
+    the sharpest notch (or a gap) within :data:`SLIT_SEARCH` of the placed lip middles' midpoint (or,
+    where the lips are split, within :data:`SEAM_SLIT` of the seam's height ``seam``), the upper lip's
+    middle the frontmost point climbing up from it, the lower lip's outline
     :data:`LOWER_LIP_BELOW_FRONT` below the frontmost point climbing down. Returns the points found
     (none where the profile shows no slit between two lips)."""
     u = 0.5 * (placed["P1"][0] + placed["P2"][0])
     c = int(view.pixel(np.array([u, 0.0]))[0])
     top, bottom = placed["P1"][1] + LIP_SEARCH, placed["P2"][1] - LIP_SEARCH
+    if seam is not None:
+        top, bottom = max(top, seam + LIP_SEARCH), min(bottom, seam - LIP_SEARCH)
     r0, r1 = int(view.pixel(np.array([u, top]))[1]), int(view.pixel(np.array([u, bottom]))[1])
     if not (0 <= c < view.w and 0 <= r0 < r1 <= view.h):
         return {}
     depth = view.depth[r0:r1, c]
     rows = np.arange(r0, r1)
     y = view.face(np.full(len(rows), c), rows)[1]
-    between = np.abs(y - 0.5 * (placed["P1"][1] + placed["P2"][1])) <= SLIT_SEARCH
+    between = (np.abs(y - 0.5 * (placed["P1"][1] + placed["P2"][1])) <= SLIT_SEARCH if seam is None
+               else np.abs(y - seam) <= SEAM_SLIT)
     if not between.any():
         return {}
     # The slit is the sharpest notch (deepest below the skin on both sides within SLIT_WIDTH), not the
@@ -496,7 +534,14 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
         r, c = np.unravel_index(int(np.argmax(d)), d.shape)
         got["N"] = np.r_[view.face(c + cols.start, r + rows.start), d[r, c]]
     out = {**placed, **got}
-    out.update(_lip_middles(view, placed))
+    seam = _seam_height(q, skin_tris, np.unique(skin_tris), placed)
+    lips = _lip_middles(view, placed, seam)
+    out.update(lips)
+    if seam is not None and len(lips) == 2:
+        # The split lips' seam confirms where the mouth is: the corners go up or down with the lip middles.
+        shift = 0.5 * (lips["P1"][1] - placed["P1"][1] + lips["P2"][1] - placed["P2"][1])
+        for k in ("P3", "P4"):
+            out[k] = out[k] + np.array([0.0, shift, 0.0])
     bump = _standing_out(view, out["N"])
     if not bump >= NOSE_OUT:
         raise ValueError(f"the mesh shows no face (where a nose would be, nothing stands out of the surface "

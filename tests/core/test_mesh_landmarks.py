@@ -91,26 +91,41 @@ def test_lips_that_stand_out_of_the_template_are_found_on_their_front(ict, ict_t
 SAMPLED_HELD_OUT = range(10, 20)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: on faces sampled from ICT's identity shapes (held out from "
-                   "the lips' constants) 14 of 20 are within the goal (bench/bench_landmarks.py); the rest "
-                   "read the mouth a lip too low where the fold under the lower lip is sharper than the slit, "
-                   "or miss the brows")
-def test_found_on_faces_nobody_scanned(ict, ict_triangles):
+@pytest.fixture(scope="module")
+def sampled_errors(ict, ict_triangles):
+    """Seed → each point's error on the held-out sampled faces."""
     import scan_match as S
 
+    out = {}
     for seed in SAMPLED_HELD_OUT:
         v = ict.sampled_face(seed)
-        err = errors(find_landmarks(v, ict_triangles), S.true_landmarks(ict, v))
+        out[seed] = errors(find_landmarks(v, ict_triangles), S.true_landmarks(ict, v))
+    return out
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 open: on faces sampled from ICT's identity shapes (held out from "
+                   "the lips' constants) 18 of 20 are within the goal (bench/bench_landmarks.py); the other two "
+                   "miss the brows (0.12–0.17 eye distances), which are hair, not shape, and follow the "
+                   "fitted face")
+def test_found_on_faces_nobody_scanned(sampled_errors):
+    for seed, err in sampled_errors.items():
         assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, (seed, dict(zip(P.POINT_IDS, err.round(3))))
+
+
+def test_the_mouth_of_split_lips_is_found_at_their_seam(sampled_errors):
+    """ICT's lips are two surfaces lying on each other: the slit is read where they meet, not at a fold
+    under the lower lip that is sharper than the slit, and the corners go with it (before, three of these
+    faces had a lip point 0.13–0.15 eye distances off: two read the mouth a lip too low)."""
+    lips = [P.index_of(k) for k in ("P1", "P2", "P3", "P4")]
+    got = {seed: dict(zip(("P1", "P2", "P3", "P4"), err[lips].round(3))) for seed, err in sampled_errors.items()}
+    assert all(max(e.values()) <= GOAL_MAX for e in got.values()), got
 
 
 STRETCHES = {"15% wider": (1.15, 1.0, 1.0), "8% longer": (1.0, 1.08, 1.0), "flatter and narrower": (0.92, 1.0, 0.85),
              "15% longer": (1.0, 1.15, 1.0)}
-LONG = pytest.mark.xfail(strict=True, reason="issue 16 open: on a face 15% longer the placement's similarity "
-                                             "stage picks a start with the mouth 0.15 eye distances high")
 
 
-@pytest.mark.parametrize("name", [pytest.param(k, marks=LONG) if k == "15% longer" else k for k in STRETCHES])
+@pytest.mark.parametrize("name", list(STRETCHES))
 def test_found_on_faces_stretched_out_of_the_identities(ict, ict_triangles, name):
     """No identity is 15% wider than the generic face: the placement's own stretch along the face's axes
     takes it (a similarity alone put the eye corners 0.11 eye distances off on the wider face)."""
