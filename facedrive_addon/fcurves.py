@@ -144,8 +144,74 @@ def write_fit(obj, frames, fitted, raw, crank=None, transforms=None) -> object:
     return act
 
 
-def _keyed_transforms(obj, fcurves, frames, transforms) -> None:
-    """Location and rotation curves (in the object's rotation mode) of a matrix_basis per frame."""
+def write_bone_motion(obj, rig, bone: str, frames, bases) -> object:
+    """Replace the head motion FaceDrive wrote on a bone for ``obj``: the pose bone ``bone`` of the armature
+    ``rig`` gets location and rotation curves (its rotation mode) of ``bases`` (F, 4, 4), its matrix_basis
+    per frame, in a new action as a strip of an NLA track "FaceDrive fit" on the armature. Recorded on the
+    face object (``facedrive.head_action``, the bone and its own pose before), which Clear goes by.
+    Returns the action."""
+    remove_bone_motion(obj)
+    f = np.asarray(frames, dtype=np.float64)
+    pb = rig.pose.bones[bone]
+    before = [float(x) for row in pb.matrix_basis for x in row]
+    made = rig.animation_data is None
+    act = None
+    try:
+        act, fcurves = new_action(f"FaceDrive head: {obj.name}", rig)
+        _keyed_transforms(pb, fcurves, f, bases, f'pose.bones["{_quoted(bone)}"].', group=bone)
+        ad = rig.animation_data_create()
+        track = ad.nla_tracks.new()
+        track.name = FIT_TRACK
+        strip = track.strips.new(FIT_TRACK, int(np.floor(f[0])), act)
+        strip.extrapolation = "HOLD"
+        strip.blend_type = "REPLACE"
+        track.lock = True
+    except Exception:
+        import bpy
+
+        if act is not None:
+            bpy.data.actions.remove(act)
+        if made and rig.animation_data is not None:
+            rig.animation_data_clear()
+        raise
+    s = obj.facedrive
+    s.head_action, s.head_anim_made = act, made
+    s.head_written_rig, s.head_written_bone, s.head_bone_rest = rig, bone, before
+    return act
+
+
+def _quoted(name: str) -> str:
+    return name.replace("\\", "\\\\").replace('"', '\\"')
+
+
+def remove_bone_motion(obj) -> None:
+    """Remove the head bone's motion FaceDrive wrote for ``obj`` (its track and action on the armature),
+    put the bone's own pose back, and remove the armature's animation data where FaceDrive made it and
+    nothing else is left in it."""
+    import bpy
+    from mathutils import Matrix
+
+    s = obj.facedrive
+    act, rig = s.head_action, s.head_written_rig
+    if act is None and rig is None:
+        return
+    ad = None if rig is None else rig.animation_data
+    if ad is not None and act is not None:
+        for t in [t for t in ad.nla_tracks if any(st.action == act for st in t.strips)]:
+            ad.nla_tracks.remove(t)
+        if s.head_anim_made and ad.action is None and not len(ad.nla_tracks) and not len(ad.drivers):
+            rig.animation_data_clear()
+    if rig is not None and s.head_written_bone in rig.pose.bones:
+        rig.pose.bones[s.head_written_bone].matrix_basis = Matrix(np.array(s.head_bone_rest).reshape(4, 4).tolist())
+    s.head_action, s.head_written_rig = None, None
+    s.head_written_bone, s.head_anim_made = "", False
+    if act is not None and act.users == 0:
+        bpy.data.actions.remove(act)
+
+
+def _keyed_transforms(obj, fcurves, frames, transforms, prefix: str = "", group: str = "FaceDrive head") -> None:
+    """Location and rotation curves (in the object's rotation mode; or a pose bone's, with the bone's data
+    path ``prefix``) of a matrix_basis per frame."""
     from mathutils import Matrix
 
     loc, rot = [], []
@@ -167,9 +233,9 @@ def _keyed_transforms(obj, fcurves, frames, transforms) -> None:
     path = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(mode, "rotation_euler")
     loc, rot = np.array(loc), np.array(rot)
     for i in range(3):
-        keyed_curve(fcurves, "location", frames, loc[:, i], "LINEAR", group="FaceDrive head", index=i)
+        keyed_curve(fcurves, prefix + "location", frames, loc[:, i], "LINEAR", group=group, index=i)
     for i in range(rot.shape[1]):
-        keyed_curve(fcurves, path, frames, rot[:, i], "LINEAR", group="FaceDrive head", index=i)
+        keyed_curve(fcurves, prefix + path, frames, rot[:, i], "LINEAR", group=group, index=i)
 
 
 def _only_facedrive_channels(action) -> bool:

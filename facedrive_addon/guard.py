@@ -3,7 +3,8 @@
 Every step computes and checks everything it can before its first write (the "plan"); what can
 still fail while writing (Blender refusing a value, a bug) must not leave a half-changed file. A
 :class:`FileGuard` takes note of everything a FaceDrive step may change (the face object's custom
-properties, FaceDrive settings, shape keys and animation data, the scene's frame range, frame rate,
+properties, FaceDrive settings, shape keys and animation data, the NLA tracks of its Head Rig (the
+armature its head motion may go onto), the scene's frame range, frame rate,
 current frame and clip, the clip's point tracks, and which actions, clips and objects exist) and
 :meth:`FileGuard.restore` puts all of it back. Blender's own undo cannot serve here: it is off in
 background (batch) runs, and an operator cannot undo its own half.
@@ -80,8 +81,13 @@ class FileGuard:
                             s.active_clip)
         self.scene_settings = _rna_fields(s.facedrive)
         self.obj_state = None
+        self.rig_state = None
         if obj is not None and obj.type == "MESH":
             self.obj_state = self._object(obj)
+            rig = obj.facedrive.head_rig                # the armature the head's motion may go onto
+            if rig is not None:
+                ad = rig.animation_data
+                self.rig_state = (rig, ad is not None, [t.as_pointer() for t in ad.nla_tracks] if ad else [])
         self.clip_state = self._clip(clip) if clip is not None else None
 
     # ---- taking note ----------------------------------------------------------------------
@@ -118,7 +124,8 @@ class FileGuard:
     # ---- putting back ---------------------------------------------------------------------
     def restore(self) -> None:
         """Put everything back as it was (each part on its own: one failure does not stop the rest)."""
-        for part in (self._restore_scene, self._restore_object, self._restore_clip, self._remove_new_ids):
+        for part in (self._restore_scene, self._restore_object, self._restore_rig, self._restore_clip,
+                     self._remove_new_ids):
             try:
                 part()
             except Exception as exc:                   # keep going: the rest must still be put back
@@ -184,6 +191,19 @@ class FileGuard:
             ad.action_blend_type = blend
         _set_rna_fields(obj.facedrive, settings)
         obj.matrix_basis = basis                       # the head's pose, where it was written
+
+    def _restore_rig(self):
+        if self.rig_state is None:
+            return
+        rig, had_ad, tracks = self.rig_state
+        ad = rig.animation_data
+        if ad is None:
+            return
+        if not had_ad:
+            rig.animation_data_clear()
+            return
+        for t in [t for t in ad.nla_tracks if t.as_pointer() not in tracks]:
+            ad.nla_tracks.remove(t)
 
     def _restore_clip(self):
         if self.clip_state is None or self.clip.as_pointer() not in self.ids["movieclips"]:

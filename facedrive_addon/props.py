@@ -155,6 +155,10 @@ class FaceDriveOwnedItem(bpy.types.PropertyGroup):
     id: PointerProperty(type=bpy.types.ID)
 
 
+def _is_armature(_self, obj) -> bool:
+    return obj.type == "ARMATURE"
+
+
 class FaceDriveObjectSettings(bpy.types.PropertyGroup):
     """The rig and driving state of a face object (``object.facedrive``)."""
 
@@ -190,6 +194,24 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
                                    description="The object's own transform (matrix_basis, by rows) under the head "
                                                "motion FaceDrive wrote; put back by Clear")
     has_pose: BoolProperty(default=False, options={"HIDDEN"})
+    head_rig: PointerProperty(type=bpy.types.Object, name="Head Rig", poll=_is_armature,
+                              description="With Head Motion: the armature whose bone turns and moves as the head "
+                                          "in the video does (the face object then stays where it is); none: the "
+                                          "face object itself moves")
+    head_bone: StringProperty(name="Head Bone", default="",
+                              description="The bone of the Head Rig that carries the head's motion (its location and "
+                                          "rotation F-curves, in the bone's rotation mode)")
+    head_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"},
+                                 description="The action FaceDrive wrote the head bone's motion into (on the Head "
+                                             "Rig, in its own NLA track 'FaceDrive fit'); removed by Clear")
+    head_anim_made: BoolProperty(default=False, options={"HIDDEN"},
+                                 description="FaceDrive created the Head Rig's animation data")
+    head_written_rig: PointerProperty(type=bpy.types.Object, options={"HIDDEN"},
+                                      description="The armature whose bone FaceDrive wrote the head motion on")
+    head_written_bone: StringProperty(options={"HIDDEN"}, description="… and that bone")
+    head_bone_rest: FloatVectorProperty(size=16, options={"HIDDEN"},
+                                        description="That bone's own matrix_basis (by rows) before FaceDrive wrote "
+                                                    "its motion; put back by Clear")
     bake_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"})
 
 

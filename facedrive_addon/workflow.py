@@ -316,10 +316,14 @@ def apply_curves(obj, res, scene, clip_name: str = "", drv=None, motion=None) ->
         drv = rig_io.driver_for(obj)
     fcurves.write_fit(obj, res.frames, res.fitted, res.raw, _crank(obj, drv, res, scene),
                       None if motion is None else motion.transforms)
-    if motion is None:
+    if motion is None or motion.transforms is None:
         head_motion.put_back(obj)
     else:
         head_motion.written(obj, motion)
+    if motion is not None and motion.rig is not None:
+        fcurves.write_bone_motion(obj, motion.rig, motion.bone, res.frames, motion.bases)
+    else:
+        fcurves.remove_bone_motion(obj)
     owned.set_prop(obj, "fd_coefficients", [float(x) for x in np.asarray(res.fit.coefficients).ravel()])
     owned.set_prop(obj, "fd_fit", json.dumps(res.fit.to_dict(), default=_plain))  # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
@@ -622,6 +626,7 @@ def clear(obj, scene=None) -> str:
         rig_io.remove_owned_keys(obj)
         fcurves.remove_fit(obj)
         head_motion.put_back(obj)
+        fcurves.remove_bone_motion(obj)
         for name in owned.names(obj, owned.PROP):
             if name in obj.keys():
                 del obj[name]

@@ -84,6 +84,11 @@ def draw_panel(layout, context):
     if s.curve_scale == "CLIP_MAX":
         col.prop(s, "stabilise")
     col.prop(s, "head_motion")
+    if s.head_motion and obj is not None and obj.type == "MESH":
+        sub = col.column(align=True)
+        sub.prop(obj.facedrive, "head_rig")
+        if obj.facedrive.head_rig is not None and obj.facedrive.head_rig.type == "ARMATURE":
+            sub.prop_search(obj.facedrive, "head_bone", obj.facedrive.head_rig.data, "bones")
     col.prop(s, "match_clip_fps")
     col.prop(s, "noise_floor")
     col.prop(s, "show_per_curve", icon="TRIA_DOWN" if s.show_per_curve else "TRIA_RIGHT", emboss=False)

@@ -416,6 +416,91 @@ def test_head_motion_turns_the_object_and_clear_puts_it_back(bl, head, grid_clip
     np.testing.assert_allclose(np.array(head.matrix_basis), before, atol=1e-6)
 
 
+def _armature(bl, name="Rig"):
+    """An armature turned and moved away from the world's axes, with a bone 'Head' from the neck up and
+    a little forward (tilted), the face object active again afterwards."""
+    from mathutils import Euler
+
+    head = bl.context.active_object
+    rig = bl.data.objects.new(name, bl.data.armatures.new(name))
+    bl.context.scene.collection.objects.link(rig)
+    rig.location = (0.05, 0.4, -0.3)
+    rig.rotation_euler = Euler((0.1, -0.2, 0.7))
+    bl.context.view_layer.objects.active = rig
+    bl.ops.object.mode_set(mode="EDIT")
+    b = rig.data.edit_bones.new("Head")
+    b.head, b.tail, b.roll = (0.0, 0.0, 0.0), (0.02, -0.05, 0.25), 0.4
+    bl.ops.object.mode_set(mode="OBJECT")
+    rig.pose.bones["Head"].rotation_mode = "XYZ"
+    bl.context.view_layer.objects.active = head
+    head.select_set(True)
+    return rig
+
+
+def test_head_motion_on_a_bone_moves_the_head_as_on_the_object(bl, head, grid_clip):
+    """Head Motion with a Head Rig and Head Bone: the bone gets the location and rotation curves (in its
+    own rotation mode, in an NLA track on the armature), the face object's transform stays, and a face
+    parented to the bone stands in the world, frame by frame, where Head Motion on the object put it;
+    Clear takes the bone's track and action away, and the bone is back at rest."""
+    from mathutils import Quaternion
+
+    from facedrive.facedrive_addon import fcurves
+
+    head.rotation_mode = "QUATERNION"
+    head.rotation_quaternion = Quaternion((1.0, 0.0, 0.0), np.radians(90.0))
+    head.location = (0.3, -0.2, 0.1)
+    scene = bl.context.scene
+    scene.facedrive.head_motion = True
+    drive_grid(bl, head, grid_clip)
+    frames = range(1, 76, 3)
+    on_object = []
+    for f in frames:
+        scene.frame_set(f)
+        on_object.append(np.array(head.matrix_world))
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    rest = head.matrix_world.copy()
+    rig = _armature(bl)
+    head.parent, head.parent_type, head.parent_bone = rig, "BONE", "Head"
+    bl.context.view_layer.update()
+    head.matrix_world = rest
+    bl.context.view_layer.update()
+    basis = np.array(head.matrix_basis)
+    head.facedrive.head_rig, head.facedrive.head_bone = rig, "Head"
+    drive_grid(bl, head, grid_clip)
+    assert not {fc.data_path for fc in fcurves.action_fcurves(fcurves.fit_action(head))} & {"location", "rotation_quaternion"}
+    act = head.facedrive.head_action
+    assert act is not None and any(st.action == act for t in rig.animation_data.nla_tracks for st in t.strips)
+    paths = {(fc.data_path, fc.array_index) for fc in fcurves.action_fcurves(act)}
+    assert {('pose.bones["Head"].location', i) for i in range(3)} | {('pose.bones["Head"].rotation_euler', i)
+                                                                       for i in range(3)} == paths
+    turned = 0.0
+    for f, want in zip(frames, on_object):
+        scene.frame_set(f)
+        np.testing.assert_allclose(np.array(head.matrix_basis), basis, atol=1e-6)
+        np.testing.assert_allclose(np.array(head.matrix_world), want, atol=1e-4, err_msg=f"frame {f}")
+        turned = max(turned, np.degrees(rig.pose.bones["Head"].matrix_basis.to_quaternion().angle))
+    assert turned > 0.05, turned
+    assert "on bone 'Head' of 'Rig'" in head.facedrive.details
+    act_name = act.name
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    assert act_name not in bl.data.actions and rig.animation_data is None
+    scene.frame_set(40)
+    np.testing.assert_allclose(np.array(rig.pose.bones["Head"].matrix_basis), np.eye(4), atol=1e-9)
+    np.testing.assert_allclose(np.array(head.matrix_world), np.array(rest), atol=1e-6)
+
+
+def test_a_head_bone_the_rig_does_not_have_is_named_and_nothing_changes(bl, head, grid_clip):
+    rig = _armature(bl)
+    bl.context.scene.facedrive.head_motion = True
+    head.facedrive.head_rig, head.facedrive.head_bone = rig, "Neck"
+    with pytest.raises(RuntimeError, match="has no bone named 'Neck'"):
+        bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip))
+    assert rig.animation_data is None and head.facedrive.head_action is None
+    from facedrive.facedrive_addon import fcurves
+
+    assert fcurves.fit_action(head) is None
+
+
 def test_the_neutral_frame_is_picked_shown_and_can_be_set(bl, head, grid_clip):
     """By default the fit picks the neutral frame from the clip and says which; Go to Neutral shows it;
     Set Neutral Here takes another frame, and the next fit measures from that one."""
