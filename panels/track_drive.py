@@ -86,9 +86,9 @@ def draw_panel(layout, context):
     col.prop(s, "head_motion")
     if s.head_motion and obj is not None and obj.type == "MESH":
         sub = col.column(align=True)
-        sub.prop(obj.facedrive, "head_rig")
+        sub.prop(obj.facedrive, "head_rig", text="Rig")
         if obj.facedrive.head_rig is not None and obj.facedrive.head_rig.type == "ARMATURE":
-            sub.prop_search(obj.facedrive, "head_bone", obj.facedrive.head_rig.data, "bones")
+            sub.prop_search(obj.facedrive, "head_bone", obj.facedrive.head_rig.data, "bones", text="Bone")
     col.prop(s, "match_clip_fps")
     col.prop(s, "noise_floor")
     col.prop(s, "show_per_curve", icon="TRIA_DOWN" if s.show_per_curve else "TRIA_RIGHT", emboss=False)

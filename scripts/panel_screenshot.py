@@ -1,12 +1,13 @@
 """Set up a real Blender for a screenshot of the N-panel (maintainers; run under a display):
 
-    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] &
+    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] [--head-rig] &
     # wait for FACEDRIVE_READY on stdout, then: import -window root docs/panel.png
     # (Blender 4.3 under Xvfb may keep the sidebar on its Item tab: click the FaceDrive tab first,
     #  e.g. xdotool mousemove 1308 259 click 1 on a 1600 × 1000 screen.)
 
 Installs the extension zip into the (temporary) user folder, opens the scene, runs Track & Drive and
-shows the FaceDrive tab of the 3D Viewport's sidebar. (Blender's own screen.screenshot reads back
+shows the FaceDrive tab of the 3D Viewport's sidebar. With --head-rig, Head Motion goes onto the bone of
+an armature added under the head (the panel's Head Rig and Head Bone). (Blender's own screen.screenshot reads back
 black under a software-GL virtual display, hence the outside grab.)
 """
 import sys
@@ -16,6 +17,7 @@ import bpy
 args = sys.argv[sys.argv.index("--") + 1:]
 zip_path, scene_path = args[:2]
 TRACK = "--no-track" not in args          # with --no-track the button is left for a click
+HEAD_RIG = "--head-rig" in args
 
 
 def shoot():
@@ -47,6 +49,18 @@ def start():
         o.select_set(o == head)
     bpy.context.view_layer.objects.active = head
     win = bpy.context.window_manager.windows[0]
+    if HEAD_RIG:
+        rig = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
+        bpy.context.scene.collection.objects.link(rig)
+        bpy.context.view_layer.objects.active = rig
+        with bpy.context.temp_override(window=win):
+            bpy.ops.object.mode_set(mode="EDIT")
+            b = rig.data.edit_bones.new("Head")
+            b.head, b.tail = (0.0, 0.05, -0.12), (0.0, 0.05, 0.1)
+            bpy.ops.object.mode_set(mode="OBJECT")
+        bpy.context.view_layer.objects.active = head
+        bpy.context.scene.facedrive.head_motion = True
+        head.facedrive.head_rig, head.facedrive.head_bone = rig, "Head"
     if TRACK:
         with bpy.context.temp_override(window=win, view_layer=bpy.context.scene.view_layers[0]):
             print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
