@@ -10,7 +10,8 @@ jaw's angle no longer folds). Version 4: :data:`.rigdef.FOURTH_DEFINITION`, refi
 slide toward the nose (a real blink's lower lid slides medially more than it rises) and the jaw drawing
 the skin above the slit down beside the mouth corners. Version 5: :data:`.rigdef.DEFAULT_DEFINITION`,
 version 4's fit with the jaw's weights made smooth where split lips' surfaces join (inside the mouth,
-at the corners), which version 4 folded. Never edit a shipped version: add one.
+at the corners), which version 4 folded, and split lips told by the skin's own vertices (version 4 took
+teeth lying against fused lips for a seam). Never edit a shipped version: add one.
 """
 from __future__ import annotations
 

@@ -136,6 +136,9 @@ class JawDef:
     # made harmonic along the surface, so the opening stretches that sheet instead of folding it
     # (:func:`smooth_across_joins`; version 5 on). 0: the weight steps there as the sides have it.
     join_reach: float = 0.0
+    # Version 5 on: split lips are told by pairs of the skin's own vertices (the largest part), not by a
+    # tooth or gum lying against a lip (which made fused lips read as split).
+    skin_seams_only: bool = False
 
 
 @dataclass(frozen=True)
@@ -312,9 +315,10 @@ JOIN_REACH = 0.1
 """E: version 5's :attr:`JawDef.join_reach`. Chosen on the calibration's training faces (ICT identities
 0–4) among 0.03–0.2, where their jawOpen cosine is highest; ``bench/bench_scan_match.py`` reports the
 held-out faces."""
-CURRENT_BASE = replace(FOURTH_BASE, jaw=replace(FOURTH_BASE.jaw, join_reach=JOIN_REACH))
-"""What the newest version adds beside the fit: version 4's, and the jaw's weights made smooth where the
-lips' surfaces join (:func:`smooth_across_joins`). The definition the calibration fits."""
+CURRENT_BASE = replace(FOURTH_BASE, jaw=replace(FOURTH_BASE.jaw, join_reach=JOIN_REACH, skin_seams_only=True))
+"""What the newest version adds beside the fit: version 4's, the jaw's weights made smooth where the lips'
+surfaces join (:func:`smooth_across_joins`), and split lips told by the skin's own vertices alone
+(:attr:`JawDef.skin_seams_only`). The definition the calibration fits."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
@@ -456,7 +460,12 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
         # cut, a hair apart where the two lips lie on each other, as on a scan-based head): they *are*
         # the slit. Fit it through them, and put each pair's members on the side of their neighbours.
         e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-        zone = np.flatnonzero((beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball)
+        near_slit = (beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball
+        if definition.jaw.skin_seams_only:
+            parts = _parts(len(p), e)
+            if parts is not None:
+                near_slit &= parts[1] == parts[3]
+        zone = np.flatnonzero(near_slit)
         if zone.size > 1:
             from scipy.spatial import cKDTree
 
@@ -485,9 +494,13 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                 near = (np.abs(rel) < 0.04) & (beyond < 0.02) & (side != 0)
                 rel = np.where(near, side * (np.abs(rel) + 0.003), rel)
     jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, definition.jaw)
-    if separate and definition.jaw.join_reach > 0:
+    if edges is not None and definition.jaw.join_reach > 0:
+        # Split lips join inside the mouth and at the corners; fused lips join all along the slit, where
+        # the weight's blend across the lips is what parts them: there only the corners' joins count.
+        mouth = (beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball
         jaw_w = smooth_across_joins(p, np.asarray(edges, dtype=np.int64).reshape(-1, 2), jaw_w, rel > 0,
-                                    definition.jaw.join_reach * frame.unit)
+                                    definition.jaw.join_reach * frame.unit,
+                                    where=mouth if separate else mouth & (beyond > -0.05))
     pivot_w = q["JAW"][2]
     if edges is not None and definition.jaw.loose_parts:
         inside = mouth_parts(f, np.asarray(edges, dtype=np.int64).reshape(-1, 2), q, half_mouth,
@@ -505,7 +518,7 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                    half_mouth=float(half_mouth))
 
 
-def smooth_across_joins(p, edges, weights, upper, reach: float) -> np.ndarray:
+def smooth_across_joins(p, edges, weights, upper, reach: float, where=None) -> np.ndarray:
     """Jaw weights ``weights`` (N,) made harmonic near where split lips' surfaces are one sheet.
 
     Split lips lie on each other in front, but a mesh joins them somewhere: inside the mouth (a
@@ -517,7 +530,9 @@ def smooth_across_joins(p, edges, weights, upper, reach: float) -> np.ndarray:
     weighted by their inverse length), held at the weights around that zone: the weight goes from one
     lip's to the other's evenly along the joining sheet, which stretches as a real mouth's does.
     Nothing changes where the sides meet only across the split (no edge), nor on a part that has no
-    such edge or lies wholly within reach of one.
+    such edge or lies wholly within reach of one. ``where`` (N,) bool, optional: only edges between two
+    of these vertices count (the mouth: elsewhere the slit's height runs across the cheeks and the back
+    of the head, where nothing joins two lips).
     """
     from scipy.sparse import coo_matrix, diags
     from scipy.sparse.csgraph import connected_components, dijkstra
@@ -525,7 +540,10 @@ def smooth_across_joins(p, edges, weights, upper, reach: float) -> np.ndarray:
 
     w = np.asarray(weights, dtype=np.float64)
     a, b = edges[:, 0], edges[:, 1]
-    seeds = np.unique(edges[upper[a] != upper[b]])
+    join = upper[a] != upper[b]
+    if where is not None:
+        join &= where[a] & where[b]
+    seeds = np.unique(edges[join])
     if seeds.size == 0 or reach <= 0:
         return w
     n = len(p)

@@ -222,9 +222,11 @@ def _triangles(faces):
 
 
 @pytest.mark.parametrize("topology", ["latlong", "ico"])
-def test_the_open_jaw_turns_no_triangle_of_the_face_over(topology):
-    """Issue 16: when the jaw opens as far as it goes, no triangle of the face turns over, on the sample
-    head's split lips (quads, the slit cut) and on its triangulated variant (an icosphere's triangles)."""
+def test_the_open_jaw_parts_the_lips_and_turns_no_triangle_of_the_face_over(topology):
+    """Issue 16: when the jaw opens as far as it goes the lips part, and no triangle of the face turns
+    over, on the sample head's split lips (quads, the slit cut) and on its second mesh's fused lips (an
+    icosphere's triangles, with teeth lying against the lips: version 4 took those for a seam, read the
+    lips as split and stepped the weight across the fused slit)."""
     from facedrive_addon.core.drive import FaceDriver
     from facedrive_addon.samples.head import HeadParams, make_head
 
@@ -241,3 +243,8 @@ def test_the_open_jaw_turns_no_triangle_of_the_face_over(topology):
 
     turned = np.einsum("ij,ij->i", normals(h.vertices), normals(moved)) < 0
     assert not turned.any(), face_frame(h.landmarks).to_face(h.vertices[t[turned]].mean(axis=1))
+    unit = face_frame(h.landmarks).unit
+    up, low = (int(np.argmin(np.linalg.norm(h.vertices - h.landmarks[k], axis=1))) for k in ("P1", "P2"))
+    opened = (np.linalg.norm(moved[up] - moved[low]) - np.linalg.norm(h.vertices[up] - h.vertices[low])) / unit
+    assert opened > 0.25 and np.linalg.norm(moved[up] - h.vertices[up]) < 0.2 * np.linalg.norm(moved[low] - h.vertices[low])
+    assert regions(h.vertices, h.landmarks, edges=h.edges()).separate_lips == (topology == "latlong")
