@@ -701,9 +701,11 @@ class FaceTracker:
             s = S[:, jx]
             if not np.isfinite(best) or best < self.settings.edge_min_score:
                 continue
-            peaks = [k for k in range(len(s)) if s[k] >= best - self.settings.edge_peak_margin
-                     and (k == 0 or s[k] >= s[k - 1]) and (k == len(s) - 1 or s[k] >= s[k + 1])]
-            k = min(peaks, key=lambda k: abs(lo + k - u[1]))
+            peak = s >= best - self.settings.edge_peak_margin
+            peak[1:] &= s[1:] >= s[:-1]
+            peak[:-1] &= s[:-1] >= s[1:]
+            peaks = np.flatnonzero(peak)
+            k = int(peaks[np.argmin(np.abs(lo + peaks - u[1]))])     # the peak nearest the rest place
             dy = _parabola(s, k)
             if abs(lo + k + dy - u[1]) > jump:          # another feature that looks like the lip's strip
                 continue
@@ -850,10 +852,12 @@ def _parabola(s, k):
 
 
 def _flat(img: np.ndarray, below: float) -> bool:
-    """Whether an image carries no picture (its grey levels' standard deviation is below ``below``)."""
+    """Whether an image carries no picture (its grey levels' standard deviation is below ``below``), read
+    on every fourth pixel of every fourth row: a picture's spread shows there as well, at a sixteenth of
+    the cost of reading every pixel, every frame."""
     import cv2
 
-    return float(cv2.meanStdDev(np.ascontiguousarray(img))[1].mean()) < below
+    return float(cv2.meanStdDev(np.ascontiguousarray(img[::4, ::4]))[1].mean()) < below
 
 
 def _vote(votes: np.ndarray, ok: np.ndarray, fallback: np.ndarray, tol: float):
@@ -864,10 +868,14 @@ def _vote(votes: np.ndarray, ok: np.ndarray, fallback: np.ndarray, tol: float):
     """
     cnt = ok.sum(axis=1)
     have = cnt >= 2
-    masked = np.where(ok[..., None], votes, np.nan)
     med = np.zeros_like(fallback, dtype=np.float64)
     if have.any():
-        med[have] = np.nanmedian(masked[have], axis=1)
+        # The median of each point's passing votes: sorted with the others last (NaN), the middle one or
+        # two of the ``cnt`` that pass (np.nanmedian's result, which on arrays this small goes through
+        # numpy's slow masked arrays).
+        srt = np.sort(np.where(ok[have][..., None], votes[have], np.nan), axis=1)
+        n, rows = cnt[have], np.arange(int(have.sum()))
+        med[have] = 0.5 * (srt[rows, (n - 1) // 2] + srt[rows, n // 2])
     est = np.where(have[:, None], med, fallback)
     near = ok & (np.linalg.norm(votes - est[:, None, :], axis=2) <= tol)
     conf = np.where(have, near.mean(axis=1), 0.0)
