@@ -128,13 +128,7 @@ def write_fit(obj, frames, fitted, raw, crank=None, transforms=None) -> object:
         _keyed_transforms(obj, fcurves, f, transforms)
     if obj.animation_data is None:
         owned.own(obj, owned.ANIM_DATA)
-    ad = obj.animation_data_create()
-    track = ad.nla_tracks.new()
-    track.name = FIT_TRACK
-    strip = track.strips.new(FIT_TRACK, int(np.floor(f[0])), act)
-    strip.extrapolation = "HOLD"
-    strip.blend_type = "REPLACE"
-    track.lock = True
+    ad = _fit_track_of(obj, act, f[0])
     obj.facedrive.fit_action = act
     if (ad.action is None or _only_facedrive_channels(ad.action)) and ad.action_blend_type != "ADD":
         if not owned.names(obj, owned.BLEND_TYPE):
@@ -142,6 +136,19 @@ def write_fit(obj, frames, fitted, raw, crank=None, transforms=None) -> object:
         ad.action_blend_type = "ADD"
     owned.set_prop(obj, "fd_frame_start", float(f[0]))
     return act
+
+
+def _fit_track_of(idblock, act, start: float):
+    """A new locked NLA track "FaceDrive fit" on ``idblock`` holding ``act`` as one strip from frame
+    ``start`` (held beyond its ends, replacing what lies below); returns the animation data."""
+    ad = idblock.animation_data_create()
+    track = ad.nla_tracks.new()
+    track.name = FIT_TRACK
+    strip = track.strips.new(FIT_TRACK, int(np.floor(start)), act)
+    strip.extrapolation = "HOLD"
+    strip.blend_type = "REPLACE"
+    track.lock = True
+    return ad
 
 
 def write_bone_motion(obj, rig, bone: str, frames, bases) -> object:
@@ -159,13 +166,7 @@ def write_bone_motion(obj, rig, bone: str, frames, bases) -> object:
     try:
         act, fcurves = new_action(f"FaceDrive head: {obj.name}", rig)
         _keyed_transforms(pb, fcurves, f, bases, f'pose.bones["{_quoted(bone)}"].', group=bone)
-        ad = rig.animation_data_create()
-        track = ad.nla_tracks.new()
-        track.name = FIT_TRACK
-        strip = track.strips.new(FIT_TRACK, int(np.floor(f[0])), act)
-        strip.extrapolation = "HOLD"
-        strip.blend_type = "REPLACE"
-        track.lock = True
+        _fit_track_of(rig, act, f[0])
     except Exception:
         import bpy
 
