@@ -64,7 +64,8 @@ def head_bone(obj):
     if not bone:
         raise FaceDriveError(f"Head Rig '{rig.name}' is set but no Head Bone: choose the bone that carries the head")
     if bone not in rig.pose.bones:
-        raise FaceDriveError(f"the Head Rig '{rig.name}' has no bone named '{bone}'")
+        raise FaceDriveError(f"the Head Rig '{rig.name}' has no bone named '{bone}': choose the head's bone under "
+                             "Head Motion, or clear the Rig to move the face object itself")
     return rig, bone
 
 

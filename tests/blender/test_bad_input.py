@@ -499,6 +499,19 @@ def landmark_missing(ctx):
     return ctx.track_and_drive(clip_path=ctx.grid)
 
 
+@refusal("Head Motion onto a bone the Head Rig does not have", "Track & Drive",
+         "The Head Rig 'Rig' has no bone named 'Neck': choose the head's bone under Head Motion, or clear the Rig "
+         "to move the face object itself")
+def head_bone_missing(ctx):
+    bl = ctx.bl
+    head = ctx.head()
+    rig = bl.data.objects.new("Rig", bl.data.armatures.new("Rig"))
+    bl.context.scene.collection.objects.link(rig)
+    bl.context.scene.facedrive.head_motion = True
+    head.facedrive.head_rig, head.facedrive.head_bone = rig, "Neck"
+    return ctx.track_and_drive(clip_path=ctx.grid)
+
+
 @refusal("Landmark empties with left and right swapped", "Set Up Rig",
          "The rig of 'FaceDrive head' cannot be built: impossible landmark positions: the nose tip is not in "
          "front of the eye corners: left and right may be swapped")

@@ -489,18 +489,6 @@ def test_head_motion_on_a_bone_moves_the_head_as_on_the_object(bl, head, grid_cl
     np.testing.assert_allclose(np.array(head.matrix_world), np.array(rest), atol=1e-6)
 
 
-def test_a_head_bone_the_rig_does_not_have_is_named_and_nothing_changes(bl, head, grid_clip):
-    rig = _armature(bl)
-    bl.context.scene.facedrive.head_motion = True
-    head.facedrive.head_rig, head.facedrive.head_bone = rig, "Neck"
-    with pytest.raises(RuntimeError, match="has no bone named 'Neck'"):
-        bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip))
-    assert rig.animation_data is None and head.facedrive.head_action is None
-    from facedrive.facedrive_addon import fcurves
-
-    assert fcurves.fit_action(head) is None
-
-
 def test_the_neutral_frame_is_picked_shown_and_can_be_set(bl, head, grid_clip):
     """By default the fit picks the neutral frame from the clip and says which; Go to Neutral shows it;
     Set Neutral Here takes another frame, and the next fit measures from that one."""
