@@ -400,23 +400,34 @@ def _seam_pairs(p, edges, zone, gap):
     return pairs[~np.isfinite(along)]
 
 
-def _nearer_edge(p, edges, upper, lower, limit):
-    """+1 / −1 for vertices nearer (along mesh edges, within ``limit``) to the ``upper`` / ``lower``
-    vertex sets, 0 where neither is within reach."""
+def _reach_from(p, edges, sets, limit):
+    """Distance along the mesh's edges (shortest path, within ``limit``; inf beyond) from each vertex
+    set of ``sets`` to every vertex: (len(sets), N). Each set is one virtual source joined to its
+    vertices."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
     n = len(p)
     length = np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1) + 1e-12
-    s_up, s_lo = n, n + 1                   # two virtual sources, joined to each edge set
-    rows = np.concatenate([edges[:, 0], np.full(len(upper), s_up), np.full(len(lower), s_lo)])
-    cols = np.concatenate([edges[:, 1], upper, lower])
-    vals = np.concatenate([length, np.full(len(upper) + len(lower), 1e-12)])
-    big = coo_matrix((vals, (rows, cols)), shape=(n + 2, n + 2)).tocsr()
-    dist = dijkstra(big, directed=False, indices=[s_up, s_lo], limit=limit)
-    du, dl = dist[0, :n], dist[1, :n]
+    rows = np.concatenate([edges[:, 0]] + [np.full(len(x), n + k) for k, x in enumerate(sets)])
+    cols = np.concatenate([edges[:, 1]] + list(sets))
+    vals = np.concatenate([length, np.full(sum(len(x) for x in sets), 1e-12)])
+    big = coo_matrix((vals, (rows, cols)), shape=(n + len(sets), n + len(sets))).tocsr()
+    return dijkstra(big, directed=False, indices=list(range(n, n + len(sets))), limit=limit)[:, :n]
+
+
+def _nearer_edge(p, edges, upper, lower, limit):
+    """+1 / −1 for vertices nearer (along mesh edges, within ``limit``) to the ``upper`` / ``lower``
+    vertex sets, 0 where neither is within reach."""
+    du, dl = _reach_from(p, edges, [upper, lower], limit)
     side = np.where(du < dl, 1, -1)
     return np.where(np.isfinite(np.minimum(du, dl)), side, 0)
+
+
+def _mouth_zone(beyond, rel, eyeball):
+    """The vertices near the mouth's slit, between (and a little beyond) its corners: where split lips'
+    seam is looked for and where their surfaces may join."""
+    return (beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball
 
 
 def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITION, edges=None) -> Regions:
@@ -455,12 +466,12 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
     beyond = np.abs(u - mouth_u) - half_mouth          # > 0 outside the mouth corners
     rel = v - slit
     separate = False
-    if edges is not None:
+    e = None if edges is None else np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    if e is not None:
         # Separate lips show as unconnected vertex pairs along the slit (coincident where the mouth is a
         # cut, a hair apart where the two lips lie on each other, as on a scan-based head): they *are*
         # the slit. Fit it through them, and put each pair's members on the side of their neighbours.
-        e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-        near_slit = (beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball
+        near_slit = _mouth_zone(beyond, rel, eyeball)
         if definition.jaw.skin_seams_only:
             parts = _parts(len(p), e)
             if parts is not None:
@@ -494,17 +505,15 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                 near = (np.abs(rel) < 0.04) & (beyond < 0.02) & (side != 0)
                 rel = np.where(near, side * (np.abs(rel) + 0.003), rel)
     jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, definition.jaw)
-    if edges is not None and definition.jaw.join_reach > 0:
+    if e is not None and definition.jaw.join_reach > 0:
         # Split lips join inside the mouth and at the corners; fused lips join all along the slit, where
         # the weight's blend across the lips is what parts them: there only the corners' joins count.
-        mouth = (beyond < 0.05) & (np.abs(rel) < 0.08) & ~eyeball
-        jaw_w = smooth_across_joins(p, np.asarray(edges, dtype=np.int64).reshape(-1, 2), jaw_w, rel > 0,
-                                    definition.jaw.join_reach * frame.unit,
+        mouth = _mouth_zone(beyond, rel, eyeball)
+        jaw_w = smooth_across_joins(p, e, jaw_w, rel > 0, definition.jaw.join_reach * frame.unit,
                                     where=mouth if separate else mouth & (beyond > -0.05))
     pivot_w = q["JAW"][2]
-    if edges is not None and definition.jaw.loose_parts:
-        inside = mouth_parts(f, np.asarray(edges, dtype=np.int64).reshape(-1, 2), q, half_mouth,
-                             definition.jaw.tilted_teeth)
+    if e is not None and definition.jaw.loose_parts:
+        inside = mouth_parts(f, e, q, half_mouth, definition.jaw.tilted_teeth)
         jaw_w = np.where(np.isnan(inside), jaw_w, inside)
     jaw_w[eyeball] = 0.0
     near_mouth = (np.abs(u - mouth_u) < 1.35 * half_mouth) & (v > q["P2"][1] - 0.45) & (v < q["N"][1]) \
@@ -535,7 +544,7 @@ def smooth_across_joins(p, edges, weights, upper, reach: float, where=None) -> n
     of the head, where nothing joins two lips).
     """
     from scipy.sparse import coo_matrix, diags
-    from scipy.sparse.csgraph import connected_components, dijkstra
+    from scipy.sparse.csgraph import connected_components
     from scipy.sparse.linalg import spsolve
 
     w = np.asarray(weights, dtype=np.float64)
@@ -547,13 +556,8 @@ def smooth_across_joins(p, edges, weights, upper, reach: float, where=None) -> n
     if seeds.size == 0 or reach <= 0:
         return w
     n = len(p)
-    length = np.linalg.norm(p[a] - p[b], axis=1) + 1e-12
-    rows = np.concatenate([a, np.full(seeds.size, n)])           # one virtual source joined to every seed
-    cols = np.concatenate([b, seeds])
-    vals = np.concatenate([length, np.full(seeds.size, 1e-12)])
-    graph = coo_matrix((vals, (rows, cols)), shape=(n + 1, n + 1)).tocsr()
-    zone = np.isfinite(dijkstra(graph, directed=False, indices=[n], limit=reach)[0, :n])
-    k = 1.0 / length
+    zone = np.isfinite(_reach_from(p, edges, [seeds], reach)[0])
+    k = 1.0 / (np.linalg.norm(p[a] - p[b], axis=1) + 1e-12)
     W = coo_matrix((np.concatenate([k, k]), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)).tocsr()
     _, part = connected_components(W, directed=False)
     held = np.zeros(part.max() + 1, dtype=bool)

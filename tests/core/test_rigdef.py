@@ -243,8 +243,8 @@ def test_the_open_jaw_parts_the_lips_and_turns_no_triangle_of_the_face_over(topo
 
     turned = np.einsum("ij,ij->i", normals(h.vertices), normals(moved)) < 0
     assert not turned.any(), face_frame(h.landmarks).to_face(h.vertices[t[turned]].mean(axis=1))
-    unit = face_frame(h.landmarks).unit
     up, low = (int(np.argmin(np.linalg.norm(h.vertices - h.landmarks[k], axis=1))) for k in ("P1", "P2"))
-    opened = (np.linalg.norm(moved[up] - moved[low]) - np.linalg.norm(h.vertices[up] - h.vertices[low])) / unit
-    assert opened > 0.25 and np.linalg.norm(moved[up] - h.vertices[up]) < 0.2 * np.linalg.norm(moved[low] - h.vertices[low])
+    opened = np.linalg.norm(moved[up] - moved[low]) - np.linalg.norm(h.vertices[up] - h.vertices[low])
+    # Metres: the bound is the error it guards (an imported head's yawn parted its lips by under 3 mm).
+    assert opened > 0.003 and np.linalg.norm(moved[up] - h.vertices[up]) < 0.2 * np.linalg.norm(moved[low] - h.vertices[low])
     assert regions(h.vertices, h.landmarks, edges=h.edges()).separate_lips == (topology == "latlong")
