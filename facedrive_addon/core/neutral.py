@@ -16,8 +16,8 @@ measured in its own eye-corner frame (so the head's tilt, scale and position cos
 - **expression**: how far the mouth corners and brows are from their place at rest (the median shape
   of the calmest frames by the three costs above, :data:`CALM_SHARE`: a face is at rest most of the
   time), over a full smile and a full brow raise;
-- **turned**: how far the nose tip is from its place at rest against the eye corners (a turned or
-  nodded head moves it), over :data:`TURN_SCALE`;
+- **turned**: how far the head is turned from the way it faces over the clip (its mean pose), beyond
+  :data:`TURN_FREE`, over :data:`TURN_DEGREES`;
 - **bridged**: 1 where a point was lost (its place is a guess).
 
 The costs are averaged over :data:`WINDOW` frames (a stretch at rest, not one lucky frame) and the
@@ -31,7 +31,8 @@ import numpy as np
 
 from . import points as P
 
-__all__ = ["NeutralPick", "pick_neutral", "WINDOW", "LIPS_CLOSED", "EYES_OPEN", "MOVING_SCALE", "TURN_SCALE", "CALM_SHARE"]
+__all__ = ["NeutralPick", "pick_neutral", "WINDOW", "LIPS_CLOSED", "EYES_OPEN", "MOVING_SCALE", "TURN_SCALE", "TURN_DEGREES",
+           "TURN_FREE", "CALM_SHARE"]
 
 WINDOW = 9
 """Frames over which the costs are averaged (a third of a second at 25 fps)."""
@@ -49,7 +50,16 @@ MOVING_SCALE = 0.02
 
 TURN_SCALE = 0.2
 """Eye distances the nose tip moves against the eye corners that cost as much as a full expression (about
-a 20° turn or nod: the neutral is taken as seen from the front, a few degrees off cost little)."""
+a 20° turn or nod), for the first pick that the poses are fitted from."""
+
+TURN_DEGREES = 20.0
+"""Degrees from the clip's mean pose that cost as much as a full expression, beyond :data:`TURN_FREE`
+(the neutral is taken as seen from the front)."""
+
+TURN_FREE = 3.0
+"""Degrees from the clip's mean pose that cost nothing: a talking face's turns of a few degrees, which the
+pose of three points reads no better than that (chosen on frames 0–999 of dev with TURN_DEGREES: free
+turns of 3°–8° tie there; 40° for TURN_DEGREES reads more of the clip as expression; bench/bench_neutral.py)."""
 
 CALM_SHARE = 25.0
 """Percentile: the calmest frames (lips, eyes and motion) whose median shape is the face at rest."""
@@ -134,11 +144,10 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
     corners, brows = list(P.FACE_POINTS[:2]), list(P.BROW_POINTS)
     parts["expression"] = 0.5 * (off[:, corners].mean(axis=1) / FULL_RANGE["face"][0]
                                  + (off[:, brows] / np.asarray(FULL_RANGE["brow"])).mean(axis=1))
-    # The nose tip against the eye corners: turning moves it across, nodding up and down.
-    parts["turned"] = off[:, P.NOSE] / TURN_SCALE
     parts["bridged"] = np.zeros(n) if bridged is None else np.asarray(bridged, bool).any(axis=1).astype(float)
-    cost = sum(parts.values())
     w = max(1, min(int(window), len(a)))
+    parts["turned"] = _turned(a, off[:, P.NOSE], sum(parts.values()), w)
+    cost = sum(parts.values())
     stretch = uniform_filter1d(cost, size=w, mode="nearest")
     best = float(stretch.min())
     # In the cheapest stretch (within a hair of it, the earliest), its cheapest frame.
@@ -146,3 +155,29 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
     lo, hi = max(0, centre - w // 2), min(len(a), centre + w // 2 + 1)
     index = lo + int(np.argmin(cost[lo:hi]))
     return NeutralPick(index=index, cost=cost, parts=parts)
+
+
+def _turned(a, nose_off, cost, w) -> np.ndarray:
+    """Each frame's cost for the head's turn: how far its pose is from the clip's mean pose (the front),
+    beyond :data:`TURN_FREE`, over :data:`TURN_DEGREES`. The poses are fitted from a first pick (the
+    cheapest stretch, with the nose tip's offset from its place at rest over :data:`TURN_SCALE` as the
+    turn's cost), which they depend on little. The calm frames alone do not tell the front: a head that
+    turns as far to each side rests at both ends of the turn, and the median of those is no pose at all
+    (on rendered heads turning ±25°, the pick was a frame turned by 15°)."""
+    from scipy.ndimage import uniform_filter1d
+    from scipy.spatial.transform import Rotation
+
+    from .curves import to_local
+    from .pose import fit_pose, rotations
+
+    first = nose_off / TURN_SCALE
+    if len(a) < 2:
+        return first
+    local = to_local(a)
+    ref = int(np.argmin(uniform_filter1d(cost + first, size=w, mode="nearest")))
+    e0 = float(np.linalg.norm(local[ref, P.index_of("P9")] - local[ref, P.index_of("P10")]))
+    _, rv, _, _, ok = fit_pose(local / e0, ref)
+    R = rotations(rv)
+    front = Rotation.from_matrix(R[ok]).mean().as_matrix()              # ok holds at least the reference
+    angle = np.degrees(np.arccos(np.clip((np.einsum("fij,ij->f", R, front) - 1.0) / 2.0, -1.0, 1.0)))
+    return np.where(ok, np.maximum(angle - TURN_FREE, 0.0) / TURN_DEGREES, 1.0)

@@ -65,6 +65,27 @@ def test_the_pick_is_a_frame_at_rest(ict, identity):
     assert at_rest[pick.index], (pick.index, np.flatnonzero(at_rest), {k: v[pick.index].round(3) for k, v in pick.parts.items()})
 
 
+def test_a_head_turning_to_both_sides_is_picked_facing_the_camera(ict):
+    """Two seconds of a still face turning 25° to each side and nodding 15° twice (the rendered turn
+    films' motion, 60 cm from their 85 mm lens, the points jittered by 0.3 px), for ICT's neutral face and
+    three sampled from its identities: the neutral frame is picked facing the camera, within 7° of it.
+    Before, the calm frames at both ends of the turn set the nose's rest place, and the pick was turned
+    by 14–19°; near the front the head turns up to 5° from one frame to the next."""
+    from scipy.spatial.transform import Rotation
+
+    from tests.core.test_calibrated_scale import other_faces
+    from tests.core.test_head_pose import pinhole
+
+    t = np.linspace(0.0, 1.0, 50)
+    yaw, pitch = 25.0 * np.sin(2 * np.pi * t), 15.0 * np.sin(4 * np.pi * t)
+    rng = np.random.default_rng(0)
+    for ident in [0.0] + other_faces(ict)[:3]:
+        frames = np.stack([pinhole(ict, ident, y, p, 60.0) for y, p in zip(yaw, pitch)])
+        k = pick_neutral(frames + rng.normal(0.0, 0.3, frames.shape)).index
+        turn = np.degrees(Rotation.from_euler("yx", [yaw[k], pitch[k]], degrees=True).magnitude())
+        assert turn <= 7.0, (k, round(yaw[k], 1), round(pitch[k], 1))
+
+
 def test_a_bridged_frame_is_not_picked(ict):
     pts, at_rest = performance(ict, 3, np.random.default_rng(3))
     first = pick_neutral(pts).index
