@@ -6,10 +6,13 @@ true points on the first frame, as the tracker's settings are and with the head 
     .venv/bin/python bench/bench_turn.py [--starts 3] [--out out/bench_turn] [--fresh]
 
 Per face and setting: median NME over the starts (the first start from the true points, the others moved
-by 0.3 px, Gaussian, per point), the share of point-frames lost, each point's median error, and the head
-rotation the pinhole pose (focal length known) recovers from the tracked points against the truth.
+by 0.3 px, Gaussian, per point), the share of point-frames lost, each point's median error, the head
+rotation the pinhole pose (focal length known) recovers from the tracked points against the truth, and
+the largest calibrated curve over the film from its first frame, the head's pose taken out with the lens
+and as from afar (a turn alone should move none).
 The films are rendered once into ``--out`` (about 40 s each) and reused.
-Goals: issue 15's (median NME ≤ 0.030, no point's median above 0.05) and issue 18's (rotation within 2°).
+Goals: issue 15's (median NME ≤ 0.030, no point's median above 0.05) and issue 18's (rotation within 2°,
+every curve below 0.1).
 """
 from _common import REPO, shared_data_dir, table  # noqa: E402  (sets the thread count first)
 
@@ -67,6 +70,15 @@ def rotation_errors(pts: np.ndarray) -> np.ndarray:
     return np.degrees((want.inv() * got).magnitude())
 
 
+def curves_max(pts: np.ndarray, lens: bool) -> float:
+    """The largest calibrated curve over the film from the first frame (a turn alone should move none),
+    the head's pose taken out with the lens (focal length and optical centre) or as from afar."""
+    from facedrive_addon.core.curves import CurveParams, raw_curves
+
+    extra = {"focal_px": FOCAL_PX, "centre": (SIZE / 2, SIZE / 2)} if lens else {}
+    return float(raw_curves(pts, CurveParams(scale="CALIBRATED", noise_floor=0.0, **extra)).max())
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--starts", type=int, default=3)
@@ -88,9 +100,10 @@ def main(argv=None):
         truth = truth_of(d)
         e = np.linalg.norm(truth[:, P.index_of("P9")] - truth[:, P.index_of("P10")], axis=1)
         rot = rotation_errors(truth)
-        rows.append([name, "true points", "0", "0.0%", "—", f"{np.median(rot):.2f}° / {rot.max():.2f}°"])
+        rows.append([name, "true points", "0", "0.0%", "—", f"{np.median(rot):.2f}° / {rot.max():.2f}°",
+                     f"{curves_max(truth, True):.3f} / {curves_max(truth, False):.3f}"])
         for label, st in settings.items():
-            meds, lost, pts_err, rot = [], [], [], []
+            meds, lost, pts_err, rot, cmax = [], [], [], [], []
             for j in range(args.starts):
                 init = truth[0] + (np.random.default_rng(j).normal(0.0, 0.3, (15, 2)) if j else 0.0)
                 res = track_clip(open_source(d / "ict_0001.png"), init, settings=st)
@@ -99,17 +112,19 @@ def main(argv=None):
                 lost.append(res.lost.mean())
                 pts_err.append(np.median(err, axis=0))
                 rot.append(rotation_errors(res.points))
+                cmax.append((curves_max(res.points, True), curves_max(res.points, False)))
             per = np.median(pts_err, axis=0)
             worst = int(np.argmax(per))
             rot = np.array(rot)
             rows.append([name, label, f"{np.median(meds):.3f} ({min(meds):.3f}–{max(meds):.3f})",
                          f"{100 * np.mean(lost):.1f}%", f"{P.POINTS[worst].id} {per[worst]:.3f}",
-                         f"{np.median(rot):.2f}° / {rot.max():.2f}°"])
+                         f"{np.median(rot):.2f}° / {rot.max():.2f}°",
+                         " / ".join(f"{v:.3f}" for v in np.median(cmax, axis=0))])
             if label == "tracker's settings":
                 per_point.append([name] + [f"{v:.3f}" for v in per])
     print(f"Head turns, {FRAMES} frames at {SIZE} px, {args.starts} starts per face")
     table(rows, ["face", "tracked with", "median NME (range over starts)", "lost", "worst point (median)",
-                 "rotation error median / worst"])
+                 "rotation error median / worst", "largest curve, with the lens / from afar"])
     print("\nEach point's median error (tracker's settings, median over the starts)")
     table(per_point, ["face"] + [p.id for p in P.POINTS])
     return 0

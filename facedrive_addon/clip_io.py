@@ -30,6 +30,23 @@ def clip_size(clip) -> tuple[int, int]:
     return int(w), int(h)
 
 
+BLENDER_LENS = (24.0, 35.0)
+"""A movie clip's camera as Blender loads every clip: 24 mm on a 35 mm sensor, whatever filmed it."""
+
+
+def clip_lens(clip):
+    """The clip camera's focal length and optical centre in the clip's pixels (x right, y down), as
+    ``(focal_px, (x, y))``; None where the camera is still the one Blender gives every clip
+    (:data:`BLENDER_LENS`), which says nothing of the lens that filmed it."""
+    cam = clip.tracking.camera
+    focal = float(cam.focal_length_pixels)
+    if (round(float(cam.focal_length), 6), round(float(cam.sensor_width), 6)) == BLENDER_LENS or not focal > 0:
+        return None
+    _, h = clip_size(clip)
+    pp = cam.principal_point_pixels                       # from the bottom-left
+    return focal, (float(pp[0]), float(h - pp[1]))
+
+
 def index_of_clip_frame(clip, frame: int) -> int:
     """Clip frame (1-based, as markers use) → 0-based frame index in the file."""
     return int(frame) - 1 + int(clip.frame_offset)

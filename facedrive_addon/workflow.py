@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -240,7 +240,7 @@ def track_clip(clip, scene) -> str:
 
 def curves_from_clip(clip, scene):
     """Read the clip's point tracks and compute the five curves (nothing written)."""
-    return curves_from_points(*points_from_clip(clip), scene)
+    return curves_from_points(*points_from_clip(clip), scene, clip)
 
 
 def points_from_clip(clip):
@@ -266,9 +266,14 @@ def points_from_clip(clip):
     return pts, present, scene_frames
 
 
-def curves_from_points(points, valid, scene_frames, scene):
-    """The five curves of (F, 15, 2) tracked points with the scene's settings (nothing written)."""
+def curves_from_points(points, valid, scene_frames, scene, clip=None):
+    """The five curves of (F, 15, 2) tracked points with the scene's settings (nothing written); with the
+    clip they came from, the head's pose is taken out as its camera sees it where its lens is set
+    (:func:`.clip_io.clip_lens`)."""
     params, fit = plan_settings(scene, len(points))
+    lens = None if clip is None else clip_io.clip_lens(clip)
+    if lens is not None:
+        params = replace(params, focal_px=lens[0], centre=lens[1])
     try:
         return compute_curves(points, frames=np.asarray(scene_frames, float), valid=valid, params=params, fit=fit)
     except ValueError as exc:
@@ -328,14 +333,25 @@ def apply_curves(obj, res, scene, clip_name: str = "", drv=None, motion=None) ->
     owned.set_prop(obj, "fd_fit", json.dumps(res.fit.to_dict(), default=_plain))  # CurveFit.from_dict(json.loads(…))
     obj.facedrive.clip_name = clip_name
     obj.facedrive.neutral_frame = int(round(res.frames[res.neutral]))
-    scale = ("calibrated scale: 1 is a real face's full expression" if scene.facedrive.curve_scale == "CALIBRATED"
-             else "the paper's scale: each curve over its maximum in the clip")
+    scale = ("calibrated scale: 1 is a real face's full expression, " + _pose_note(clip_name)
+             if scene.facedrive.curve_scale == "CALIBRATED" else "the paper's scale: each curve over its maximum in the clip")
     msg = f"{len(res.frames)} frames fitted ({res.fit.reason}; {scale}); {res.neutral_note}"
     for w in res.warnings:                    # gaps bridged, degree lowered, no motion, …
         msg += f"; {w}"
     if motion is not None:
         msg += f"; {motion.note}"
     return msg
+
+
+def _pose_note(clip_name: str) -> str:
+    """How the calibrated curves took the head's pose out (:func:`curves_from_points`)."""
+    import bpy
+
+    clip = bpy.data.movieclips.get(clip_name)
+    if clip is not None and clip_io.clip_lens(clip) is not None:
+        return f"the head's pose taken out as the clip's {clip.tracking.camera.focal_length:g} mm lens sees it"
+    return ("the head's pose taken out as a distant camera sees it (for a face near the lens, set the clip's "
+            "lens in the Clip Editor ▸ Track ▸ Camera)")
 
 
 def _plain(x):
@@ -349,7 +365,7 @@ def _plain(x):
 def fit_from_clip(obj, clip, scene) -> str:
     check_face(obj)
     pts, present, scene_frames = points_from_clip(clip)
-    res = curves_from_points(pts, present, scene_frames, scene)
+    res = curves_from_points(pts, present, scene_frames, scene, clip)
     motion = plan_head_motion(obj, pts, present, scene, clip, res.neutral)
     drv = rig_io.driver_for(obj) if rig_io.has_rig(obj) else None
     with all_or_nothing(obj, scene, None, "Fit Curves"):
@@ -572,7 +588,7 @@ class TrackAndDriveJob:
         clip, obj, scene = self.clip, self.obj, self.scene
         scene_frames = clip_io.scene_frame_of_clip_frame(
             clip, np.array([clip_io.clip_frame_of_index(clip, i) for i in res.frames]))
-        curves = curves_from_points(res.points_or_nan(), ~res.lost, scene_frames, scene)
+        curves = curves_from_points(res.points_or_nan(), ~res.lost, scene_frames, scene, clip)
         motion = plan_head_motion(obj, res.points_or_nan(), ~res.lost, scene, clip, curves.neutral, self.rig.landmarks)
         plan_drive(obj, self.rig.driver, curves.fitted[0])
         details = [self.track.summary()] + warnings

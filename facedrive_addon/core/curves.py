@@ -27,7 +27,7 @@ import numpy as np
 
 from . import points as P
 from .fitting import CurveFit, FitSettings, fit_curves
-from .pose import FACE_DEPTH, fit_pose, rotations  # noqa: F401  (FACE_DEPTH: the curves' model of the face too)
+from .pose import FACE_DEPTH, face_depth, fit_pinhole, fit_pose, rotations  # noqa: F401  (FACE_DEPTH: the curves' model of the face too)
 
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
@@ -103,6 +103,12 @@ class CurveParams:
     scale : str
         One of :data:`SCALES`: ``"CLIP_MAX"`` (the paper's, the core's default) or ``"CALIBRATED"``
         (the Blender side's default for new fits).
+    focal_px, centre : float, (x, y), optional
+        The camera's focal length and optical centre (x right, y down), in the points' pixels: the
+        ``"CALIBRATED"`` scale then takes the head's pose out as a pinhole camera sees it
+        (:func:`frontal_pinhole`; a head near the lens turning ±25° reads as up to 0.05 eye distances
+        of expression in a scaled orthographic view). Without them the view is scaled orthographic.
+        The centre defaults to the neutral frame's nose tip.
     noise_floor : float
         In units of the neutral frame's eye-corner distance E: a curve none of whose parts (its
         opening's change; for l4 and l5 each of its points' displacement) moves beyond this over the
@@ -121,6 +127,8 @@ class CurveParams:
     scale: str = "CLIP_MAX"
     dead_zone: tuple[float, float, float, float, float] = (0.0,) * 5
     gain: tuple[float, float, float, float, float] = (1.0,) * 5
+    focal_px: float | None = None
+    centre: tuple[float, float] | None = None
 
     def __post_init__(self):
         for name in ("alpha", "beta", "gamma"):
@@ -139,6 +147,10 @@ class CurveParams:
             raise ValueError(f"gain must be {N_CURVES} finite non-negative numbers, one per curve, got {self.gain!r}")
         if self.scale not in SCALES:
             raise ValueError(f"scale must be one of {', '.join(SCALES)}, got {self.scale!r}")
+        if self.focal_px is not None and not (np.isfinite(self.focal_px) and self.focal_px > 0):
+            raise ValueError(f"focal_px must be a positive number of pixels, got {self.focal_px!r}")
+        if self.centre is not None and not (np.shape(self.centre) == (2,) and np.all(np.isfinite(self.centre))):
+            raise ValueError(f"centre must be two finite numbers (x, y) in pixels, got {self.centre!r}")
         if not (np.isfinite(self.noise_floor) and 0 <= self.noise_floor < 1):
             raise ValueError(f"noise_floor must be a number in [0, 1) eye distances, got {self.noise_floor!r}")
 
@@ -360,6 +372,42 @@ def frontal(local, neutral: int = 0) -> np.ndarray:
     return X[:, :2] + motion
 
 
+def frontal_pinhole(points_px, neutral: int, focal_px: float, centre) -> np.ndarray:
+    """:func:`frontal` for a camera whose focal length is known: the head's pose as a pinhole camera
+    sees it (:func:`.pose.fit_pinhole`), for a face near the lens, whose parts nearer the camera move
+    farther across as it turns than a scaled orthographic view has them (a webcam's, a phone's). Each
+    point's motion beyond the pose is where the ray through it meets the face's plane, turned back
+    with the head, and seen from the neutral frame's distance. Same units as :func:`frontal`.
+
+    Parameters
+    ----------
+    points_px : (F, 15, 2) float, finite; image pixels, x right, y down
+    neutral : int
+    focal_px : float
+        The focal length in the same pixels.
+    centre : (x, y)
+        The optical centre in the same pixels (y down).
+    """
+    a = np.asarray(points_px, dtype=np.float64)
+    i9, i10 = P.index_of("P9"), P.index_of("P10")
+    e0 = float(np.linalg.norm(a[neutral, i9] - a[neutral, i10]))
+    if not e0 > 0:
+        raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
+    y = (a - np.asarray(centre, dtype=np.float64)) * (1.0, -1.0) / e0     # y up, about the optical centre
+    F = focal_px / e0
+    depth = face_depth(y[neutral] - y[neutral, P.NOSE])
+    rotvec, T, _ = fit_pinhole(y, neutral, F, depth)
+    R = rotations(rotvec)
+    dist = F + 0.5 * (depth[i9] + depth[i10]) - depth                   # each neutral point's distance
+    X = np.c_[y[neutral] * (dist / F)[:, None], -dist]                   # the neutral head (camera frame)
+    posed = (X - X[P.NOSE]) @ R.transpose(0, 2, 1) + X[P.NOSE] + T[:, None, :]
+    normal = R[:, :, 2]                                                  # the face's plane, turned
+    ray = np.concatenate([y, np.full(y.shape[:2] + (1,), -F)], axis=-1)
+    along = np.einsum("fk,fpk->fp", normal, posed) / np.einsum("fk,fpk->fp", normal, ray)
+    moved = np.einsum("fkj,fpk->fpj", R, along[..., None] * ray - posed)   # Rᵀ (seen − posed)
+    return y[neutral] - y[neutral, P.NOSE] + moved[..., :2] * (F / dist)[None, :, None]
+
+
 def openings(local) -> np.ndarray:
     """The openings A_1 (mouth, P1–P2), A_2 (left eye, P5–P7), A_3 (right eye, P6–P8); (F, 3)."""
     pairs = (P.MOUTH_PAIR, P.EYE_L_PAIR, P.EYE_R_PAIR)
@@ -422,7 +470,11 @@ def _raw_curves(points_px, params):
         # openings one by one, the face and brow curves as their weighted sums of displacements over
         # the same sums in the scans (a point that hardly moves in a smile does not turn its noise
         # into a smile).
-        q = eye_frame(frontal(local, params.neutral))
+        if params.focal_px is None:
+            q = eye_frame(frontal(local, params.neutral))
+        else:
+            centre = a[params.neutral, P.NOSE] if params.centre is None else params.centre
+            q = eye_frame(frontal_pinhole(a, params.neutral, params.focal_px, centre))
         # The mouth is the jaw: how far the lower lip has come down, not how far the lips part (a smile
         # that bares the teeth parts them with the jaw closed).
         i2 = P.index_of("P2")

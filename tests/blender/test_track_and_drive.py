@@ -514,6 +514,37 @@ def test_the_neutral_frame_is_picked_shown_and_can_be_set(bl, head, grid_clip):
     assert max(head[p] for p in CURVE_PROPS) < 0.1           # nothing moves at the neutral frame itself
 
 
+def test_the_clips_lens_takes_the_head_pose_out_once_it_is_set(bl, head, grid_clip):
+    """Blender gives every clip a 24 mm lens, which says nothing of the camera: the calibrated curves take
+    the head's pose out as a distant camera sees it, and say how to do better. With the lens set in the
+    Clip Editor (Track ▸ Camera) the next fit takes it out as that lens sees it, the same as the core
+    given the focal length and optical centre in pixels."""
+    from facedrive.facedrive_addon.core.curves import compute_curves
+    from facedrive.facedrive_addon.workflow import points_from_clip
+
+    scene = drive_grid(bl, head, grid_clip)
+    st = head.facedrive
+    assert scene.facedrive.curve_scale == "CALIBRATED"
+    assert "as a distant camera sees it" in st.details and "Track ▸ Camera" in st.details
+    cam = scene.active_clip.tracking.camera
+    cam.focal_length = 50.0
+    assert bl.ops.facedrive.fit_curves() == {"FINISHED"}
+    assert "the clip's 50 mm lens" in st.details, st.details
+    pts, present, frames = points_from_clip(scene.active_clip)
+    h = scene.active_clip.size[1]
+    params = scene.facedrive.curve_params()
+    from dataclasses import replace
+
+    want = compute_curves(pts, frames=frames, valid=present, fit=scene.facedrive.fit_settings(),
+                          params=replace(params, focal_px=cam.focal_length_pixels,
+                                         centre=(cam.principal_point_pixels[0], h - cam.principal_point_pixels[1])))
+    got = []
+    for f in frames[::10]:
+        scene.frame_set(int(f))
+        got.append([head[p] for p in CURVE_PROPS])
+    np.testing.assert_allclose(got, want.fitted[::10], atol=1e-5)
+
+
 def test_an_older_rig_keeps_deforming_as_it_did_until_set_up_again(bl, head):
     """An object rigged by an earlier release (rig version 1, its jaw α never touched) deforms by that
     version's definition; Set Up Rig moves it to the newest, with that version's jaw α."""

@@ -153,6 +153,50 @@ def test_a_smile_turned_away_is_still_a_smile(ict):
     assert 0.8 <= r[3] <= 1.25 and r[[0, 4]].max() < 0.1, r.round(3)
 
 
+NEAR = 60.0
+"""cm from the camera to the nose tip: the rendered test scenes' (an 85 mm lens on a 240 px frame, the head
+filling about half of it), as near as a webcam's."""
+
+
+def _lens():
+    from tests.core.test_head_pose import CENTRE, FOCAL
+
+    return CurveParams(scale="CALIBRATED", noise_floor=0.0, focal_px=FOCAL, centre=tuple(CENTRE))
+
+
+@pytest.mark.parametrize("yaw, pitch", TURNS)
+def test_a_head_that_only_turns_near_the_lens_moves_no_curve_given_the_lens(ict, yaw, pitch):
+    """The neutral face turning near the camera, as a pinhole camera sees it: with the lens (its focal
+    length and optical centre), every curve stays below 0.1; as if from afar (no lens) the same turn
+    reads as expression above that (the error this guards against: the nearer parts of a turning face
+    move farther across than a distant camera's view has them)."""
+    from tests.core.test_head_pose import pinhole
+
+    frames = np.stack([pinhole(ict, 0.0, 0, 0, NEAR), pinhole(ict, 0.0, yaw, pitch, NEAR)])
+    with_lens = raw_curves(frames, _lens())[1]
+    from_afar = raw_curves(frames, CAL)[1]
+    assert with_lens.max() < 0.1, with_lens.round(3)
+    if (yaw, pitch) in ((25, 0), (-25, 0), (20, 10)):
+        assert from_afar.max() > 0.1, from_afar.round(3)
+
+
+def test_a_smile_turned_away_near_the_lens_is_still_a_smile(ict):
+    from tests.core.test_head_pose import pinhole
+
+    smile = ict.expressions["mouthSmile_L"] + ict.expressions["mouthSmile_R"]
+    r = raw_curves(np.stack([pinhole(ict, 0.0, 0, 0, NEAR), pinhole(ict, smile, 20, 10, NEAR)]), _lens())[1]
+    assert 0.8 <= r[3] <= 1.25 and r[[0, 4]].max() < 0.1, r.round(3)
+
+
+def test_the_lens_must_be_a_lens():
+    with pytest.raises(ValueError, match="focal_px"):
+        CurveParams(focal_px=0.0)
+    with pytest.raises(ValueError, match="focal_px"):
+        CurveParams(focal_px=float("nan"))
+    with pytest.raises(ValueError, match="centre"):
+        CurveParams(focal_px=500.0, centre=(1.0, float("inf")))
+
+
 def test_dead_zone_and_gain_per_curve(fgnet):
     _, lm = fgnet
     pts = fgnet_to_points(lm)[:100]
