@@ -6,7 +6,9 @@ as nothing, one with the head turned reads the frontal face as turned. The paper
 a clip that starts mid-word or mid-turn needs another.
 
 Each frame gets a cost, in the units of a full expression (the calibrated scale's :data:`.curves.FULL_RANGE`)
-measured in its own eye-corner frame (so the head's tilt, scale and position cost nothing):
+measured in its own eye-corner frame (so the head's tilt, scale and position cost nothing), with the head's
+turn and nod taken out (:func:`.curves.frontal`, from a first pick made without that: a turn seen on the
+image moves the points as an expression and as talking do):
 
 - **lips apart**: how far the lip middles are beyond lips together (:data:`LIPS_CLOSED`), over a jaw's
   full opening;
@@ -109,17 +111,45 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
     ValueError
         No frames, non-finite points, the eye corners coinciding.
     """
-    from scipy.ndimage import uniform_filter1d
-
-    from .curves import FULL_RANGE, SCAN_EYE_OPEN, eye_frame, to_local
+    from .curves import eye_frame, frontal, to_local
 
     a = np.asarray(points_px, dtype=np.float64)
     if a.ndim != 3 or a.shape[1:] != (P.N_POINTS, 2) or len(a) == 0:
         raise ValueError(f"points must have shape (F, {P.N_POINTS}, 2) with F ≥ 1, got {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError("points contain NaN or infinite values: bridge gaps first (bridge_gaps)")
-    q = eye_frame(to_local(a))                                       # each frame in its own eye distances
     n = len(a)
+    w = max(1, min(int(window), n))
+    local = to_local(a)
+    # First as the frames show the face; then with the head's pose taken out from that first pick
+    # (a turn seen in the eye-corner frame moves the points as an expression and as talking would).
+    first = _parts(eye_frame(local), bridged)
+    first["turned"] = first.pop("nose") / TURN_SCALE
+    ref = _cheapest(sum(first.values()), w)
+    parts = _parts(eye_frame(frontal(local, ref)), bridged) if n > 1 else first
+    parts.pop("nose", None)
+    parts["turned"] = _turned(local, ref)
+    cost = sum(parts.values())
+    index = _cheapest(cost, w)
+    return NeutralPick(index=index, cost=cost, parts=parts)
+
+
+def _cheapest(cost, w) -> int:
+    """The cheapest frame of the cheapest stretch of ``w`` frames (within a hair of it, the earliest)."""
+    from scipy.ndimage import uniform_filter1d
+
+    stretch = uniform_filter1d(cost, size=w, mode="nearest")
+    centre = int(np.flatnonzero(stretch <= float(stretch.min()) + 1e-9)[0])
+    lo, hi = max(0, centre - w // 2), min(len(cost), centre + w // 2 + 1)
+    return lo + int(np.argmin(cost[lo:hi]))
+
+
+def _parts(q, bridged) -> dict:
+    """The costs of each frame but the turn's, from its points in the eye-corner frame ``q`` (F, 15, 2),
+    with ``nose``: how far the nose tip is from its place at rest against the eye corners."""
+    from .curves import FULL_RANGE, SCAN_EYE_OPEN
+
+    n = len(q)
     (i1, i2), eye_pairs = P.MOUTH_PAIR, (P.EYE_L_PAIR, P.EYE_R_PAIR)
     lips = np.linalg.norm(q[:, i1] - q[:, i2], axis=1)
     lids = np.column_stack([np.linalg.norm(q[:, u] - q[:, d], axis=1) for u, d in eye_pairs])
@@ -145,36 +175,22 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
     parts["expression"] = 0.5 * (off[:, corners].mean(axis=1) / FULL_RANGE["face"][0]
                                  + (off[:, brows] / np.asarray(FULL_RANGE["brow"])).mean(axis=1))
     parts["bridged"] = np.zeros(n) if bridged is None else np.asarray(bridged, bool).any(axis=1).astype(float)
-    w = max(1, min(int(window), len(a)))
-    parts["turned"] = _turned(a, off[:, P.NOSE], sum(parts.values()), w)
-    cost = sum(parts.values())
-    stretch = uniform_filter1d(cost, size=w, mode="nearest")
-    best = float(stretch.min())
-    # In the cheapest stretch (within a hair of it, the earliest), its cheapest frame.
-    centre = int(np.flatnonzero(stretch <= best + 1e-9)[0])
-    lo, hi = max(0, centre - w // 2), min(len(a), centre + w // 2 + 1)
-    index = lo + int(np.argmin(cost[lo:hi]))
-    return NeutralPick(index=index, cost=cost, parts=parts)
+    parts["nose"] = off[:, P.NOSE]
+    return parts
 
 
-def _turned(a, nose_off, cost, w) -> np.ndarray:
-    """Each frame's cost for the head's turn: how far its pose is from the clip's mean pose (the front),
-    beyond :data:`TURN_FREE`, over :data:`TURN_DEGREES`. The poses are fitted from a first pick (the
-    cheapest stretch, with the nose tip's offset from its place at rest over :data:`TURN_SCALE` as the
-    turn's cost), which they depend on little. The calm frames alone do not tell the front: a head that
-    turns as far to each side rests at both ends of the turn, and the median of those is no pose at all
-    (on rendered heads turning ±25°, the pick was a frame turned by 15°)."""
-    from scipy.ndimage import uniform_filter1d
+def _turned(local, ref) -> np.ndarray:
+    """Each frame's cost for the head's turn: how far its pose (from frame ``ref``) is from the clip's
+    mean pose (the front), beyond :data:`TURN_FREE`, over :data:`TURN_DEGREES`. The calm frames alone do
+    not tell the front: a head that turns as far to each side rests at both ends of the turn, and the
+    median of those is no pose at all (on rendered heads turning ±25°, the pick was a frame turned by
+    15°)."""
     from scipy.spatial.transform import Rotation
 
-    from .curves import to_local
     from .pose import fit_pose, rotations
 
-    first = nose_off / TURN_SCALE
-    if len(a) < 2:
-        return first
-    local = to_local(a)
-    ref = int(np.argmin(uniform_filter1d(cost + first, size=w, mode="nearest")))
+    if len(local) < 2:
+        return np.zeros(len(local))
     e0 = float(np.linalg.norm(local[ref, P.index_of("P9")] - local[ref, P.index_of("P10")]))
     _, rv, _, _, ok = fit_pose(local / e0, ref)
     R = rotations(rv)
