@@ -19,8 +19,9 @@ def _truth(n=FRAMES):
     return YAW * np.sin(2 * np.pi * t), PITCH * np.sin(4 * np.pi * t)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 15 open: the tracker lets the points slide in the turns (the "
-                   "pinhole pose from this clip's true points is within 0.5°, bench/bench_pose.py)")
+@pytest.mark.xfail(strict=True, reason="issue 15 open: the tracker lets the points slide in the turns: the pose "
+                   "from the tracked points is 9.7° off (median), the curves reach 0.38-1.0; from this clip's true "
+                   "points the pinhole pose is within 0.5° (bench/bench_turn.py measures the same on ICT faces)")
 def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl, tmp_path):
     from bpy_extras.object_utils import world_to_camera_view
     from mathutils import Euler, Vector
