@@ -352,27 +352,28 @@ def eye_frame(local) -> np.ndarray:
     return np.stack([np.einsum("fpk,fk->fp", rel, u), np.einsum("fpk,fk->fp", rel, v)], axis=-1) / e[:, None, None]
 
 
-def frontal(local, neutral: int = 0) -> np.ndarray:
+def frontal(local, neutral: int = 0, depth=None) -> np.ndarray:
     """The points of every frame as a camera straight in front of the head would see them: (F, 15, 2), in
     the neutral frame's eye distances, the nose tip at 0, y up.
 
     The head's pose (turn, nod, tilt, scale, position) is fitted per frame (:func:`.pose.fit_pose`);
     each point's motion beyond that pose, taken as lying in the face's plane, is turned back to the
-    front. The neutral frame is taken as seen from the front.
+    front. The neutral frame is taken as seen from the front. ``depth``: the points' depths (eye
+    distances toward the camera, nose tip 0; default as the neutral frame's shape tells them).
     """
     i9, i10 = P.index_of("P9"), P.index_of("P10")
     e0 = float(np.linalg.norm(local[neutral, i9] - local[neutral, i10]))
     if not e0 > 0:
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
     y = local / e0
-    X, rotvec, log_s, shift, _ = fit_pose(y, neutral)
+    X, rotvec, log_s, shift, _ = fit_pose(y, neutral, depth)
     R = rotations(rotvec)
     seen = (y - shift[:, None, :]) / np.exp(log_s)[:, None, None] - (X @ R.transpose(0, 2, 1))[:, :, :2]
     motion = np.linalg.solve(R[:, None, :2, :2], seen[..., None])[..., 0]
     return X[:, :2] + motion
 
 
-def frontal_pinhole(points_px, neutral: int, focal_px: float, centre) -> np.ndarray:
+def frontal_pinhole(points_px, neutral: int, focal_px: float, centre, depth=None) -> np.ndarray:
     """:func:`frontal` for a camera whose focal length is known: the head's pose as a pinhole camera
     sees it (:func:`.pose.fit_pinhole`), for a face near the lens, whose parts nearer the camera move
     farther across as it turns than a scaled orthographic view has them (a webcam's, a phone's). Each
@@ -387,6 +388,8 @@ def frontal_pinhole(points_px, neutral: int, focal_px: float, centre) -> np.ndar
         The focal length in the same pixels.
     centre : (x, y)
         The optical centre in the same pixels (y down).
+    depth : (15,) float, optional
+        As for :func:`frontal`.
     """
     a = np.asarray(points_px, dtype=np.float64)
     i9, i10 = P.index_of("P9"), P.index_of("P10")
@@ -395,7 +398,7 @@ def frontal_pinhole(points_px, neutral: int, focal_px: float, centre) -> np.ndar
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
     y = (a - np.asarray(centre, dtype=np.float64)) * (1.0, -1.0) / e0     # y up, about the optical centre
     F = focal_px / e0
-    depth = face_depth(y[neutral] - y[neutral, P.NOSE])
+    depth = face_depth(y[neutral] - y[neutral, P.NOSE]) if depth is None else np.asarray(depth, dtype=np.float64)
     rotvec, T, _ = fit_pinhole(y, neutral, F, depth)
     R = rotations(rotvec)
     dist = F + 0.5 * (depth[i9] + depth[i10]) - depth                   # each neutral point's distance
@@ -406,6 +409,46 @@ def frontal_pinhole(points_px, neutral: int, focal_px: float, centre) -> np.ndar
     along = np.einsum("fk,fpk->fp", normal, posed) / np.einsum("fk,fpk->fp", normal, ray)
     moved = np.einsum("fkj,fpk->fpj", R, along[..., None] * ray - posed)   # Rᵀ (seen − posed)
     return y[neutral] - y[neutral, P.NOSE] + moved[..., :2] * (F / dist)[None, :, None]
+
+
+TURN_DEPTH_PRIOR = 1.0
+"""How firmly the depths the neutral frame's shape tells (:func:`.pose.face_depth`) hold against what the
+clip's turns tell (:func:`depths_from_turns`): the squared ratio of the points' motion that is not the
+turn's (talking, tracking) to the shape's error in the depths, both in eye distances. Chosen on the
+rendered turn film of a face sampled from ICT's identities (seed 3, bench/bench_turn.py: from its true
+points every curve stays below 0.1 at 0.1–1.0; the firmest of those)."""
+
+_DEPTH_GROUPS = [[P.index_of(a), P.index_of(b)] for a, b in (("P3", "P4"), ("P5", "P6"), ("P7", "P8"),
+                                                          ("P11", "P12"), ("P13", "P14"))] + \
+    [[P.index_of("P1")], [P.index_of("P2")]]
+"""The points whose depths the turns tell, each pair as one (a face is as deep on both sides)."""
+
+
+def depths_from_turns(view, depth) -> np.ndarray:
+    """The points' depths (15,) as the clip's own turns tell them, from ``depth`` (the shape's).
+
+    ``view(depth)`` gives every frame's points seen from the front given those depths (:func:`frontal`
+    or :func:`frontal_pinhole`), the neutral frame first among equals. A point whose depth is off moves
+    across the front view as the head turns, by the depth's error times the turn's sine, where an
+    expression moves it as much whatever the turn: each pair of points (the mouth corners, the lids,
+    the brows; the lip middles alone) gets the depth that takes out the part of its motion across the
+    face that goes with the turn, held toward the shape's by :data:`TURN_DEPTH_PRIOR`. Only the motion
+    across counts, and a pair's together: a smile or a raised brow moves a pair apart or up, a wrong
+    depth moves it sideways as one. A clip that barely turns keeps the shape's depths."""
+    depth = np.asarray(depth, dtype=np.float64)
+    step = 1e-3
+    rigid = list(P.index_of(k) for k in ("N", "P9", "P10"))
+    base = view(depth)
+    nudged = depth + step
+    nudged[rigid] = depth[rigid]
+    slope = (view(nudged) - base) / step                              # (F, 15, 2) per unit of depth
+    out = depth.copy()
+    for g in _DEPTH_GROUPS:
+        r = base[:, g, 0].mean(axis=1)
+        r = r - np.median(r)                                          # the pair's place at rest
+        k = slope[:, g, 0].mean(axis=1)
+        out[g] = depth[g] - float(k @ r) / (float(k @ k) + TURN_DEPTH_PRIOR)
+    return out
 
 
 def openings(local) -> np.ndarray:
@@ -471,10 +514,15 @@ def _raw_curves(points_px, params):
         # the same sums in the scans (a point that hardly moves in a smile does not turn its noise
         # into a smile).
         if params.focal_px is None:
-            q = eye_frame(frontal(local, params.neutral))
+            def view(depth):
+                return frontal(local, params.neutral, depth)
         else:
             centre = a[params.neutral, P.NOSE] if params.centre is None else params.centre
-            q = eye_frame(frontal_pinhole(a, params.neutral, params.focal_px, centre))
+
+            def view(depth):
+                return frontal_pinhole(a, params.neutral, params.focal_px, centre, depth)
+        shape = face_depth(local[params.neutral] - local[params.neutral, P.NOSE])
+        q = eye_frame(view(depths_from_turns(view, shape)))
         # The mouth is the jaw: how far the lower lip has come down, not how far the lips part (a smile
         # that bares the teeth parts them with the jaw closed).
         i2 = P.index_of("P2")

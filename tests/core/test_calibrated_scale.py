@@ -131,10 +131,10 @@ def test_a_head_that_only_turns_moves_no_curve(ict, yaw, pitch):
     assert r.max() < 0.1, r.round(3)
 
 
-OPEN_TURNS = ("issue 18 open: each face's depths are predicted from its neutral frame's shape (face_depth); "
-              "what the shape does not tell (0.04 eye distances at the mouth corners) still reads a 25° turn as "
-              "up to 0.25 of a smile on faces sampled from ICT's identities: the depths would have to come from the "
-              "clip's own turns")
+OPEN_TURNS = ("issue 18 open: a clip of one turned frame: what the neutral frame's shape does not tell of the "
+              "depths (0.04 eye distances at the mouth corners) still reads a 25° turn as up to 0.23 of a smile on "
+              "faces sampled from ICT's identities; one frame tells the depths too little to hold against the "
+              "shape's (a clip of turns tells them: test_a_clip_of_turns_moves_no_curve_on_other_faces)")
 
 
 @pytest.mark.parametrize("yaw, pitch", [t if t == (0, 15) else pytest.param(*t, marks=pytest.mark.xfail(strict=True, reason=OPEN_TURNS))
@@ -144,6 +144,56 @@ def test_other_faces_that_only_turn_move_no_curve(ict, yaw, pitch):
     for ident in other_faces(ict):
         r = raw_curves(np.stack([turned(ict, ident, 0, 0), turned(ict, ident, yaw, pitch)]), CAL)[1]
         assert r.max() < 0.1, r.round(3)
+
+
+def _turning(n=50):
+    """Yaw and pitch (degrees) of the rendered turn films (scripts/film_ict.py --turn): ±25° and ±15°."""
+    t = np.linspace(0.0, 1.0, n)
+    return 25.0 * np.sin(2 * np.pi * t), 15.0 * np.sin(4 * np.pi * t)
+
+
+@pytest.mark.parametrize("near", [False, True], ids=["from afar", "near the lens"])
+def test_a_clip_of_turns_moves_no_curve_on_other_faces(ict, near):
+    """Issue 18's bound on a clip: ICT's neutral and ten faces sampled from its identities, keeping still
+    while the head turns ±25° and nods ±15° for two seconds, from afar (orthographic) and 60 cm before
+    the lens (given): every curve stays below 0.1. The depths the neutral frame's shape does not tell
+    come from the clip's turns (curves.depths_from_turns; from the shape's depths alone these clips read
+    up to 0.27 from afar and 0.38 near the lens)."""
+    from tests.core.test_head_pose import pinhole
+
+    yaw, pitch = _turning()
+    for ident in [np.zeros_like(ict.neutral)] + other_faces(ict):
+        if near:
+            frames = np.stack([pinhole(ict, ident, y, p, NEAR) for y, p in zip(yaw, pitch)])
+            r = raw_curves(frames, _lens())
+        else:
+            r = raw_curves(np.stack([turned(ict, ident, y, p) for y, p in zip(yaw, pitch)]), CAL)
+        assert r.max() < 0.1, r.max(axis=0).round(3)
+
+
+def test_a_performance_while_the_head_turns_reads_back_its_weights(ict):
+    """The known performance (scripts/film_ict.py: jaw, blinks, a wink, a smile, raised brows) made by ten
+    sampled faces while the head turns by up to 15° and nods by up to 8°, 60 cm before the lens: the
+    calibrated curves from the true points against the weights, r ≥ 0.9 and RMSE ≤ 0.1 per channel (the
+    depths taken from the turns do not take the expressions with them; from the shape's depths alone the
+    face curve's RMSE read 0.133)."""
+    from film_ict import CHANNELS, performance
+
+    from tests.core.test_head_pose import pinhole
+
+    n = 150
+    weights = performance(n)
+    shapes = [sum(ict.expressions[k] for k in keys) for keys in CHANNELS.values()]
+    t = np.linspace(0.0, 1.0, n)
+    yaw, pitch = 15.0 * np.sin(3 * np.pi * t), 8.0 * np.sin(4.6 * np.pi * t)
+    for ident in other_faces(ict):
+        frames = np.stack([pinhole(ict, ident + sum(w * s for w, s in zip(row, shapes)), y, p, NEAR)
+                           for row, y, p in zip(weights, yaw, pitch)])
+        got = raw_curves(frames, _lens())
+        for k, curve in enumerate(CURVES):
+            r = np.corrcoef(got[:, k], weights[:, k])[0, 1]
+            rmse = np.sqrt(np.mean((got[:, k] - weights[:, k]) ** 2))
+            assert r >= 0.9 and rmse <= 0.1, (curve, round(r, 3), round(rmse, 3))
 
 
 def test_a_smile_turned_away_is_still_a_smile(ict):
