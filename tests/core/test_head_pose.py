@@ -14,8 +14,9 @@ TURNS = [(yaw, pitch) for yaw in (-25, 0, 25) for pitch in (-15, 0, 15)]
 
 OTHER_DEPTHS = ("issue 18 open: each face's depths are predicted from its neutral frame's shape (face_depth); on "
                 "faces sampled from ICT's identities a turn of 25° and a nod of 15° still come back up to 2.4° off "
-                "(median 1.1–1.6°, bench/bench_pose.py): what the shape does not tell of the depths would have to "
-                "come from the clip's own turns")
+                "(median 1.1–1.6°, bench/bench_pose.py): the eye corners' depth, which the pose rests on, the clip's "
+                "turns do not tell apart from how far the head turned (the other points' depths they do tell: "
+                "curves.depths_from_turns)")
 
 
 @pytest.fixture(scope="module", params=["neutral", pytest.param("sampled", marks=pytest.mark.xfail(strict=True, reason=OTHER_DEPTHS))])
