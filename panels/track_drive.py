@@ -83,6 +83,14 @@ def draw_panel(layout, context):
     col.prop(s, "curve_scale", text="Scale")
     if s.curve_scale == "CLIP_MAX":
         col.prop(s, "stabilise")
+    elif clip is not None:
+        # The clip camera's lens: the calibrated curves take the head's pose out as it sees the face.
+        row = col.row(align=True)
+        row.prop(clip.tracking.camera, "focal_length", text="Lens")
+        row.prop(clip.tracking.camera, "sensor_width", text="Sensor")
+        if clip_io.clip_lens(clip) is None:
+            _wrapped(col, "Lens not set (Blender's 24 mm): head turns are taken out as a distant camera sees "
+                     "them", _chars(context), icon="INFO")
     col.prop(s, "head_motion")
     if s.head_motion and obj is not None and obj.type == "MESH":
         sub = col.column(align=True)

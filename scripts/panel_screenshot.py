@@ -1,13 +1,14 @@
 """Set up a real Blender for a screenshot of the N-panel (maintainers; run under a display):
 
-    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] [--head-rig] &
+    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] [--head-rig] [--calibrated] &
     # wait for FACEDRIVE_READY on stdout, then: import -window root docs/panel.png
     # (Blender 4.3 under Xvfb may keep the sidebar on its Item tab: click the FaceDrive tab first,
     #  e.g. xdotool mousemove 1308 259 click 1 on a 1600 × 1000 screen.)
 
 Installs the extension zip into the (temporary) user folder, opens the scene, runs Track & Drive and
 shows the FaceDrive tab of the 3D Viewport's sidebar. With --head-rig, Head Motion goes onto the bone of
-an armature added under the head (the panel's Head Rig and Head Bone). (Blender's own screen.screenshot reads back
+an armature added under the head (the panel's Head Rig and Head Bone). With --calibrated, the curves are on
+the calibrated scale (the panel then shows the clip's lens). (Blender's own screen.screenshot reads back
 black under a software-GL virtual display, hence the outside grab.)
 """
 import sys
@@ -18,6 +19,7 @@ args = sys.argv[sys.argv.index("--") + 1:]
 zip_path, scene_path = args[:2]
 TRACK = "--no-track" not in args          # with --no-track the button is left for a click
 HEAD_RIG = "--head-rig" in args
+CALIBRATED = "--calibrated" in args
 
 
 def shoot():
@@ -61,6 +63,8 @@ def start():
         bpy.context.view_layer.objects.active = head
         bpy.context.scene.facedrive.head_motion = True
         head.facedrive.head_rig, head.facedrive.head_bone = rig, "Head"
+    if CALIBRATED:
+        bpy.context.scene.facedrive.curve_scale = "CALIBRATED"
     if TRACK:
         with bpy.context.temp_override(window=win, view_layer=bpy.context.scene.view_layers[0]):
             print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
