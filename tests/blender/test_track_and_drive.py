@@ -466,7 +466,9 @@ def test_head_motion_on_a_bone_moves_the_head_as_on_the_object(bl, head, grid_cl
     bl.context.view_layer.update()
     basis = np.array(head.matrix_basis)
     head.facedrive.head_rig, head.facedrive.head_bone = rig, "Head"
-    drive_grid(bl, head, grid_clip)
+    # The same tracks fitted again: tracking again starts from the first frame's markers, which the clip
+    # keeps as 32-bit floats, and a start moved by 1e-5 px follows the face up to 0.5 px differently.
+    assert bl.ops.facedrive.fit_curves() == {"FINISHED"}
     assert not {fc.data_path for fc in fcurves.action_fcurves(fcurves.fit_action(head))} & {"location", "rotation_quaternion"}
     act = head.facedrive.head_action
     assert act is not None and any(st.action == act for t in rig.animation_data.nla_tracks for st in t.strips)
