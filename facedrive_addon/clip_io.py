@@ -34,17 +34,24 @@ BLENDER_LENS = (24.0, 35.0)
 """A movie clip's camera as Blender loads every clip: 24 mm on a 35 mm sensor, whatever filmed it."""
 
 
-def clip_lens(clip):
+def clip_camera(clip):
     """The clip camera's focal length and optical centre in the clip's pixels (x right, y down), as
-    ``(focal_px, (x, y))``; None where the camera is still the one Blender gives every clip
-    (:data:`BLENDER_LENS`), which says nothing of the lens that filmed it."""
+    ``(focal_px, (x, y))``; the focal length None where it is not positive."""
     cam = clip.tracking.camera
     focal = float(cam.focal_length_pixels)
-    if (round(float(cam.focal_length), 6), round(float(cam.sensor_width), 6)) == BLENDER_LENS or not focal > 0:
-        return None
     _, h = clip_size(clip)
     pp = cam.principal_point_pixels                       # from the bottom-left
-    return focal, (float(pp[0]), float(h - pp[1]))
+    return (focal if focal > 0 else None), (float(pp[0]), float(h - pp[1]))
+
+
+def clip_lens(clip):
+    """:func:`clip_camera`, or None where the camera is still the one Blender gives every clip
+    (:data:`BLENDER_LENS`), which says nothing of the lens that filmed it."""
+    cam = clip.tracking.camera
+    focal, centre = clip_camera(clip)
+    if (round(float(cam.focal_length), 6), round(float(cam.sensor_width), 6)) == BLENDER_LENS or focal is None:
+        return None
+    return focal, centre
 
 
 def index_of_clip_frame(clip, frame: int) -> int:

@@ -105,12 +105,10 @@ def own_transform(obj) -> np.ndarray:
 def plan(obj, points, valid, neutral: int, clip, landmarks) -> HeadMotion:
     """The head motion of tracked points (F, 15, 2) for the object with these landmarks (object space)."""
     bridged, _ = bridge_gaps(points, valid)
-    _, h = clip_io.clip_size(clip)
     cam = clip.tracking.camera
-    focal = float(cam.focal_length_pixels)
-    pp = cam.principal_point_pixels                       # from the bottom-left; the points' y runs down
+    focal, centre = clip_io.clip_camera(clip)
     try:
-        pose = head_pose(bridged, neutral, centre=(pp[0], h - pp[1]), focal_px=focal if focal > 0 else None)
+        pose = head_pose(bridged, neutral, centre=centre, focal_px=focal)
         pose = smooth_pose(pose, np.arange(len(bridged), dtype=np.float64))
         frame = face_frame(landmarks)
     except ValueError as exc:

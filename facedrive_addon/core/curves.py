@@ -31,7 +31,8 @@ from .pose import FACE_DEPTH, face_depth, fit_pinhole, fit_pose, rotations  # no
 
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
-    "to_local", "bridge_gaps", "normalise", "frontal", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "SCAN_EYE_OPEN", "EYE_OPEN_MIN", "displacements", "raw_curves", "still_curves",
+    "to_local", "bridge_gaps", "normalise", "frontal", "FrontPose", "front_pose", "frontal_pinhole", "pinhole_view",
+    "depths_from_turns", "TURN_DEPTH_PRIOR", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "SCAN_EYE_OPEN", "EYE_OPEN_MIN", "displacements", "raw_curves", "still_curves",
     "compute_curves",
 ]
 
@@ -352,33 +353,67 @@ def eye_frame(local) -> np.ndarray:
     return np.stack([np.einsum("fpk,fk->fp", rel, u), np.einsum("fpk,fk->fp", rel, v)], axis=-1) / e[:, None, None]
 
 
-def frontal(local, neutral: int = 0, depth=None) -> np.ndarray:
-    """The points of every frame as a camera straight in front of the head would see them: (F, 15, 2), in
-    the neutral frame's eye distances, the nose tip at 0, y up.
+@dataclass(frozen=True)
+class FrontPose:
+    """The head's scaled-orthographic pose in every frame (:func:`front_pose`), for :meth:`view`.
 
-    The head's pose (turn, nod, tilt, scale, position) is fitted per frame (:func:`.pose.fit_pose`);
-    each point's motion beyond that pose, taken as lying in the face's plane, is turned back to the
-    front. The neutral frame is taken as seen from the front. ``depth``: the points' depths (eye
-    distances toward the camera, nose tip 0; default as the neutral frame's shape tells them).
-    """
+    ``y``: the points in the neutral frame's eye distances (nose tip of each frame at 0, y up); ``X``: the
+    neutral head in 3D; ``R`` (F, 3, 3), ``log_scale`` (F,), ``shift`` (F, 2): the pose; ``ok`` (F,): where
+    a pose explains the rigid points (:func:`.pose.fit_pose`)."""
+
+    y: np.ndarray
+    X: np.ndarray
+    R: np.ndarray
+    log_scale: np.ndarray
+    shift: np.ndarray
+    ok: np.ndarray
+
+    def view(self, depth=None) -> np.ndarray:
+        """The points seen from the front (:func:`frontal`), the points away from the nose tip and the
+        eye corners at ``depth`` (default the pose's own); the pose rests on those three alone."""
+        X = self.X if depth is None else np.c_[self.X[:, :2], depth]
+        seen = (self.y - self.shift[:, None, :]) / np.exp(self.log_scale)[:, None, None] \
+            - (X @ self.R.transpose(0, 2, 1))[:, :, :2]
+        motion = np.linalg.solve(self.R[:, None, :2, :2], seen[..., None])[..., 0]
+        return X[:, :2] + motion
+
+
+def front_pose(local, neutral: int = 0, depth=None) -> FrontPose:
+    """The head's pose (turn, nod, tilt, scale, position) fitted per frame (:func:`.pose.fit_pose`) to
+    ``local`` points (:func:`to_local`), the neutral frame taken as seen from the front. ``depth``: the
+    points' depths (eye distances toward the camera, nose tip 0; default as the neutral frame's shape
+    tells them)."""
     i9, i10 = P.index_of("P9"), P.index_of("P10")
     e0 = float(np.linalg.norm(local[neutral, i9] - local[neutral, i10]))
     if not e0 > 0:
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
     y = local / e0
-    X, rotvec, log_s, shift, _ = fit_pose(y, neutral, depth)
-    R = rotations(rotvec)
-    seen = (y - shift[:, None, :]) / np.exp(log_s)[:, None, None] - (X @ R.transpose(0, 2, 1))[:, :, :2]
-    motion = np.linalg.solve(R[:, None, :2, :2], seen[..., None])[..., 0]
-    return X[:, :2] + motion
+    X, rotvec, log_s, shift, ok = fit_pose(y, neutral, depth)
+    return FrontPose(y=y, X=X, R=rotations(rotvec), log_scale=log_s, shift=shift, ok=ok)
+
+
+def frontal(local, neutral: int = 0, depth=None) -> np.ndarray:
+    """The points of every frame as a camera straight in front of the head would see them: (F, 15, 2), in
+    the neutral frame's eye distances, the nose tip at 0, y up.
+
+    The head's pose is fitted per frame (:func:`front_pose`); each point's motion beyond that pose, taken
+    as lying in the face's plane, is turned back to the front. ``depth`` as for :func:`front_pose`.
+    """
+    return front_pose(local, neutral, depth).view()
 
 
 def frontal_pinhole(points_px, neutral: int, focal_px: float, centre, depth=None) -> np.ndarray:
-    """:func:`frontal` for a camera whose focal length is known: the head's pose as a pinhole camera
-    sees it (:func:`.pose.fit_pinhole`), for a face near the lens, whose parts nearer the camera move
-    farther across as it turns than a scaled orthographic view has them (a webcam's, a phone's). Each
-    point's motion beyond the pose is where the ray through it meets the face's plane, turned back
-    with the head, and seen from the neutral frame's distance. Same units as :func:`frontal`.
+    """:func:`frontal` for a camera whose focal length is known (:func:`pinhole_view`)."""
+    return pinhole_view(points_px, neutral, focal_px, centre, depth)()
+
+
+def pinhole_view(points_px, neutral: int, focal_px: float, centre, depth=None):
+    """The head's pose as a pinhole camera sees it (:func:`.pose.fit_pinhole`, fitted once), as a function
+    of the points' depths (default ``depth``) giving them seen from the front: for a face near the lens,
+    whose parts nearer the camera move farther across as it turns than a scaled orthographic view has
+    them (a webcam's, a phone's). Each point's motion beyond the pose is where the ray through it meets
+    the face's plane, turned back with the head, and seen from the neutral frame's distance. Same units
+    as :func:`frontal`; the pose rests on the nose tip and the eye corners alone.
 
     Parameters
     ----------
@@ -398,17 +433,21 @@ def frontal_pinhole(points_px, neutral: int, focal_px: float, centre, depth=None
         raise ValueError("the eye outer corners P9 and P10 coincide in the neutral frame")
     y = (a - np.asarray(centre, dtype=np.float64)) * (1.0, -1.0) / e0     # y up, about the optical centre
     F = focal_px / e0
-    depth = face_depth(y[neutral] - y[neutral, P.NOSE]) if depth is None else np.asarray(depth, dtype=np.float64)
-    rotvec, T, _ = fit_pinhole(y, neutral, F, depth)
+    fitted = face_depth(y[neutral] - y[neutral, P.NOSE]) if depth is None else np.asarray(depth, dtype=np.float64)
+    rotvec, T, _ = fit_pinhole(y, neutral, F, fitted)
     R = rotations(rotvec)
-    dist = F + 0.5 * (depth[i9] + depth[i10]) - depth                   # each neutral point's distance
-    X = np.c_[y[neutral] * (dist / F)[:, None], -dist]                   # the neutral head (camera frame)
-    posed = (X - X[P.NOSE]) @ R.transpose(0, 2, 1) + X[P.NOSE] + T[:, None, :]
     normal = R[:, :, 2]                                                  # the face's plane, turned
     ray = np.concatenate([y, np.full(y.shape[:2] + (1,), -F)], axis=-1)
-    along = np.einsum("fk,fpk->fp", normal, posed) / np.einsum("fk,fpk->fp", normal, ray)
-    moved = np.einsum("fkj,fpk->fpj", R, along[..., None] * ray - posed)   # Rᵀ (seen − posed)
-    return y[neutral] - y[neutral, P.NOSE] + moved[..., :2] * (F / dist)[None, :, None]
+
+    def view(depth=None):
+        d = fitted if depth is None else np.asarray(depth, dtype=np.float64)
+        dist = F + 0.5 * (d[i9] + d[i10]) - d                           # each neutral point's distance
+        X = np.c_[y[neutral] * (dist / F)[:, None], -dist]               # the neutral head (camera frame)
+        posed = (X - X[P.NOSE]) @ R.transpose(0, 2, 1) + X[P.NOSE] + T[:, None, :]
+        along = np.einsum("fk,fpk->fp", normal, posed) / np.einsum("fk,fpk->fp", normal, ray)
+        moved = np.einsum("fkj,fpk->fpj", R, along[..., None] * ray - posed)   # Rᵀ (seen − posed)
+        return y[neutral] - y[neutral, P.NOSE] + moved[..., :2] * (F / dist)[None, :, None]
+    return view
 
 
 TURN_DEPTH_PRIOR = 1.0
@@ -513,15 +552,14 @@ def _raw_curves(points_px, params):
         # openings one by one, the face and brow curves as their weighted sums of displacements over
         # the same sums in the scans (a point that hardly moves in a smile does not turn its noise
         # into a smile).
+        # The pose is fitted once (to the nose tip and the eye corners); the other points' depths come
+        # from the clip's turns.
+        shape = face_depth(local[params.neutral] - local[params.neutral, P.NOSE])
         if params.focal_px is None:
-            def view(depth):
-                return frontal(local, params.neutral, depth)
+            view = front_pose(local, params.neutral, shape).view
         else:
             centre = a[params.neutral, P.NOSE] if params.centre is None else params.centre
-
-            def view(depth):
-                return frontal_pinhole(a, params.neutral, params.focal_px, centre, depth)
-        shape = face_depth(local[params.neutral] - local[params.neutral, P.NOSE])
+            view = pinhole_view(a, params.neutral, params.focal_px, centre, shape)
         q = eye_frame(view(depths_from_turns(view, shape)))
         # The mouth is the jaw: how far the lower lip has come down, not how far the lips part (a smile
         # that bares the teeth parts them with the jaw closed).

@@ -111,7 +111,7 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
     ValueError
         No frames, non-finite points, the eye corners coinciding.
     """
-    from .curves import eye_frame, frontal, to_local
+    from .curves import eye_frame, front_pose, to_local
 
     a = np.asarray(points_px, dtype=np.float64)
     if a.ndim != 3 or a.shape[1:] != (P.N_POINTS, 2) or len(a) == 0:
@@ -126,9 +126,14 @@ def pick_neutral(points_px, window: int = WINDOW, bridged=None) -> NeutralPick:
     first = _parts(eye_frame(local), bridged)
     first["turned"] = first.pop("nose") / TURN_SCALE
     ref = _cheapest(sum(first.values()), w)
-    parts = _parts(eye_frame(frontal(local, ref)), bridged) if n > 1 else first
-    parts.pop("nose", None)
-    parts["turned"] = _turned(local, ref)
+    if n > 1:
+        pose = front_pose(local, ref)
+        parts = _parts(eye_frame(pose.view()), bridged)
+        parts.pop("nose")
+        parts["turned"] = _turned(pose)
+    else:
+        parts = first
+        parts["turned"] = np.zeros(n)
     cost = sum(parts.values())
     index = _cheapest(cost, w)
     return NeutralPick(index=index, cost=cost, parts=parts)
@@ -179,21 +184,15 @@ def _parts(q, bridged) -> dict:
     return parts
 
 
-def _turned(local, ref) -> np.ndarray:
-    """Each frame's cost for the head's turn: how far its pose (from frame ``ref``) is from the clip's
-    mean pose (the front), beyond :data:`TURN_FREE`, over :data:`TURN_DEGREES`. The calm frames alone do
-    not tell the front: a head that turns as far to each side rests at both ends of the turn, and the
-    median of those is no pose at all (on rendered heads turning ±25°, the pick was a frame turned by
-    15°)."""
+def _turned(pose) -> np.ndarray:
+    """Each frame's cost for the head's turn: how far its pose (:func:`.curves.front_pose`, from a first
+    pick) is from the clip's mean pose (the front), beyond :data:`TURN_FREE`, over :data:`TURN_DEGREES`.
+    The calm frames alone do not tell the front: a head that turns as far to each side rests at both
+    ends of the turn, and the median of those is no pose at all (on rendered heads turning ±25°, the pick
+    was a frame turned by 15°)."""
     from scipy.spatial.transform import Rotation
 
-    from .pose import fit_pose, rotations
-
-    if len(local) < 2:
-        return np.zeros(len(local))
-    e0 = float(np.linalg.norm(local[ref, P.index_of("P9")] - local[ref, P.index_of("P10")]))
-    _, rv, _, _, ok = fit_pose(local / e0, ref)
-    R = rotations(rv)
+    R, ok = pose.R, pose.ok
     front = Rotation.from_matrix(R[ok]).mean().as_matrix()              # ok holds at least the reference
     angle = np.degrees(np.arccos(np.clip((np.einsum("fij,ij->f", R, front) - 1.0) / 2.0, -1.0, 1.0)))
     return np.where(ok, np.maximum(angle - TURN_FREE, 0.0) / TURN_DEGREES, 1.0)
