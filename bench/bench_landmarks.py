@@ -8,9 +8,11 @@ Faces: the ICT neutral as its file lies, as Blender's OBJ import leaves it and t
 of the scanned faces' differences, largest first, so that each one above the first few is the neutral
 within a millimetre); faces sampled from all 50 (``ICT.sampled_face``: as different from the neutral as
 the scanned people are, none of them scanned; the lips' constants were chosen on seeds 0–9, 10–29 are
-held out); the ICT neutral stretched along its axes beyond any
-identity; the sample head and the project's second mesh (not made
-from ICT). Goal: mean ≤ 0.05, max ≤ 0.10 on every face.
+held out), from their shape alone and painted as scripts/film_ict.py paints ICT's head (given as a
+colour per vertex: the brows are read from it; the brows' constants were chosen on the sample head and
+the painted ICT neutral, mesh_landmarks.BROW_CHOSEN_ON); the ICT neutral stretched along its axes beyond
+any identity; the sample head and the project's second mesh (not made from ICT), from shape alone and
+with their own colour. Goal: mean ≤ 0.05, max ≤ 0.10 on every face.
 """
 from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
@@ -47,14 +49,16 @@ def main():
     from derive_face_template import TRAIN
     from scipy.spatial.transform import Rotation
 
-    from facedrive_addon.core.mesh_landmarks import find_landmarks
+    from film_ict import vertex_colours
+
+    from facedrive_addon.core.mesh_landmarks import BROW_CHOSEN_ON, find_landmarks
     from facedrive_addon.samples.head import HeadParams, make_head
 
     tris = np.array([(f[0], f[k], f[k + 1]) for f in ict.polygons for k in range(1, len(f) - 1)])
 
-    def run(name, v, truth, t=tris):
+    def run(name, v, truth, t=tris, colours=None):
         t0 = time.perf_counter()
-        found = find_landmarks(v, t)
+        found = find_landmarks(v, t, colours)
         return _row(name, found, truth, time.perf_counter() - t0)
 
     header = ["face", "mean", "max", "worst", "fit error", "s"]
@@ -83,6 +87,14 @@ def main():
             rows.append(row)
         groups.setdefault("sampled faces, seeds 10-29 (held out)" if held
                           else "sampled faces, seeds 0-9 (the lips' constants chosen on)", []).append(err)
+        if held:
+            row, err = run(f"sampled face, seed {seed}, painted", v, S.true_landmarks(ict, v),
+                           colours=vertex_colours(ict, v))
+            rows.append(row)
+            groups.setdefault("sampled faces, seeds 10-29, painted (held out)", []).append(err)
+    row, err = run("ICT neutral, painted (the brows' constants chosen on)", ict.neutral, truth0,
+                   colours=vertex_colours(ict))
+    rows.append(row)
     for name, st in STRETCHES.items():
         v = (ict.neutral - ict.neutral[ict.landmarks68[30]]) * st
         row, err = run(f"ICT neutral {name}", v, S.true_landmarks(ict, v))
@@ -93,7 +105,10 @@ def main():
         t = np.array([(f[0], f[k], f[k + 1]) for f in h.faces for k in range(1, len(f) - 1)])
         row, err = run(what, h.vertices, h.landmarks, t)
         rows.append(row)
-        groups.setdefault("sample head and second mesh", []).append(err)
+        groups.setdefault("sample head and second mesh, shape alone", []).append(err)
+        row, err = run(what + ", with its colour", h.vertices, h.landmarks, t, colours=h.colors)
+        rows.append(row)
+        groups.setdefault("sample head and second mesh, with their colour", []).append(err)
     table(rows, header)
     print()
     summary = []
@@ -105,6 +120,7 @@ def main():
                         f"{ok}/{len(errs)}"])
     table(summary, ["faces", "n", "median of means", "worst mean", "worst point", "within the goal"])
     print("\nGoal (issue 16): mean ≤ 0.05 and max ≤ 0.10 eye-corner distances on every face.")
+    print(f"The brows' constants (BROW_*) were chosen on {BROW_CHOSEN_ON}.")
     return 0
 
 

@@ -121,8 +121,10 @@ def guess_landmarks(obj):
     """The landmarks of a face object found on its geometry (:func:`.core.mesh_landmarks.find_landmarks`),
     in its object space (what the rig and the landmark empties use). The search reads the head where it
     stands in the scene, though any axes, size or turn are found, so an importer's axis rotation on the
-    object changes nothing. Returns the ``FoundLandmarks`` with its landmarks in object space. Raises
-    ValueError as ``find_landmarks`` does, or for an object whose transform cannot be inverted."""
+    object changes nothing; the brows are read from the skin's colour where :func:`skin_colours` finds
+    one. Returns the ``FoundLandmarks`` with its landmarks in object space (its notes say where the
+    colour came from). Raises ValueError as ``find_landmarks`` does, or for an object whose transform
+    cannot be inverted."""
     from dataclasses import replace
 
     from .core.mesh_landmarks import find_landmarks
@@ -131,9 +133,112 @@ def guess_landmarks(obj):
     if not abs(np.linalg.det(m[:3, :3])) > 1e-12:
         raise ValueError(f"the object's scale is zero along an axis (scale {tuple(obj.scale)})")
     rest = rest_positions(obj).astype(np.float64)
-    found = find_landmarks(rest @ m[:3, :3].T + m[:3, 3], mesh_triangles(obj.data))
+    colours, source = skin_colours(obj)
+    found = find_landmarks(rest @ m[:3, :3].T + m[:3, 3], mesh_triangles(obj.data), colours)
     inv = np.linalg.inv(m)
-    return replace(found, landmarks={k: inv[:3, :3] @ v + inv[:3, 3] for k, v in found.landmarks.items()})
+    notes = tuple(f"{n} ({source})" if "read from the mesh's colour" in n else n for n in found.notes)
+    return replace(found, landmarks={k: inv[:3, :3] @ v + inv[:3, 3] for k, v in found.landmarks.items()},
+                   notes=notes)
+
+
+def skin_colours(obj) -> tuple[np.ndarray | None, str]:
+    """The skin's colour at each vertex, linear RGB (N, 3), and where it came from; (None, "") if the
+    mesh shows none.
+
+    From the material that most of the mesh's faces use: the first image texture (sampled at the
+    vertices' UVs, averaged over each vertex's corners) or colour attribute found upstream of its
+    shader's Base Color; else the mesh's active colour attribute."""
+    me = obj.data
+    mats = [s.material for s in obj.material_slots]
+    if mats and len(me.polygons):
+        idx = np.empty(len(me.polygons), dtype=np.int64)
+        me.polygons.foreach_get("material_index", idx)
+        mat = mats[int(np.bincount(idx, minlength=len(mats)).argmax()) % len(mats)]
+        found = _base_colour_source(mat) if mat is not None else None
+        if found is not None:
+            kind, what, uv_name = found
+            if kind == "image":
+                col = _image_at_vertices(me, what, uv_name)
+                if col is not None:
+                    return col, f"the texture '{what.name}'"
+            else:
+                attr = me.color_attributes.get(what) if what else me.color_attributes.active_color
+                if attr is not None:
+                    return _attribute_at_vertices(me, attr), f"the colour attribute '{attr.name}'"
+    attr = me.color_attributes.active_color
+    if attr is not None:
+        return _attribute_at_vertices(me, attr), f"the colour attribute '{attr.name}'"
+    return None, ""
+
+
+def _base_colour_source(mat):
+    """("image", image, uv map name or "") or ("attribute", name or "", "") upstream of the material's
+    Base Color (or a shader's Color), or None."""
+    nt = mat.node_tree if getattr(mat, "node_tree", None) is not None else None
+    if nt is None:
+        return None
+    starts = [sock for node in nt.nodes if node.type in ("BSDF_PRINCIPLED", "BSDF_DIFFUSE", "EMISSION")
+              for sock in node.inputs if sock.name in ("Base Color", "Color") and sock.is_linked]
+    seen, queue = set(), [link.from_node for sock in starts for link in sock.links]
+    while queue:
+        node = queue.pop(0)
+        if node.name in seen:
+            continue
+        seen.add(node.name)
+        if node.type == "TEX_IMAGE" and node.image is not None:
+            uv = ""
+            vec = node.inputs.get("Vector")
+            if vec is not None and vec.is_linked and vec.links[0].from_node.type == "UVMAP":
+                uv = vec.links[0].from_node.uv_map
+            return "image", node.image, uv
+        if node.type == "VERTEX_COLOR":
+            return "attribute", node.layer_name, ""
+        if node.type == "ATTRIBUTE" and node.attribute_type == "GEOMETRY":
+            return "attribute", node.attribute_name, ""
+        queue += [link.from_node for sock in node.inputs if sock.is_linked for link in sock.links]
+    return None
+
+
+def _attribute_at_vertices(me, attr) -> np.ndarray:
+    """A colour attribute as linear RGB per vertex (a corner attribute averaged over each vertex's corners)."""
+    col = np.empty(len(attr.data) * 4, dtype=np.float32)
+    attr.data.foreach_get("color", col)
+    col = col.reshape(-1, 4)[:, :3].astype(np.float64)
+    if attr.domain == "POINT":
+        return col
+    vi = np.empty(len(me.loops), dtype=np.int64)
+    me.loops.foreach_get("vertex_index", vi)
+    return _per_vertex(len(me.vertices), vi, col)
+
+
+def _per_vertex(n: int, vertex_of: np.ndarray, values: np.ndarray) -> np.ndarray:
+    count = np.bincount(vertex_of, minlength=n).astype(np.float64)
+    out = np.stack([np.bincount(vertex_of, values[:, c], minlength=n) for c in range(values.shape[1])], axis=1)
+    return out / np.maximum(count, 1)[:, None]
+
+
+def _image_at_vertices(me, image, uv_name: str) -> np.ndarray | None:
+    """The image (repeated) sampled at each corner's UV, linear RGB averaged per vertex; None without UVs
+    or pixels."""
+    uv_layer = me.uv_layers.get(uv_name) if uv_name else None
+    if uv_layer is None:
+        uv_layer = next((u for u in me.uv_layers if u.active_render), None) or me.uv_layers.active
+    w, h = image.size
+    if uv_layer is None or not (w and h) or len(me.loops) == 0:
+        return None
+    px = np.empty(w * h * image.channels, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    px = px.reshape(h, w, image.channels)[..., :3].astype(np.float64)
+    if image.colorspace_settings.name.lower().startswith("srgb") and not image.is_float:
+        px = np.where(px <= 0.04045, px / 12.92, ((px + 0.055) / 1.055) ** 2.4)
+    uv = np.empty(len(me.loops) * 2, dtype=np.float32)
+    uv_layer.uv.foreach_get("vector", uv)
+    uv = uv.reshape(-1, 2).astype(np.float64)
+    x = np.clip(np.floor((uv[:, 0] % 1.0) * w).astype(np.int64), 0, w - 1)
+    y = np.clip(np.floor((uv[:, 1] % 1.0) * h).astype(np.int64), 0, h - 1)      # row 0 is the bottom
+    vi = np.empty(len(me.loops), dtype=np.int64)
+    me.loops.foreach_get("vertex_index", vi)
+    return _per_vertex(len(me.vertices), vi, px[y, x])
 
 
 def mesh_triangles(me) -> np.ndarray:

@@ -162,6 +162,20 @@ def paint(ict: ICT, vertices: np.ndarray | None = None):
     return np.c_[np.clip(col, 0, 1), np.ones(n)], fields, skin
 
 
+def vertex_colours(ict: ICT, vertices: np.ndarray | None = None, leave_out: tuple = ()) -> np.ndarray:
+    """The paint as one linear RGB per vertex (N, 3): the sharp fields mixed in over ±0.03 cm of their
+    edges, as the shader does, but only at the vertices (what a mesh's colour attribute holds). Fields
+    named in ``leave_out`` (e.g. ``"brows"``) are not painted."""
+    col, fields, _ = paint(ict, vertices)
+    out = col[:, :3].copy()
+    for name, (field, rgb) in fields.items():
+        if name in leave_out:
+            continue
+        w = np.clip((field + 0.03) / 0.06, 0.0, 1.0)[:, None]
+        out = out * (1 - w) + np.asarray(_srgb(rgb)) * w
+    return out
+
+
 def _material(name: str, fields: dict):
     """Vertex colour, freckles on the skin (a Voronoi texture of the rest position, in cm) and each sharp
     field mixed in where it is above 0 (over 0.03 cm)."""

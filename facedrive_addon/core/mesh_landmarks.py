@@ -18,7 +18,10 @@ Two stages:
    - a loose part behind an opening that is a sphere is the eyeball: its centre; otherwise the
      eyeball centre moves with the eye's points;
    - the nose tip is the frontmost skin near the placed one;
-   - brows are hair, not shape: the placed face's brows stay (and are named as not confirmed);
+   - brows are hair, not shape: where the mesh carries its colour (a colour per vertex: Blender's side
+     reads the material's base-colour texture or colour attribute), each brow is the dark band above
+     the eye, its outer end P13/P14 and its middle P11/P12 on the band's centre line; elsewhere the
+     placed face's brows stay (and are named as not confirmed);
    - the lip middles are read from the skin's profile down the midline (the slit between the lips, the
      upper lip's frontmost point, the lower lip's outline below its frontmost point); where the lips are
      split (two surfaces lying on each other, as the rig finds them), the slit is looked for at their
@@ -93,6 +96,27 @@ PLACE_VERTICES = 30000
 """The placement fits to about this many of the mesh's vertices at most (every k-th)."""
 KEEP_STARTS = 4
 """The best starts that are refined in full (a turned head can rank its right start second)."""
+BROW_DARK = 0.3
+"""Skin darker than the window's median by this share (luminance in linear light, smoothed by
+:data:`BROW_SMOOTH`) may be brow; where it makes a band across the face, the band is the brow."""
+BROW_END = 0.3
+"""The brow ends where the skin on its centre line is darker than this share of the band's median
+darkness (a brow's hairs thin out toward its ends)."""
+BROW_MIDDLE = 0.55
+"""The brow's middle point lies this share of the way from its inner end to its outer one (a brow's
+arch stands a little outside its middle)."""
+BROW_INSET = 0.5
+"""The outer end's point lies this share of the band's half height inside where the band ends."""
+BROW_SMOOTH = 1.5
+"""Hairs and the gaps between them are smoothed into one band over this many pixels (Gaussian sigma)."""
+BROW_MIN_WIDTH = 0.25
+"""A dark band narrower than this across the face (eye distances) is no brow (a mole, a freckle)."""
+BROW_REACH = 0.25
+"""The brow's ends may lie this far from the placed face's (eye distances): farther, the band is taken as
+something else (hair, a frame of glasses) and the placed face's brow stays."""
+BROW_CHOSEN_ON = "the sample head (latlong) and ICT's neutral painted as scripts/film_ict.py paints it"
+"""Where the ``BROW_*`` constants were chosen; bench/bench_landmarks.py reports the second mesh and the
+sampled faces, painted alike, apart."""
 NOSE_OUT = 0.06
 """A face's nose tip stands out at least this far from the smooth surface around it (eye distances); a
 ball's or an egg's "nose" does not."""
@@ -233,9 +257,10 @@ def _place(verts: np.ndarray, tree):
     return pl, lm, err
 
 
-def _triangle_samples(q, tris, step):
+def _triangle_samples(q, tris, step, values=None):
     """Points on every triangle of ``tris`` (vertices ``q``), at most ``step`` apart in (u, v), in batches
-    of triangles cut alike."""
+    of triangles cut alike; with per-vertex ``values`` (N,), each batch as (points, the values
+    interpolated there)."""
     a, b, c = q[tris[:, 0]], q[tris[:, 1]], q[tris[:, 2]]
     ext = np.max([np.linalg.norm((b - a)[:, :2], axis=1), np.linalg.norm((c - a)[:, :2], axis=1),
                   np.linalg.norm((c - b)[:, :2], axis=1)], axis=0)
@@ -246,21 +271,27 @@ def _triangle_samples(q, tris, step):
         ok = i + j <= m
         bary = np.stack([1 - (i[ok] + j[ok]) / m, i[ok] / m, j[ok] / m], axis=1)        # (K, 3)
         p = np.einsum("kc,tcd->tkd", bary, np.stack([a[sel], b[sel], c[sel]], axis=1))
-        yield p.reshape(-1, 3)
+        if values is None:
+            yield p.reshape(-1, 3)
+        else:
+            yield p.reshape(-1, 3), np.einsum("kc,tc->tk", bary, values[tris[sel]]).ravel()
 
 
 class _FrontView:
     """The skin seen from the front of the placed face: its depth w (the frontmost in each pixel; −inf
-    where there is none)."""
+    where there is none) and, given a luminance per vertex, the frontmost skin's luminance (NaN where
+    there is none)."""
 
-    def __init__(self, q, tris):
+    def __init__(self, q, tris, luminance=None):
         self.w = int(np.ceil((VIEW_HI[0] - VIEW_LO[0]) / PIXEL))
         self.h = int(np.ceil((VIEW_HI[1] - VIEW_LO[1]) / PIXEL))
         lo, hi = np.minimum(np.minimum(q[tris[:, 0]], q[tris[:, 1]]), q[tris[:, 2]]), \
             np.maximum(np.maximum(q[tris[:, 0]], q[tris[:, 1]]), q[tris[:, 2]])
         tris = tris[np.all((lo[:, :2] < VIEW_HI) & (hi[:, :2] > VIEW_LO), axis=1)]
         depth = np.full(self.w * self.h, -np.inf)
-        for p in _triangle_samples(q, tris, 0.5 * PIXEL):
+        shade = np.full(self.w * self.h, np.nan)
+        for batch in _triangle_samples(q, tris, 0.5 * PIXEL, luminance):
+            p, lum = batch if luminance is not None else (batch, None)
             x = ((p[:, 0] - VIEW_LO[0]) / PIXEL).astype(int)
             y = ((VIEW_HI[1] - p[:, 1]) / PIXEL).astype(int)
             ok = np.nonzero((x >= 0) & (x < self.w) & (y >= 0) & (y < self.h))[0]
@@ -268,7 +299,10 @@ class _FrontView:
             flat, z = y[ok] * self.w + x[ok], p[ok, 2]
             nearer = z > depth[flat]
             depth[flat[nearer]] = z[nearer]
+            if lum is not None:
+                shade[flat[nearer]] = lum[ok][nearer]
         self.depth = depth.reshape(self.h, self.w)
+        self.shade = None if luminance is None else shade.reshape(self.h, self.w)
 
     @staticmethod
     def pixel(q):
@@ -363,6 +397,98 @@ def _eye(view: _FrontView, balls, placed, side, notes):
         if np.all(centre[:2] > lo) and np.all(centre[:2] < hi) and centre[2] < got[corner][2]:
             got[ball] = mean
     return got
+
+
+BROWS = {"L": ("P11", "P13", "P5"), "R": ("P12", "P14", "P6")}
+"""Each brow's middle and outer end, and the upper lid below it."""
+
+
+def _brow(view: _FrontView, placed, lid, side) -> dict:
+    """The brow's middle and outer end read from the front view's luminance (face coordinates), or {}
+    where no brow is seen near the placed one.
+
+    In a window from just above the upper lid ``lid`` to a third of an eye distance above the placed
+    brow, from the midline to beyond its placed outer end, the brow is the band of skin darker
+    than the window's median by :data:`BROW_DARK` that is wide, not tall, and lies nearest the placed
+    brow's line. Its centre line (a parabola through the band's darkest rows) is followed both ways
+    while the skin on it stays darker than half the band's median darkness: the brow fades out at its
+    ends, and is taken to end where it is half as dark. The outer end is there, the middle halfway
+    between the ends (ICT's and FGNet's points)."""
+    from scipy import ndimage
+
+    mid_id, end_id, _ = BROWS[side]
+    outward = 1 if side == "L" else -1
+    mid, end = placed[mid_id], placed[end_id]
+    u0, u1 = sorted((0.0, end[0] + outward * BROW_REACH))
+    v0, v1 = lid[1] + 0.03, max(mid[1], end[1]) + 0.3
+    c0, r0 = (int(x) for x in view.pixel(np.array([u0, v1])))
+    c1, r1 = (int(np.ceil(x)) for x in view.pixel(np.array([u1, v0])))
+    c0, r0, c1, r1 = max(c0, 0), max(r0, 0), min(c1, view.w), min(r1, view.h)
+    lum = view.shade[r0:r1, c0:c1]
+    seen = np.isfinite(lum)
+    if seen.sum() < 50 or not np.nanmedian(lum) > 0:
+        return {}
+    skin = np.nanmedian(lum)
+    # Hairs and the gaps between them smoothed into one band (over a fifth of a brow's height).
+    dark = 1.0 - ndimage.gaussian_filter(np.where(seen, lum, skin), BROW_SMOOTH) / skin
+    dark[~seen] = 0.0
+    band = ndimage.binary_opening(ndimage.binary_closing(dark > BROW_DARK, np.ones((1, 5), bool)))
+    blobs, n = ndimage.label(band)
+    best, best_cost = None, np.inf
+    ends = sorted([(mid[0], mid[1]), (end[0], end[1])])
+    for i in range(1, n + 1):
+        r, c = np.nonzero(blobs == i)
+        uv = view.face(c + c0, r + r0)
+        width, height = np.ptp(uv[0]) + PIXEL, np.ptp(uv[1]) + PIXEL
+        if width < BROW_MIN_WIDTH or height > width:
+            continue                                  # a speck, or hair at the side or above
+        line = np.interp(uv[0], [ends[0][0], ends[1][0]], [ends[0][1], ends[1][1]])
+        cost = np.median(np.abs(uv[1] - line))
+        if cost < best_cost:
+            best, best_cost = (r, c), cost
+    if best is None:
+        return {}
+    r, c = best
+    cols = np.unique(c)
+    rows = np.array([r[c == k][np.argmax(dark[r[c == k], k])] for k in cols], dtype=np.float64)
+    deg = 2 if len(cols) >= 8 else 1
+    fit = np.polyfit(cols, rows, deg)
+    # Darkness along the line, each column's darkest within two pixels of it.
+    every = np.arange(dark.shape[1])
+    on = np.clip(np.round(np.polyval(fit, every)).astype(int), 0, dark.shape[0] - 1)
+    along = np.max([dark[np.clip(on + d, 0, dark.shape[0] - 1), every] for d in range(-2, 3)], axis=0)
+    half = BROW_END * np.median(along[cols])
+    start = int(cols[np.argmax(along[cols])])
+
+    def walk(step):
+        k = start
+        while 0 <= k + step < len(every) and along[k + step] >= half:
+            k += step
+        if not 0 <= k + step < len(every):
+            return None                               # the brow runs out of the window
+        return k + step * (along[k] - half) / max(along[k] - along[k + step], 1e-9)
+
+    outer, inner = walk(outward), walk(-outward)
+    if outer is None:
+        return {}                                     # no end seen: into the hair at the side?
+    if inner is None:
+        inner = 0 if side == "L" else len(every) - 1  # brows that meet: the inner end at the midline
+    # The end's point sits inside its tip by a share of the band's half height over its outer third (a
+    # brow's end is rounded or fades; the point is where its hairs still make the band).
+    third = cols[np.abs(cols - outer) <= abs(outer - inner) / 3]
+    half_height = 0.5 * np.median([np.count_nonzero(c == k) for k in third]) if third.size else 0.0
+    outer = outer - outward * BROW_INSET * half_height
+    got = {}
+    for k, col in ((end_id, outer), (mid_id, inner + BROW_MIDDLE * (outer - inner))):
+        got[k] = view.face(col + c0, np.polyval(fit, col) + r0)
+    if np.linalg.norm(got[end_id] - end[:2]) > BROW_REACH or np.linalg.norm(got[mid_id] - mid[:2]) > BROW_REACH:
+        return {}
+    out = {}
+    for k, uv in got.items():
+        cc, rr = (int(x) for x in view.pixel(uv))
+        if 0 <= rr < view.h and 0 <= cc < view.w and np.isfinite(view.depth[rr, cc]):
+            out[k] = np.r_[uv, view.depth[rr, cc]]
+    return out
 
 
 def _seam_height(q, tris, skin_v, placed) -> float | None:
@@ -478,7 +604,7 @@ def _standing_out(view: _FrontView, centre, inner: float = 0.3, outer: float = 0
     return float(centre[2] - fit[0])
 
 
-def find_landmarks(vertices, triangles) -> FoundLandmarks:
+def find_landmarks(vertices, triangles, colours=None) -> FoundLandmarks:
     """Every landmark of a head mesh (see the module docstring).
 
     Parameters
@@ -487,6 +613,9 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
         Vertex positions; any axes, units and turn.
     triangles : (T, 3) int
         The mesh's triangles (its polygons split into triangles).
+    colours : (N, 3) or (N, 4) float, optional
+        The skin's colour at each vertex, linear RGB(A) (its texture seen at the vertex, or its colour
+        attribute): the brows are read from it. Without it they follow the placed face.
 
     Raises
     ------
@@ -501,6 +630,14 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if len(tris) == 0 or tris.min() < 0 or tris.max() >= len(v):
         raise ValueError("the mesh has no faces, or faces that name vertices it does not have")
+    luminance = None
+    if colours is not None:
+        col = np.asarray(colours, dtype=np.float64)
+        if col.ndim != 2 or len(col) != len(v) or col.shape[1] not in (3, 4):
+            raise ValueError(f"the colours must be one RGB or RGBA per vertex ({len(v)}), got {col.shape}")
+        luminance = col[:, :3] @ (0.2126, 0.7152, 0.0722)
+        if not np.all(np.isfinite(luminance)):
+            raise ValueError("the colours must be finite")
     spread = np.linalg.svd(v - v.mean(axis=0), compute_uv=False)
     if not spread[2] > 1e-6 * spread[0]:
         raise ValueError("the mesh is flat: no head to place landmarks on")
@@ -518,7 +655,7 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     parts = _parts(len(v), tris)
     skin = int(np.bincount(parts).argmax())
     skin_tris = tris[parts[tris[:, 0]] == skin]
-    view = _FrontView(q, skin_tris)
+    view = _FrontView(q, skin_tris, luminance)
     notes: list[str] = []
     got: dict = {}
     balls = _eyeballs(q, parts, skin)
@@ -533,6 +670,14 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
     if np.isfinite(d).any():
         r, c = np.unravel_index(int(np.argmax(d)), d.shape)
         got["N"] = np.r_[view.face(c + cols.start, r + rows.start), d[r, c]]
+    brows_read = []
+    if view.shade is not None:
+        for side in BROWS:
+            lid = got.get(BROWS[side][2], placed[BROWS[side][2]])
+            brow = _brow(view, placed, lid, side)
+            got.update(brow)
+            if brow:
+                brows_read.append("left" if side == "L" else "right")
     out = {**placed, **got}
     seam = _seam_height(q, skin_tris, np.unique(skin_tris), placed)
     lips = _lip_middles(view, placed, seam)
@@ -564,6 +709,14 @@ def find_landmarks(vertices, triangles) -> FoundLandmarks:
             out[k] = cand[np.argmin(np.abs(cand[:, 2] - out[k][2]))]
     out["JAW"] = np.asarray(JAW_IN_FACE, dtype=np.float64)
     unsure = tuple(k for k in LANDMARK_IDS if k not in got and k not in ("P1", "P2", "P3", "P4", "JAW"))
-    notes.append("the brows follow a real face's proportions (brows are hair, not shape): check them")
+    if brows_read:
+        notes.append(f"the {' and '.join(brows_read)} brow{'s' if len(brows_read) == 2 else ''} read from the "
+                     "mesh's colour")
+    if len(brows_read) < 2:
+        which = "brows" if not brows_read else ("right brow" if brows_read == ["left"] else "left brow")
+        why = ("the mesh has no colour" if view.shade is None
+               else "its colour shows no dark band there")
+        notes.append(f"the {which} follow{'' if which == 'brows' else 's'} a real face's proportions ({why}; "
+                     "brows are hair, not shape): check them")
     world = {k: frame.to_object(x) for k, x in out.items()}
     return FoundLandmarks(world, unsure, float(err), tuple(notes))

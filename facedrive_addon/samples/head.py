@@ -195,6 +195,22 @@ class _Shape:
             out[s:s + 4096] = 0.5 * (lo + hi)
         return self.centre + out[:, None] * dirs
 
+    def seen_from_front(self, x: float, z: float, y_far: float = -0.2) -> np.ndarray:
+        """The frontmost surface point at (x, z): where a ray along +Y from ``y_far`` first meets it."""
+        ts = np.linspace(y_far, self.centre[1], 800)
+        f = self.sdf(np.stack([np.full_like(ts, x), ts, np.full_like(ts, z)], axis=1))
+        i = int(np.argmax(f < 0))
+        if not f[i] < 0:
+            raise ValueError(f"no surface in front at x={x}, z={z}")
+        lo, hi = ts[max(i - 1, 0)], ts[i]
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            if self.sdf(np.array([[x, mid, z]]))[0] < 0:
+                hi = mid
+            else:
+                lo = mid
+        return np.array([x, 0.5 * (lo + hi), z])
+
     def normal(self, p, h=1e-5):
         g = np.stack([(self.sdf(p + e) - self.sdf(p - e)) / (2 * h) for e in np.eye(3) * h], axis=-1)
         return g / np.linalg.norm(g, axis=-1, keepdims=True)
@@ -544,8 +560,11 @@ def _landmarks(shape: _Shape, hp: HeadParams, V, info):
         lm["P4"] = on_surface((-hp.mouth_half, -0.08, zm))
     for sx, mid_id, outer_id in ((1, "P11", "P13"), (-1, "P12", "P14")):
         for pid, bx in ((mid_id, 0.45), (outer_id, 0.97)):
+            # On the painted brow as the front view shows it (the paint is laid by x and z): a ray from
+            # the centre, as for the other points, met the temple's skin 0.12 eye distances below the
+            # brow's outer end and medial to it, where the skin curves back.
             arch, _ = _brow_arch(hp, bx)
-            lm[pid] = on_surface((sx * (0.010 + 0.045 * bx), -0.08, float(arch)))
+            lm[pid] = shape.seen_from_front(sx * (0.010 + 0.045 * bx), float(arch))
     lm["N"] = on_surface(np.asarray(hp.nose_tip) + (0, -0.01, 0))
     lm["JAW"] = np.array([0.0, 0.002, -0.018])
     return lm

@@ -77,6 +77,76 @@ def test_add_landmarks_marks_the_ones_to_check(bl, ict_head):
     assert {e.empty_display_type for k, e in empties.items() if k not in check} == {"SPHERE"}
 
 
+def _textured(bl, obj, colours, skin, size=1024):
+    """Give the head a UV map (its front seen straight on: the file's X and Y) and an image of ``colours``
+    (linear RGB per vertex; each pixel the nearest ``skin`` vertex's that faces the front, stored as an
+    8-bit sRGB image, as a painted texture is) on its material's Base Color."""
+    from scipy.spatial import cKDTree
+
+    me = obj.data
+    co = np.empty(len(me.vertices) * 3)
+    me.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    normals = np.empty(len(me.vertices) * 3)
+    me.vertex_normals.foreach_get("vector", normals)
+    lo, hi = co[:, :2].min(axis=0), co[:, :2].max(axis=0)
+    uv_of = (co[:, :2] - lo) / (hi - lo)
+    vi = np.empty(len(me.loops), dtype=np.int64)
+    me.loops.foreach_get("vertex_index", vi)
+    layer = me.uv_layers.new(name="Front")
+    layer.uv.foreach_set("vector", uv_of[vi].astype(np.float32).ravel())
+    front = np.arange(len(co))[skin][normals.reshape(-1, 3)[skin, 2] > 0.2]
+    yy, xx = np.mgrid[0:size, 0:size]
+    _, near = cKDTree(uv_of[front]).query(np.c_[(xx.ravel() + 0.5) / size, (yy.ravel() + 0.5) / size])
+    lin = colours[front[near]]
+    srgb = np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * np.clip(lin, 0, None) ** (1 / 2.4) - 0.055)
+    image = bl.data.images.new("skin", size, size)
+    image.pixels.foreach_set(np.c_[srgb, np.ones(len(srgb))].astype(np.float32).ravel())
+    mat = bl.data.materials.new("skin")
+    if bl.app.version < (5, 0, 0):
+        mat.use_nodes = True
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = image
+    mat.node_tree.links.new(tex.outputs["Color"], mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"])
+    me.materials.append(mat)
+
+
+def test_add_landmarks_reads_the_brows_from_the_heads_texture(bl, ict_head, shared_data):
+    """The head's skin as an image texture (painted as the known-weights film paints it, brows and all):
+    the brows are read from it, nothing is left flagged to check, every point within the goal, and the
+    report says where the brows came from."""
+    from film_ict import SKIN, vertex_colours
+    from ict import ICT
+
+    from facedrive.facedrive_addon import rig_io
+
+    obj, truth = ict_head
+    _textured(bl, obj, vertex_colours(ICT(shared_data / "ict_facekit")), SKIN)
+    assert rig_io.skin_colours(obj)[1] == "the texture 'skin'"
+    found = rig_io.guess_landmarks(obj)
+    assert any("read from the mesh's colour (the texture 'skin')" in n for n in found.notes), found.notes
+    assert bl.ops.facedrive.add_landmarks() == {"FINISHED"}
+    err = landmark_errors(bl, obj, truth)
+    assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, err.round(3)
+    assert not any(e.get(rig_io.LANDMARK_CHECK_PROP) for e in obj.children), \
+        [e[rig_io.LANDMARK_EMPTY_PROP] for e in obj.children if e.get(rig_io.LANDMARK_CHECK_PROP)]
+
+
+def test_the_sample_heads_brows_are_read_from_its_colour_attribute(bl, head):
+    """The sample head's skin is a colour attribute on its material's Base Color: with its stored landmarks
+    taken away, the guess reads the brows from it, within the goal of its true brows."""
+    from facedrive.facedrive_addon import rig_io
+
+    truth = rig_io.landmarks_of(head)
+    del head[rig_io.LANDMARKS_PROP]
+    found = rig_io.guess_landmarks(head)
+    assert not found.unsure, found.notes
+    assert any("(the colour attribute 'Col')" in n for n in found.notes), found.notes
+    e = np.linalg.norm(truth["P9"] - truth["P10"])
+    err = {k: float(np.linalg.norm(found.landmarks[k] - truth[k]) / e) for k in ("P11", "P12", "P13", "P14")}
+    assert max(err.values()) <= GOAL_MAX, err
+
+
 def test_track_and_drive_guesses_the_landmarks_and_moves_the_face(bl, ict_head, grid_clip):
     """No landmarks yet: Track & Drive guesses them, says so, and the speaker's face moves the imported
     head's face, not the back of its neck."""

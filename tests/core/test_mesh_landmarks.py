@@ -103,13 +103,51 @@ def sampled_errors(ict, ict_triangles):
     return out
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: on faces sampled from ICT's identity shapes (held out from "
-                   "the lips' constants) 18 of 20 are within the goal (bench/bench_landmarks.py); the other two "
-                   "miss the brows (0.12–0.17 eye distances), which are hair, not shape, and follow the "
-                   "fitted face")
+@pytest.mark.xfail(strict=True, reason="issue 16 open for meshes without colour: on faces sampled from ICT's "
+                   "identity shapes (held out from the lips' constants) 18 of 20 are within the goal "
+                   "(bench/bench_landmarks.py); the other two miss the brows (0.12–0.17 eye distances), which are "
+                   "hair, not shape, and follow the fitted face where the mesh carries no colour to read them from")
 def test_found_on_faces_nobody_scanned(sampled_errors):
     for seed, err in sampled_errors.items():
         assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, (seed, dict(zip(P.POINT_IDS, err.round(3))))
+
+
+@pytest.fixture(scope="module")
+def painted(ict, ict_triangles):
+    """Seed → (found with the colours, the truth) on the held-out sampled faces painted as the known-weights
+    film paints ICT's head (held out from the brows' constants too: mesh_landmarks.BROW_CHOSEN_ON)."""
+    import scan_match as S
+    from film_ict import vertex_colours
+
+    out = {}
+    for seed in SAMPLED_HELD_OUT:
+        v = ict.sampled_face(seed)
+        out[seed] = (find_landmarks(v, ict_triangles, vertex_colours(ict, v)), S.true_landmarks(ict, v))
+    return out
+
+
+def test_found_on_painted_faces_nobody_scanned(painted):
+    """Where the mesh carries its colour, the brows are read from it: every point of every face within the
+    goal (shape alone misses two of these faces' brows)."""
+    got = {seed: errors(found, truth) for seed, (found, truth) in painted.items()}
+    bad = {seed: dict(zip(P.POINT_IDS, e.round(3))) for seed, e in got.items()
+           if not (e.mean() <= GOAL_MEAN and e.max() <= GOAL_MAX)}
+    assert not bad, bad
+    assert all(not found.unsure for found, _ in painted.values()), {s: f.unsure for s, (f, _) in painted.items()}
+
+
+def test_a_face_painted_without_brows_keeps_the_placed_ones_and_says_so(ict, ict_triangles):
+    """No dark band above the eyes (a lid line, the lashes and the hairline are no brow): the brows stay
+    where the fitted face has them, named as not confirmed, and the note says why."""
+    from film_ict import vertex_colours
+
+    v = ict.sampled_face(SAMPLED_HELD_OUT[0])
+    found = find_landmarks(v, ict_triangles, vertex_colours(ict, v, leave_out=("brows",)))
+    shape_only = find_landmarks(v, ict_triangles)
+    assert set(found.unsure) >= {"P11", "P12", "P13", "P14"}
+    for k in ("P11", "P12", "P13", "P14"):
+        np.testing.assert_allclose(found.landmarks[k], shape_only.landmarks[k])
+    assert any("shows no dark band" in n for n in found.notes), found.notes
 
 
 def test_the_mouth_of_split_lips_is_found_at_their_seam(sampled_errors):
@@ -142,32 +180,33 @@ def sample_mesh(request):
 
     h = make_head(HeadParams(topology=request.param))
     tris = np.array([(f[0], f[k], f[k + 1]) for f in h.faces for k in range(1, len(f) - 1)])
-    return request.param, h, find_landmarks(h.vertices, tris)
+    return request.param, h, find_landmarks(h.vertices, tris), find_landmarks(h.vertices, tris, h.colors)
 
 
 def test_found_on_the_sample_head_and_the_second_mesh(sample_mesh):
     """Meshes not made from ICT (a signed-distance head: quads with split lips and holes for eyes, or
     triangles with fused lips): the eye openings, nose and lips are found (mean within the goal)."""
-    name, h, found = sample_mesh
+    name, h, found, _ = sample_mesh
     err = errors(found, h.landmarks)
     assert err.mean() <= GOAL_MEAN, (name, dict(zip(P.POINT_IDS, err.round(3))))
     eyes = [P.index_of(k) for k in ("P5", "P6", "P7", "P8", "P9", "P10")]
     assert err[eyes].max() <= GOAL_MEAN, (name, dict(zip(P.POINT_IDS, err.round(3))))
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: brows are hair, not shape; the sample's brow outer "
-                                       "ends (P13/P14) lie at its eye corners' height, a real face's 0.2 "
-                                       "eye distances higher, and are placed 0.11 off")
 def test_every_point_within_the_goal_on_the_sample_meshes(sample_mesh):
-    name, h, found = sample_mesh
+    """With the meshes' own colour (their brows painted on): every point within the goal, the brows read
+    from the paint. (From shape alone their brows' outer ends are placed 0.11 off: these brows sit lower
+    over the eyes than the fitted face's.)"""
+    name, h, _, found = sample_mesh
     err = errors(found, h.landmarks)
-    assert err.max() <= GOAL_MAX, (name, dict(zip(P.POINT_IDS, err.round(3))))
+    assert err.mean() <= GOAL_MEAN and err.max() <= GOAL_MAX, (name, dict(zip(P.POINT_IDS, err.round(3))))
+    assert not found.unsure and any("read from the mesh's colour" in n for n in found.notes), found.notes
 
 
 def test_what_is_not_confirmed_is_named(sample_mesh):
-    _, _, found = sample_mesh
+    _, _, found, _ = sample_mesh
     assert set(found.unsure) == {"P11", "P12", "P13", "P14"}
-    assert any("brows" in n for n in found.notes)
+    assert any("brows" in n and "no colour" in n for n in found.notes)
 
 
 def test_a_sphere_is_no_face():
@@ -186,6 +225,11 @@ def test_bad_meshes_are_refused_with_the_reason():
         find_landmarks(np.full((4, 3), np.nan), [[0, 1, 2]])
     with pytest.raises(ValueError, match="vertices it does not have"):
         find_landmarks(v + [[0, 0, 0], [0, 0, 1], [0, 0, 2], [0, 0, 3]], [[0, 1, 9]])
+    tet = v + [[0, 0, 0], [0, 0, 1], [0, 0, 2], [0, 0, 3]]
+    with pytest.raises(ValueError, match="one RGB or RGBA per vertex"):
+        find_landmarks(tet, [[0, 1, 2], [1, 3, 2]], np.ones((3, 3)))
+    with pytest.raises(ValueError, match="colours must be finite"):
+        find_landmarks(tet, [[0, 1, 2], [1, 3, 2]], np.full((4, 3), np.nan))
 
 
 def test_the_template_file_is_what_the_script_derives(shared_data):
