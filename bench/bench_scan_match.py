@@ -61,7 +61,9 @@ def _measure(S, ict, v):
     """The channels' matches on the face ``v`` and the open jaw's folds, FaceDrive's and the scan's."""
     fields = S.channel_fields(ict, v)
     matches = [S.Match(c, *S.compare(fields[c], S.scan_field(ict, c))) for c in fields]
-    return matches, (S.folds(ict, v, v + fields["mouth"]), S.folds(ict, v, v + ict.expressions["jawOpen"]))
+    ours, scan = v + fields["mouth"], v + ict.expressions["jawOpen"]
+    return matches, (S.folds(ict, v, ours), S.folds(ict, v, scan), S.visible_folds(ict, v, ours),
+                     S.visible_folds(ict, v, scan))
 
 
 def _folds(folds):
@@ -74,6 +76,16 @@ def _folds(folds):
           ["open jaw", "triangles turned over", "scan's jawOpen", "bend p99 (°)", "scan's"])
     met = np.all(ours[:, 0] <= scan[:, 0]) and np.all(ours[:, 1] <= 30.0)
     print(f"goal (no more turned over than the scan, bend within 30° on every face): {'met' if met else 'not met'}")
+    seen = np.array([f[2] for f in folds.values()])
+    seen_scan = np.array([f[3] for f in folds.values()])
+    table([[f"median of {len(folds)}", f"{np.median(seen[:, 0]):.0f}", f"{np.median(seen_scan[:, 0]):.0f}",
+            f"{np.median(seen[:, 1]):.1f}", f"{np.median(seen_scan[:, 1]):.1f}"],
+           ["worst", f"{seen[:, 0].max():.0f}", f"{seen_scan[:, 0].max():.0f}", f"{seen[:, 1].max():.1f}",
+            f"{seen_scan[:, 1].max():.1f}"]],
+          ["open jaw, the face seen at rest from the front", "turned over", "scan's", "largest bend (°)",
+           "scan's"])
+    met = np.all(seen[:, 0] == 0) and np.all(seen[:, 1] <= 30.0)
+    print(f"goal on the face seen (none turned over, no edge bent by more than 30°): {'met' if met else 'not met'}")
 
 
 def _summarise(rows, figures, header, curves):

@@ -147,6 +147,47 @@ def folds(ict: ICT, rest: np.ndarray, moved: np.ndarray) -> tuple[int, float, fl
     return flipped, float(np.percentile(turn, 99)), float(turn.max())
 
 
+def seen_triangles(v: np.ndarray, t: np.ndarray, pixel: float = 0.05) -> np.ndarray:
+    """Which triangles ``t`` of the vertices ``v`` (the file's axes: the face looks along +Z) the front
+    view shows: each is sampled at its corners, edge middles and centre, and a triangle is seen where it
+    is the frontmost in a pixel of ``pixel`` (cm). At rest the outer lips hide the inner ones."""
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    bary = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [.5, .5, 0], [0, .5, .5], [.5, 0, .5], [1 / 3, 1 / 3, 1 / 3],
+                     [2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
+    p = np.einsum("kc,tcd->tkd", bary, np.stack([a, b, c], axis=1)).reshape(-1, 3)
+    tri = np.repeat(np.arange(len(t)), len(bary))
+    ij = np.floor((p[:, :2] - p[:, :2].min(axis=0)) / pixel).astype(np.int64)
+    cell = ij[:, 0] * (ij[:, 1].max() + 1) + ij[:, 1]
+    order = np.lexsort((-p[:, 2], cell))                 # by pixel, the frontmost first
+    first = order[np.r_[True, cell[order][1:] != cell[order][:-1]]]
+    seen = np.zeros(len(t), bool)
+    seen[tri[first]] = True
+    return seen
+
+
+def visible_folds(ict: ICT, rest: np.ndarray, moved: np.ndarray) -> tuple[int, float]:
+    """:func:`folds` over the face that is seen from the front at rest (:func:`seen_triangles`), leaving
+    out the inner lips, which the outer ones hide: they curl into the mouth and join there (the scan's
+    own jawOpen turns 31–42 of the face's triangles over and bends them by up to 165°, all but a few
+    there). Returns the triangles that turned over there and the largest change of angle between two
+    neighbours both seen (degrees; issue 16's goal: 30)."""
+    t, pairs = ict.face_triangles, ict.face_triangle_pairs
+
+    def normals(v):
+        n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+    seen = seen_triangles(rest, t)
+    n0, n1 = normals(rest), normals(moved)
+    flipped = int(((np.einsum("ij,ij->i", n0, n1) < 0) & seen).sum())
+    both = pairs[seen[pairs[:, 0]] & seen[pairs[:, 1]]]
+
+    def bend(n):
+        return np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n[both[:, 0]], n[both[:, 1]]), -1, 1)))
+
+    return flipped, float(np.abs(bend(n1) - bend(n0)).max())
+
+
 def _ids(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))

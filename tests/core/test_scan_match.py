@@ -154,6 +154,36 @@ def test_the_open_jaw_bends_the_face_as_a_real_one(jaw_folds):
         assert newest[0] <= f["scan"][0] and newest[1] <= 30.0, (face, f)
 
 
+@pytest.fixture(scope="module")
+def seen_folds(shared_data):
+    """Face → (FaceDrive's, the scan's jawOpen) :func:`scan_match.visible_folds` on the face that the
+    front view shows at rest (the inner lips, hidden behind the outer ones, left out)."""
+    import scan_match as S
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    out = {}
+    for face in FOLD_FACES:
+        v = ict.face(face)
+        out[face] = (S.visible_folds(ict, v, v + S.channel_fields(ict, v)["mouth"]),
+                     S.visible_folds(ict, v, v + ict.expressions["jawOpen"]))
+    return out
+
+
+def test_the_open_jaw_turns_no_triangle_of_the_face_that_is_seen_over(seen_folds):
+    """Issue 16: at full opening no triangle of the face seen turns over."""
+    assert all(ours[0] == 0 for ours, _ in seen_folds.values()), seen_folds
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 open: at full opening the fold under the chin, where the jaw "
+                   "meets the neck, bends by 28.7-33.9° on these faces (the largest bend of the face seen; on "
+                   "the neutral the two edges beside the midline there); the scan's own jawOpen bends the face "
+                   "seen by 29.2-34.5° at most, on the neutral at the same place (bench/bench_scan_match.py)")
+def test_the_open_jaw_bends_no_edge_of_the_face_that_is_seen_more_than_30_degrees(seen_folds):
+    """Issue 16's goal: no edge between two triangles of the face seen turns by more than 30° from rest."""
+    assert all(ours[1] <= 30.0 for ours, _ in seen_folds.values()), seen_folds
+
+
 UPPER_TEETH, LOWER_TEETH = slice(17039, 19247), slice(19247, 21451)
 """ICT's teeth, sixteen parts of their own each (../shared/data/README.md)."""
 
