@@ -38,15 +38,14 @@ def remove_bake(obj) -> None:
     owned.remember_key_names(obj)
 
 
-def bake(obj, scene, frame_start: int, frame_end: int) -> str:
-    """Bake frames ``frame_start … frame_end``; driving is switched off and the FaceDrive key muted."""
-    drv = rig_io.driver_for(obj)
-    gains = rig_io.gains_of(obj, drv)
-    frames = np.arange(frame_start, frame_end + 1)
+def sample_curves(obj, scene, frames, drv=None):
+    """The five curves as the scene plays them (the fit, the NLA, the animator's keys) on each frame
+    (F, 5), and with a driver whose jaw turns by its own crank, θ2 per frame (else None). Driving is off
+    while sampling (the curves are evaluated, not the mesh); the current frame is put back."""
     was = obj.facedrive.driving
-    obj.facedrive.driving = False                 # evaluate the curves only, not the mesh, while sampling
+    obj.facedrive.driving = False
     curves = np.empty((len(frames), 5))
-    crank = np.empty(len(frames)) if obj.facedrive.jaw_mode not in FRAME_LOCAL_MODES else None
+    crank = np.empty(len(frames)) if drv is not None and obj.facedrive.jaw_mode not in FRAME_LOCAL_MODES else None
     current = scene.frame_current
     try:
         for i, f in enumerate(frames):
@@ -57,6 +56,16 @@ def bake(obj, scene, frame_start: int, frame_end: int) -> str:
     finally:
         scene.frame_set(current)
         obj.facedrive.driving = was
+    return curves, crank
+
+
+def bake(obj, scene, frame_start: int, frame_end: int) -> str:
+    """Bake frames ``frame_start … frame_end``; driving is switched off and the FaceDrive key muted."""
+    drv = rig_io.driver_for(obj)
+    gains = rig_io.gains_of(obj, drv)
+    frames = np.arange(frame_start, frame_end + 1)
+    current = scene.frame_current
+    curves, crank = sample_curves(obj, scene, frames, drv)
     keys = bake_keys(drv, gains)
     values = bake_values(drv, keys, curves, crank, gains)
     remove_bake(obj)

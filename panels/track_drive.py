@@ -140,7 +140,9 @@ def draw_panel(layout, context):
     else:
         row.operator("facedrive.drive", icon="PLAY").enable = True
     row.operator("facedrive.bake", icon="SHAPEKEY_DATA")
-    col.operator("facedrive.clear", icon="TRASH")
+    row = col.row(align=True)
+    row.operator("facedrive.export_live_link", icon="EXPORT")
+    row.operator("facedrive.clear", icon="TRASH")
     if face_ok and obj.facedrive.status:
         st = obj.facedrive
         box = layout.box()
