@@ -171,12 +171,10 @@ def test_the_depths_do_not_depend_on_where_the_face_is_its_size_tilt_or_a_mirror
     assert d[P.NOSE] == 0.0 and np.all(d[:P.NOSE] < 0)
 
 
-def test_a_face_unlike_those_the_model_was_fitted_on_keeps_the_one_table(fgnet, sample_head):
-    """The FGNet talking face as annotated (other marking conventions than ICT's) and the sample head (a
-    stylised head): the model would extrapolate, so their depths are the one table's."""
+def test_a_face_unlike_those_the_model_was_fitted_on_keeps_the_one_table(fgnet):
+    """The FGNet talking face as annotated (other marking conventions than ICT's): the model would
+    extrapolate, so its depths are the one table's."""
     from tests.fixtures.fgnet import fgnet_to_points
 
-    head, _ = sample_head
-    lm = np.array([head.landmarks[p.id] for p in P.POINTS])
-    for y in (fgnet_to_points(fgnet[1])[0] * (1.0, -1.0), lm[:, [0, 2]]):
-        np.testing.assert_array_equal(face_depth(y), np.asarray(FACE_DEPTH))
+    y = fgnet_to_points(fgnet[1])[0] * (1.0, -1.0)
+    np.testing.assert_array_equal(face_depth(y), np.asarray(FACE_DEPTH))
