@@ -23,9 +23,28 @@ REFERENCE = {  # curves → (Σ|offset|, Σ offset², Σ z-offset), metres
 }
 
 
+def _brows_as_recorded(params, landmarks) -> dict:
+    """The landmarks with the brows placed as the sample generator placed them when the references were
+    recorded (a ray from the head's centre through a point in front of the painted brow; since 1a2220e
+    the brows are the surface in front of the paint): a rigged scene keeps the landmarks it stored, so
+    what must not change is the deformation from those."""
+    from facedrive_addon.samples.head import _brow_arch, _Shape
+
+    shape = _Shape(params)
+    out = dict(landmarks)
+    for sx, mid_id, outer_id in ((1, "P11", "P13"), (-1, "P12", "P14")):
+        for pid, bx in ((mid_id, 0.45), (outer_id, 0.97)):
+            arch, _ = _brow_arch(params, bx)
+            d = np.array([sx * (0.010 + 0.045 * bx), -0.08, float(arch)]) - shape.centre
+            out[pid] = shape.cast(d[None] / np.linalg.norm(d))[0]
+    return out
+
+
 @pytest.fixture(scope="module")
 def small_head():
-    h = make_head(HeadParams(n_around=88, n_down=56))
+    params = HeadParams(n_around=88, n_down=56)
+    h = make_head(params)
+    h.landmarks.update(_brows_as_recorded(params, h.landmarks))
     exclude = np.zeros(len(h.vertices), bool)
     exclude[h.groups["exclude"]] = True
     return h, exclude
