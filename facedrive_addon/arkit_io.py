@@ -1,9 +1,14 @@
-"""The capture as ARKit weights in a Live Link Face CSV (:mod:`.core.arkit`), from a face object's curves.
+"""ARKit captures in and out as Live Link Face CSVs (:mod:`.core.arkit`).
 
-The five curves are sampled as the scene plays them (the fit in its NLA track with the animator's keys
-on top), mapped to ARKit's shapes by :data:`.core.arkit.DEFAULT_MAPPING`, and written with the head's
-yaw, pitch and roll from the clip the curves came from (its point tracks, relative to the fit's neutral
-frame, as Head Motion measures them). Nothing in the file is changed.
+Export: the five curves are sampled as the scene plays them (the fit in its NLA track with the
+animator's keys on top), mapped to ARKit's shapes by :data:`.core.arkit.DEFAULT_MAPPING`, and written
+with the head's yaw, pitch and roll from the clip the curves came from (its point tracks, relative to
+the fit's neutral frame, as Head Motion measures them). Nothing in the file is changed.
+
+Import: a CSV's weights key the mesh's shape keys whose names spell ARKit shapes (:func:`.core.arkit.
+canonical`), as plain F-curves in an action of the shape-key block ("FaceDrive ARKit: <object>"), one
+key per scene frame the capture reaches from the scene's start; Clear removes that action and puts the
+keys' values back.
 """
 from __future__ import annotations
 
@@ -12,7 +17,7 @@ import tempfile
 
 import numpy as np
 
-from . import baking, clip_io, fcurves
+from . import baking, clip_io, fcurves, owned
 from .core import arkit
 from .core.curves import bridge_gaps
 from .core.pose import head_pose, smooth_pose
@@ -66,6 +71,9 @@ def export_live_link(obj, scene, path: str) -> str:
         raise FaceDriveError(f"the scene's frame range {scene.frame_start}…{scene.frame_end} is empty")
     if not path:
         raise FaceDriveError("no file to write: choose a .csv file")
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise FaceDriveError(f"'{folder}' is a file, not a folder: choose where the CSV goes")
     frames = np.arange(scene.frame_start, scene.frame_end + 1)
     fps = scene.render.fps / scene.render.fps_base
     curves, _ = baking.sample_curves(obj, scene, frames)
@@ -75,7 +83,6 @@ def export_live_link(obj, scene, path: str) -> str:
     weights = arkit.weights(curves)
     head, note = head_angles_for(obj, scene, frames)
     text = arkit.write_live_link_csv((frames - frames[0]) / fps, fps, weights, head)
-    folder = os.path.dirname(os.path.abspath(path))
     tmp = None
     try:
         os.makedirs(folder, exist_ok=True)
@@ -92,3 +99,107 @@ def export_live_link(obj, scene, path: str) -> str:
     used = sorted({n for targets in arkit.DEFAULT_MAPPING.values() for n, _ in targets})
     return (f"wrote {len(frames)} frames of '{obj.name}' to {os.path.basename(path)} (ARKit weights: "
             f"{', '.join(used)}; the other {len(arkit.ARKIT_NAMES) - len(used)} at 0; {note})")
+
+
+ARKIT_ACTION = "FaceDrive ARKit"
+
+
+def arkit_keys(obj) -> dict:
+    """The object's shape keys whose names spell ARKit shapes: {key name: ARKit name} (the Basis and
+    FaceDrive's own keys left out)."""
+    keys = obj.data.shape_keys if obj.type == "MESH" else None
+    if keys is None:
+        return {}
+    mine = set(owned.names(obj, owned.SHAPE_KEY)) | {obj.facedrive.drive_key}
+    out = {}
+    for kb in keys.key_blocks:
+        if kb == keys.reference_key or kb.name in mine:
+            continue
+        name = arkit.canonical(kb.name)
+        if name is not None:
+            out[kb.name] = name
+    return out
+
+
+def remove_import(obj) -> None:
+    """Remove an imported capture's action from the shape keys and put their values back."""
+    import json
+
+    import bpy
+
+    act = obj.facedrive.arkit_action
+    keys = obj.data.shape_keys if obj.type == "MESH" else None
+    if keys is not None and act is not None and keys.animation_data is not None and keys.animation_data.action == act:
+        keys.animation_data.action = None
+        if owned.owns(obj, owned.KEY_ANIM_DATA, "") and not len(keys.animation_data.drivers) \
+                and not len(keys.animation_data.nla_tracks):
+            keys.animation_data_clear()
+            owned.disown(obj, owned.KEY_ANIM_DATA)
+    if keys is not None and obj.facedrive.arkit_rest:
+        for name, value in json.loads(obj.facedrive.arkit_rest).items():
+            kb = keys.key_blocks.get(name)
+            if kb is not None:
+                kb.value = value
+    obj.facedrive.arkit_action = None
+    obj.facedrive.arkit_rest = ""
+    if act is not None and act.users == 0:
+        bpy.data.actions.remove(act)
+
+
+def import_live_link(obj, scene, text: str, source: str = "the CSV") -> str:
+    """Key the object's ARKit-named shape keys from a Live Link Face CSV's text, one key per scene frame
+    from the scene's start (a capture at another rate is resampled to the scene's by time). Returns the
+    report. A capture imported before is replaced.
+
+    Raises
+    ------
+    FaceDriveError
+        Not a usable CSV, no ARKit-named shape keys, or shape keys animated by an action that is not an
+        imported capture (the user's, or FaceDrive's bake).
+    """
+    import json
+
+    try:
+        cap = arkit.read_live_link_csv(text)
+        seconds, rate = arkit.timecode_seconds(cap.timecodes)
+    except ValueError as exc:
+        raise FaceDriveError(f"{source} cannot be read as a Live Link Face CSV: {exc}") from None
+    if len(seconds) == 0:
+        raise FaceDriveError(f"{source} has no rows")
+    if np.any(np.diff(seconds) <= 0):
+        raise FaceDriveError(f"{source}'s timecodes do not rise row by row (at {rate} fps)")
+    targets = arkit_keys(obj)
+    if not targets:
+        raise FaceDriveError(f"'{obj.name}' has no shape keys named after ARKit's shapes (jawOpen, eyeBlinkLeft, "
+                             "eyeBlink_L, …): nothing to key")
+    keys = obj.data.shape_keys
+    ad = keys.animation_data
+    ours = obj.facedrive.arkit_action
+    if ad is not None and ad.action is not None and ad.action != ours:
+        who = ("FaceDrive's bake (Clear FaceDrive first)" if ad.action == obj.facedrive.bake_action
+               else f"the action '{ad.action.name}' (unassign it in the Dope Sheet's Shape Key Editor first)")
+        raise FaceDriveError(f"the shape keys of '{obj.name}' are already animated by {who}")
+    fps = scene.render.fps / scene.render.fps_base
+    frames, rows = arkit.rows_on_frames(seconds, fps, scene.frame_start)
+    column = {n: i for i, n in enumerate(arkit.ARKIT_NAMES)}
+    rest = json.loads(obj.facedrive.arkit_rest) if obj.facedrive.arkit_rest else \
+        {k: keys.key_blocks[k].value for k in targets}
+    remove_import(obj)
+    act, fcs = fcurves.new_action(f"{ARKIT_ACTION}: {obj.name}", keys)
+    for name, shape in targets.items():
+        fcurves.keyed_curve(fcs, f'key_blocks["{name}"].value', frames, cap.weights[rows, column[shape]], "LINEAR")
+    if keys.animation_data is None:
+        owned.own(obj, owned.KEY_ANIM_DATA)
+    ad = keys.animation_data_create()
+    ad.action = act
+    if hasattr(ad, "action_slot") and hasattr(act, "slots") and len(act.slots):
+        ad.action_slot = act.slots[0]
+    obj.facedrive.arkit_action = act
+    obj.facedrive.arkit_rest = json.dumps({k: rest.get(k, keys.key_blocks[k].value) for k in targets})
+    unused = sorted({n for n in arkit.ARKIT_NAMES if cap.weights[:, column[n]].any()} - set(targets.values()))
+    msg = (f"keyed {len(targets)} shape keys of '{obj.name}' from {source} ({len(cap.timecodes)} rows at {rate} fps "
+           f"on frames {frames[0]}…{frames[-1]} at the scene's {fps:g} fps)")
+    if unused:
+        msg += f"; the capture also moves {len(unused)} shape(s) this mesh has no key for ({', '.join(unused[:6])}"
+        msg += ", …)" if len(unused) > 6 else ")"
+    return msg

@@ -213,6 +213,10 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
                                         description="That bone's own matrix_basis (by rows) before FaceDrive wrote "
                                                     "its motion; put back by Clear")
     bake_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"})
+    arkit_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"},
+                                  description="The action an imported ARKit CSV keyed the shape keys with")
+    arkit_rest: StringProperty(options={"HIDDEN"},
+                               description="The keyed shape keys' values before the import (JSON), put back by Clear")
 
 
 classes = (FaceDriveSceneSettings, FaceDriveMuscleGain, FaceDriveOwnedItem, FaceDriveObjectSettings)

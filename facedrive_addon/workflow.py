@@ -632,13 +632,14 @@ def clear(obj, scene=None) -> str:
     """Remove what FaceDrive made on the object (and the scene range it set); the rest stays as it is."""
     import bpy
 
-    from . import baking
+    from . import arkit_io, baking
 
     scene = scene or bpy.context.scene
     owned.adopt_legacy(obj)
     with all_or_nothing(obj, scene, None, "Clear FaceDrive"):
         obj.facedrive.driving = False
         baking.remove_bake(obj)
+        arkit_io.remove_import(obj)
         rig_io.remove_owned_keys(obj)
         fcurves.remove_fit(obj)
         head_motion.put_back(obj)

@@ -142,7 +142,8 @@ def draw_panel(layout, context):
     row.operator("facedrive.bake", icon="SHAPEKEY_DATA")
     row = col.row(align=True)
     row.operator("facedrive.export_live_link", icon="EXPORT")
-    row.operator("facedrive.clear", icon="TRASH")
+    row.operator("facedrive.import_live_link", icon="IMPORT")
+    col.operator("facedrive.clear", icon="TRASH")
     if face_ok and obj.facedrive.status:
         st = obj.facedrive
         box = layout.box()

@@ -27,7 +27,8 @@ import numpy as np
 from .curves import CURVES
 
 __all__ = ["ARKIT_NAMES", "LIVE_LINK_ROTATIONS", "LIVE_LINK_HEADER", "DEFAULT_MAPPING", "canonical", "weights",
-           "head_angles", "write_live_link_csv", "read_live_link_csv", "LiveLinkCapture"]
+           "head_angles", "write_live_link_csv", "read_live_link_csv", "LiveLinkCapture", "timecode_seconds",
+           "rows_on_frames"]
 
 ARKIT_NAMES = (
     "eyeBlinkLeft", "eyeLookDownLeft", "eyeLookInLeft", "eyeLookOutLeft", "eyeLookUpLeft", "eyeSquintLeft",
@@ -206,7 +207,7 @@ def read_live_link_csv(text: str) -> LiveLinkCapture:
         raise ValueError("the file is empty")
     header = [c.strip() for c in rows[0]]
     if "Timecode" not in header:
-        raise ValueError("no 'Timecode' column: not a Live Link Face CSV")
+        raise ValueError("no 'Timecode' column")
     shape_cols = {}
     for i, name in enumerate(header):
         arkit = canonical(name) if name not in LIVE_LINK_ROTATIONS else None
@@ -232,3 +233,52 @@ def read_live_link_csv(text: str) -> LiveLinkCapture:
     if not (np.all(np.isfinite(w)) and np.all(np.isfinite(h))):
         raise ValueError("the file has NaN or infinite values")
     return LiveLinkCapture(times, w, h)
+
+
+TIMECODE_RATES = (24, 25, 30, 48, 50, 60, 120)
+"""The frame rates a timecode's frame field is read at: the smallest that holds its largest frame number."""
+
+_TIMECODE = re.compile(r"^(\d+):(\d{1,2}):(\d{1,2})[:;](\d{1,3})(?:\.(\d+))?$")
+
+
+def timecode_seconds(timecodes) -> tuple[np.ndarray, int]:
+    """Seconds (F,) of ``HH:MM:SS:FF[.fff]`` timecodes (the fraction is of a frame), and the frame rate
+    their frame numbers count at (the smallest of :data:`TIMECODE_RATES` above the largest of them).
+
+    Raises
+    ------
+    ValueError
+        A timecode of another form, or frame numbers beyond 119.
+    """
+    parts = []
+    for k, tc in enumerate(timecodes):
+        m = _TIMECODE.match(str(tc).strip())
+        if m is None:
+            raise ValueError(f"row {k + 2}'s timecode {tc!r} is not HH:MM:SS:FF")
+        h, mi, se, ff = (int(x) for x in m.groups()[:4])
+        frac = float("0." + m.group(5)) if m.group(5) else 0.0
+        parts.append((h * 3600 + mi * 60 + se, ff, frac))
+    if not parts:
+        return np.zeros(0), TIMECODE_RATES[0]
+    top = max(p[1] for p in parts)
+    rate = next((r for r in TIMECODE_RATES if r > top), None)
+    if rate is None:
+        raise ValueError(f"a timecode's frame number is {top}: no frame rate FaceDrive knows counts that far")
+    return np.array([sec + (ff + frac) / rate for sec, ff, frac in parts]), rate
+
+
+def rows_on_frames(seconds, fps: float, first_frame: int) -> tuple[np.ndarray, np.ndarray]:
+    """Which row goes on which scene frame: the rows' times (seconds, rising; from the first row) at the
+    scene's ``fps`` from ``first_frame``. Returns (frames (K,), the row of each (K,)): every frame the
+    rows reach, each with the row nearest its time (the earlier of two as near), so a 60 fps capture
+    on a 30 fps scene keeps every other row."""
+    t = np.asarray(seconds, dtype=np.float64)
+    if len(t) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    t = t - t[0]
+    frames = np.unique(first_frame + np.floor(t * fps + 0.5).astype(np.int64))
+    at = (frames - first_frame) / fps
+    i = np.clip(np.searchsorted(t, at), 1, len(t) - 1) if len(t) > 1 else np.zeros(len(at), np.int64)
+    if len(t) > 1:
+        i = np.where(np.abs(t[i - 1] - at) <= np.abs(t[i] - at), i - 1, i)
+    return frames, i.astype(np.int64)

@@ -695,6 +695,41 @@ def bake_no_rig(ctx):
     return lambda: ctx.bl.ops.facedrive.bake()
 
 
+@refusal("Export ARKit CSV into a folder that is a file", "Export ARKit CSV",
+         "'{tmp}/notes.txt' is a file, not a folder: choose where the CSV goes")
+def export_into_a_file(ctx):
+    ctx.driven()
+    (ctx.tmp / "notes.txt").write_text("not a folder")
+    return lambda: ctx.bl.ops.facedrive.export_live_link(filepath=str(ctx.tmp / "notes.txt" / "capture.csv"))
+
+
+def _arkit_mesh(ctx):
+    obj = ctx.mesh()
+    obj.shape_key_add(name="Basis")
+    obj.shape_key_add(name="jawOpen")
+    return obj
+
+
+@refusal("Import ARKit CSV from a CSV that is not a capture", "Import ARKit CSV",
+         "'notes.csv' cannot be read as a Live Link Face CSV: no 'Timecode' column; the file is as it was before")
+def import_not_a_capture(ctx):
+    _arkit_mesh(ctx)
+    (ctx.tmp / "notes.csv").write_text("name,value\nsmile,1\n")
+    return lambda: ctx.bl.ops.facedrive.import_live_link(filepath=str(ctx.tmp / "notes.csv"))
+
+
+@refusal("Import ARKit CSV onto shape keys animated by an action of the user's", "Import ARKit CSV",
+         "The shape keys of 'Sphere' are already animated by the action 'Mine' (unassign it in the Dope Sheet's "
+         "Shape Key Editor first); the file is as it was before")
+def import_over_the_users_action(ctx):
+    obj = _arkit_mesh(ctx)
+    keys = obj.data.shape_keys
+    keys.key_blocks["jawOpen"].keyframe_insert("value", frame=1)
+    keys.animation_data.action.name = "Mine"
+    (ctx.tmp / "capture.csv").write_text("Timecode,BlendShapeCount,JawOpen\n00:00:00:00.000,1,0.5\n")
+    return lambda: ctx.bl.ops.facedrive.import_live_link(filepath=str(ctx.tmp / "capture.csv"))
+
+
 @pytest.mark.shared_data
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
 def test_refusal(bl, tmp_path, shared_data, case, monkeypatch):

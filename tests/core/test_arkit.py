@@ -107,3 +107,21 @@ def test_head_angles_are_yaw_pitch_roll_in_the_camera_frame():
 
     rv = Rotation.from_euler("YXZ", [[0.3, -0.2, 0.1], [0.0, 0.0, 0.0]]).as_rotvec()
     np.testing.assert_allclose(A.head_angles(rv), [[0.3, -0.2, 0.1], [0, 0, 0]], atol=1e-12)
+
+
+def test_timecodes_are_read_at_the_rate_their_frames_count():
+    sec, rate = A.timecode_seconds(["00:00:01:00.000", "00:00:01:59.500", "01:00:00:30"])
+    assert rate == 60
+    np.testing.assert_allclose(sec, [1.0, 1 + 59.5 / 60, 3600.5])
+    assert A.timecode_seconds(["00:00:00:24"])[1] == 25
+    with pytest.raises(ValueError, match="not HH:MM:SS:FF"):
+        A.timecode_seconds(["12.5"])
+
+
+def test_a_faster_capture_keeps_one_row_per_scene_frame():
+    t = np.arange(121) / 60.0                       # two seconds at 60 fps
+    frames, rows = A.rows_on_frames(t, 30.0, 10)
+    np.testing.assert_array_equal(frames, np.arange(10, 71))
+    np.testing.assert_array_equal(rows, np.arange(0, 121, 2))
+    frames, rows = A.rows_on_frames(np.arange(10) / 24.0, 48.0, 1)      # slower: a frame between rows
+    np.testing.assert_array_equal(frames, 1 + 2 * np.arange(10))
