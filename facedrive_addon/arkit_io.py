@@ -104,23 +104,6 @@ def export_live_link(obj, scene, path: str) -> str:
 ARKIT_ACTION = "FaceDrive ARKit"
 
 
-def arkit_keys(obj) -> dict:
-    """The object's shape keys whose names spell ARKit shapes: {key name: ARKit name} (the Basis and
-    FaceDrive's own keys left out)."""
-    keys = obj.data.shape_keys if obj.type == "MESH" else None
-    if keys is None:
-        return {}
-    mine = set(owned.names(obj, owned.SHAPE_KEY)) | {obj.facedrive.drive_key}
-    out = {}
-    for kb in keys.key_blocks:
-        if kb == keys.reference_key or kb.name in mine:
-            continue
-        name = arkit.canonical(kb.name)
-        if name is not None:
-            out[kb.name] = name
-    return out
-
-
 def remove_import(obj) -> None:
     """Remove an imported capture's action from the shape keys and put their values back."""
     import json
@@ -168,10 +151,15 @@ def import_live_link(obj, scene, text: str, source: str = "the CSV") -> str:
         raise FaceDriveError(f"{source} has no rows")
     if np.any(np.diff(seconds) <= 0):
         raise FaceDriveError(f"{source}'s timecodes do not rise row by row (at {rate} fps)")
+    from .keydrive import arkit_keys
+
     targets = arkit_keys(obj)
     if not targets:
         raise FaceDriveError(f"'{obj.name}' has no shape keys named after ARKit's shapes (jawOpen, eyeBlinkLeft, "
                              "eyeBlink_L, …): nothing to key")
+    if obj.facedrive.keys_driven:
+        raise FaceDriveError(f"the shape keys of '{obj.name}' are driven by its FaceDrive curves, which would hide "
+                             "the capture: Clear FaceDrive first (or import onto another copy)")
     keys = obj.data.shape_keys
     ad = keys.animation_data
     ours = obj.facedrive.arkit_action

@@ -98,7 +98,8 @@ class FileGuard:
         if keys is not None:
             kad = keys.animation_data
             key_state = ([(kb.as_pointer(), kb.name, kb.value, kb.mute) for kb in keys.key_blocks],
-                         kad is not None, kad.action if kad is not None else None)
+                         kad is not None, kad.action if kad is not None else None,
+                         {fc.data_path for fc in kad.drivers} if kad is not None else set())
         ad = obj.animation_data
         ad_state = None
         if ad is not None:
@@ -161,8 +162,12 @@ class FileGuard:
             if keys is not None:
                 obj.shape_key_clear()
         elif keys is not None:
-            blocks, had_ad, action = key_state
+            blocks, had_ad, action, drivers = key_state
             before = {p: (n, v, m) for p, n, v, m in blocks}
+            kad = keys.animation_data
+            if kad is not None:                        # drivers a step added on the keys' values
+                for fc in [fc for fc in kad.drivers if fc.data_path not in drivers]:
+                    kad.drivers.remove(fc)
             for kb in [kb for kb in keys.key_blocks if kb.as_pointer() not in before]:
                 obj.shape_key_remove(kb)
             keys = obj.data.shape_keys

@@ -24,7 +24,8 @@ OBJECT = "object"
 BLEND_TYPE = "blend_type"        # the animation data's blend type before FaceDrive set it (name = that)
 ANIM_DATA = "anim_data"          # FaceDrive created the object's animation data
 KEY_ANIM_DATA = "key_anim_data"  # … and the shape-key block's
-_KINDS = (PROP, SHAPE_KEY, OBJECT, BLEND_TYPE, ANIM_DATA, KEY_ANIM_DATA)
+KEY_DRIVER = "key_driver"        # a driver on a shape key's value (name = the key's)
+_KINDS = (PROP, SHAPE_KEY, OBJECT, BLEND_TYPE, ANIM_DATA, KEY_ANIM_DATA, KEY_DRIVER)
 
 
 def _records(obj):

@@ -148,6 +148,26 @@ class FaceDriveMuscleGain(bpy.types.PropertyGroup):
                         description="Scales this muscle's contraction")
 
 
+def _key_map_changed(self, context):
+    from . import keydrive
+
+    keydrive.mapping_changed(self.id_data)
+
+
+_CURVE_ITEMS = tuple((c, c.replace("_l", " L").replace("_r", " R").title(), f"The {c} curve (fd_{c})")
+                     for c in ("mouth", "eye_l", "eye_r", "face", "brow"))
+
+
+class FaceDriveKeyMapItem(bpy.types.PropertyGroup):
+    """One row of the shape-key mapping: this curve, times the gain, drives that shape key."""
+
+    curve: EnumProperty(name="Curve", items=_CURVE_ITEMS, update=_key_map_changed,
+                        description="The FaceDrive curve that drives the key")
+    key: StringProperty(name="Shape Key", update=_key_map_changed, description="The shape key it drives")
+    gain: FloatProperty(name="Gain", default=1.0, min=0.0, soft_max=2.0, update=_key_map_changed,
+                        description="The key's value is the curve times this (summed over the rows of one key)")
+
+
 class FaceDriveOwnedItem(bpy.types.PropertyGroup):
     """One thing FaceDrive made on the object (see ``facedrive_addon.owned``); ``name`` names it."""
 
@@ -213,13 +233,24 @@ class FaceDriveObjectSettings(bpy.types.PropertyGroup):
                                         description="That bone's own matrix_basis (by rows) before FaceDrive wrote "
                                                     "its motion; put back by Clear")
     bake_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"})
+    drive_target: EnumProperty(
+        name="Drive With", default="AUTO",
+        items=(("AUTO", "Auto", "The mesh's ARKit-named shape keys where it has any (jawOpen, eyeBlinkLeft, "
+                "eyeBlink_L, …), else FaceDrive's muscles"),
+               ("MUSCLES", "Muscles", "FaceDrive's muscle rig, jaw linkage and lids"),
+               ("SHAPE_KEYS", "Shape Keys", "The mesh's own shape keys, through the mapping below (drivers that "
+                "play and render without the add-on)")),
+        description="What the curves drive on this mesh")
+    key_map: CollectionProperty(type=FaceDriveKeyMapItem)
+    keys_driven: BoolProperty(default=False, options={"HIDDEN"},
+                              description="FaceDrive's drivers are on the shape keys (the mapping's edits rewrite them)")
     arkit_action: PointerProperty(type=bpy.types.Action, options={"HIDDEN"},
                                   description="The action an imported ARKit CSV keyed the shape keys with")
     arkit_rest: StringProperty(options={"HIDDEN"},
                                description="The keyed shape keys' values before the import (JSON), put back by Clear")
 
 
-classes = (FaceDriveSceneSettings, FaceDriveMuscleGain, FaceDriveOwnedItem, FaceDriveObjectSettings)
+classes = (FaceDriveSceneSettings, FaceDriveMuscleGain, FaceDriveKeyMapItem, FaceDriveOwnedItem, FaceDriveObjectSettings)
 
 
 def register():

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import clip_io, fcurves, handler, head_motion, owned, rig_io
+from . import clip_io, fcurves, handler, head_motion, keydrive, owned, rig_io
 from .core import points as P
 from .core.curves import CURVE_PROPS, CurveParams, compute_curves
 from .core.detect import NoFaceError, check_upright, detect_points
@@ -496,6 +496,9 @@ def plan_drive(obj, drv, first_values=None) -> None:
 
 
 def start_driving(obj, scene) -> None:
+    if obj.facedrive.keys_driven:                     # driven through its shape keys until now
+        keydrive.remove_drivers(obj)
+        obj.facedrive.keys_driven = False
     rig_io.ensure_drive_key(obj)
     obj.facedrive.error = ""
     obj.facedrive.driving = True
@@ -505,6 +508,11 @@ def start_driving(obj, scene) -> None:
 
 
 def drive(obj, scene) -> str:
+    check_face(obj)
+    if keydrive.uses_keys(obj):
+        keys = keydrive.plan(obj)
+        with all_or_nothing(obj, scene, None, "Drive"):
+            return keydrive.apply(obj, keys)
     plan = plan_rig(obj)
     plan_drive(obj, plan.driver)
     with all_or_nothing(obj, scene, None, "Drive"):
@@ -563,8 +571,12 @@ class TrackAndDriveJob:
     def __init__(self, context, obj, clip, loaded_clip: bool):
         self.obj, self.clip, self.loaded_clip = obj, clip, loaded_clip
         self.scene = context.scene
-        self.rig = plan_rig(obj)
-        plan_drive(obj, self.rig.driver)
+        check_face(obj)
+        # A mesh with ARKit-named shape keys (Drive With: Auto) is driven through them, with no muscle rig.
+        self.keys = keydrive.plan(obj) if keydrive.uses_keys(obj) else None
+        self.rig = plan_rig(obj) if self.keys is None else None
+        if self.rig is not None:
+            plan_drive(obj, self.rig.driver)
         plan_settings(self.scene)
         self.fps, self.fps_note = plan_scene(self.scene, clip)
         self.track = TrackJob(clip, mirrored=self.scene.facedrive.mirrored)
@@ -589,21 +601,27 @@ class TrackAndDriveJob:
         scene_frames = clip_io.scene_frame_of_clip_frame(
             clip, np.array([clip_io.clip_frame_of_index(clip, i) for i in res.frames]))
         curves = curves_from_points(res.points_or_nan(), ~res.lost, scene_frames, scene, clip)
-        motion = plan_head_motion(obj, res.points_or_nan(), ~res.lost, scene, clip, curves.neutral, self.rig.landmarks)
-        plan_drive(obj, self.rig.driver, curves.fitted[0])
+        rig = self.rig
+        motion = plan_head_motion(obj, res.points_or_nan(), ~res.lost, scene, clip, curves.neutral,
+                                  rig.landmarks if rig is not None else None)
+        if rig is not None:
+            plan_drive(obj, rig.driver, curves.fitted[0])
         details = [self.track.summary()] + warnings
         with all_or_nothing(obj, scene, clip, "Track & Drive"):
             self.track.apply()
-            details.append(apply_rig(obj, self.rig))
-            details.append(apply_curves(obj, curves, scene, clip.name, self.rig.driver, motion))
+            details.append(apply_rig(obj, rig) if rig is not None else keydrive.apply(obj, self.keys))
+            details.append(apply_curves(obj, curves, scene, clip.name, rig.driver if rig is not None else None, motion))
             scene.active_clip = clip
             apply_scene(scene, obj, int(scene_frames[0]), int(scene_frames[-1]), self.fps)
             if self.fps_note:
                 details.append(self.fps_note)
             scene.frame_set(int(scene_frames[0]))
-            start_driving(obj, scene)
+            if rig is not None:
+                start_driving(obj, scene)
         short = f"Drove '{obj.name}' from {len(res.frames)} frames of '{clip.name}'"
-        notes = ([self.rig.guessed] if self.rig.guessed else []) + warnings + \
+        if rig is None:
+            short += f" through {len(self.keys.drivers)} of its shape keys"
+        notes = ([rig.guessed] if rig is not None and rig.guessed else []) + warnings + \
             ([self.fps_note] if self.fps_note and self.fps is None else [])
         short += f" ({notes[0]})" if notes else ""
         detail = "; ".join(details)
@@ -640,6 +658,8 @@ def clear(obj, scene=None) -> str:
         obj.facedrive.driving = False
         baking.remove_bake(obj)
         arkit_io.remove_import(obj)
+        keydrive.remove_drivers(obj)
+        obj.facedrive.keys_driven = False
         rig_io.remove_owned_keys(obj)
         fcurves.remove_fit(obj)
         head_motion.put_back(obj)

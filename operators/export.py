@@ -5,7 +5,7 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..facedrive_addon import arkit_io, fcurves, rig_io
+from ..facedrive_addon import arkit_io, fcurves, keydrive, rig_io
 from ..facedrive_addon.errors import FaceDriveError
 from ..facedrive_addon.guard import all_or_nothing
 from ._modal import report_failure
@@ -59,7 +59,7 @@ class FACEDRIVE_OT_import_live_link(bpy.types.Operator, ImportHelper):
     def poll(cls, context):
         if not face_poll(cls, context):
             return False
-        if not arkit_io.arkit_keys(rig_io.active_face(context)):
+        if not keydrive.arkit_keys(rig_io.active_face(context)):
             cls.poll_message_set("The active mesh has no shape keys named after ARKit's shapes (jawOpen, …)")
             return False
         return True

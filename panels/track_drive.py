@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import bpy
 
-from ..facedrive_addon import clip_io, fcurves, rig_io
+from ..facedrive_addon import clip_io, fcurves, keydrive, rig_io
 from ..facedrive_addon.core.linkage import FRAME_LOCAL_MODES
 
 
@@ -27,6 +27,29 @@ def _wrapped(layout, text: str, width: int = 48, icon="NONE"):
     for part in text.split("; "):
         for i, line in enumerate(textwrap.wrap(part, width) or [""]):
             layout.label(text=line, icon=icon if i == 0 else "BLANK1")
+
+
+def _draw_key_map(layout, obj, by_keys):
+    """What the curves drive: muscles or the mesh's ARKit shape keys, and the mapping to those keys."""
+    col = layout.column(align=True)
+    col.prop(obj.facedrive, "drive_target")
+    if not by_keys:
+        return
+    keys = obj.data.shape_keys
+    rows = obj.facedrive.key_map
+    if not len(rows):
+        default = keydrive.default_map(obj)
+        col.label(text=f"Default mapping, {len(default)} rows (written by Track & Drive)", icon="INFO")
+    for i, r in enumerate(rows):
+        row = col.row(align=True)
+        row.prop(r, "curve", text="")
+        if keys is not None:
+            row.prop_search(r, "key", keys, "key_blocks", text="")
+        else:
+            row.prop(r, "key", text="")
+        row.prop(r, "gain", text="")
+        row.operator("facedrive.key_map_remove", text="", icon="X").index = i
+    col.operator("facedrive.key_map_add", icon="ADD", text="Edit Mapping" if not len(rows) else "Add Row")
 
 
 def draw_panel(layout, context):
@@ -54,10 +77,16 @@ def draw_panel(layout, context):
     _state(box, "Tracked", len(tracks) == 15, f"{len(tracks)}/15 tracks" if clip is not None else "no clip")
     fitted = face_ok and fcurves.fit_action(obj) is not None
     _state(box, "Fitted", fitted, obj.facedrive.clip_name if fitted else "")
-    rigged = face_ok and rig_io.has_rig(obj)
-    _state(box, "Rig", rigged)
+    by_keys = face_ok and keydrive.uses_keys(obj)
+    if by_keys:
+        n = len({r.key for r in obj.facedrive.key_map}) if obj.facedrive.keys_driven else 0
+        _state(box, "Shape keys", obj.facedrive.keys_driven, f"{n} driven" if n else "")
+    else:
+        rigged = face_ok and rig_io.has_rig(obj)
+        _state(box, "Rig", rigged)
     driving = face_ok and obj.facedrive.driving
-    _state(box, "Driving", driving)
+    if not by_keys:
+        _state(box, "Driving", driving)
     if face_ok and obj.facedrive.error:
         box.label(text=obj.facedrive.error, icon="ERROR")
 
@@ -68,6 +97,9 @@ def draw_panel(layout, context):
         row = layout.row()
         row.scale_y = 1.6
         row.operator("facedrive.track_and_drive", icon="TRACKING")
+
+    if face_ok and (by_keys or keydrive.arkit_keys(obj)):
+        _draw_key_map(layout, obj, by_keys)
 
     col = layout.column(align=True)
     row = col.row(align=True)

@@ -1,0 +1,57 @@
+"""Rows of the shape-key mapping (the panel's + and ×)."""
+from __future__ import annotations
+
+import bpy
+from bpy.props import IntProperty
+
+from ..facedrive_addon import keydrive, rig_io
+from .fit import face_poll
+
+
+class FACEDRIVE_OT_key_map_add(bpy.types.Operator):
+    """Add a row to the shape-key mapping (the default mapping's rows first, where there are none yet)"""
+
+    bl_idname = "facedrive.key_map_add"
+    bl_label = "Add Mapping Row"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return face_poll(cls, context)
+
+    def execute(self, context):
+        obj = rig_io.active_face(context)
+        s = obj.facedrive
+        default = keydrive.default_map(obj)
+        if not len(s.key_map) and default:
+            for curve, key, gain in default:
+                row = s.key_map.add()
+                row.curve, row.key, row.gain = curve, key, gain
+        else:
+            row = s.key_map.add()
+            row.curve, row.gain = "mouth", 1.0         # its key chosen next, in the row
+        keydrive.mapping_changed(obj)
+        return {"FINISHED"}
+
+
+class FACEDRIVE_OT_key_map_remove(bpy.types.Operator):
+    """Remove this row from the shape-key mapping (its key is then driven by the other rows, or not at all)"""
+
+    bl_idname = "facedrive.key_map_remove"
+    bl_label = "Remove Mapping Row"
+    bl_options = {"REGISTER", "UNDO"}
+
+    index: IntProperty(default=-1, options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        return face_poll(cls, context)
+
+    def execute(self, context):
+        obj = rig_io.active_face(context)
+        s = obj.facedrive
+        if not 0 <= self.index < len(s.key_map):
+            return {"CANCELLED"}
+        s.key_map.remove(self.index)
+        keydrive.mapping_changed(obj)
+        return {"FINISHED"}

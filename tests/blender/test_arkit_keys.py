@@ -1,0 +1,156 @@
+"""A character's own ARKit shape keys driven by the curves instead of muscles (issue 19, item 1): ICT's
+head with its 53 light-stage expression scans as shape keys (ARKit names with _L/_R), driven end to end
+from a real clip, through plain drivers that play and render without the add-on."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+pytestmark = pytest.mark.shared_data
+PROPS = ("fd_mouth", "fd_eye_l", "fd_eye_r", "fd_face", "fd_brow")
+
+
+@pytest.fixture
+def character(bl, shared_data):
+    sys.path.insert(0, str(REPO / "scripts"))
+    from film_ict import add_ict_head
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    obj, _ = add_ict_head(bl.context.scene.collection, ict, keys=sorted(ict.expressions))
+    for kb in obj.data.shape_keys.key_blocks[1:]:
+        kb.value = 0.0                                                  # a character at rest
+    bl.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    return obj
+
+
+def _expected(obj, key):
+    """The key's value as the mapping says: Σ gain × curve over its rows, within the key's slider."""
+    total = sum(r.gain * obj[PROPS[("mouth", "eye_l", "eye_r", "face", "brow").index(r.curve)]]
+                for r in obj.facedrive.key_map if r.key == key)
+    kb = obj.data.shape_keys.key_blocks[key]
+    return min(max(total, kb.slider_min), kb.slider_max)
+
+
+def test_track_and_drive_drives_the_characters_own_keys(bl, character, grid_clip):
+    obj = character
+    assert obj.facedrive.drive_target == "AUTO"
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    s = obj.facedrive
+    assert "through 9 of its shape keys" in s.status and s.keys_driven and not s.driving
+    mapped = {(r.curve, r.key) for r in s.key_map}
+    assert mapped == {("mouth", "jawOpen"), ("eye_l", "eyeBlink_L"), ("eye_r", "eyeBlink_R"), ("face", "mouthSmile_L"),
+                      ("face", "mouthSmile_R"), ("brow", "browInnerUp_L"), ("brow", "browInnerUp_R"),
+                      ("brow", "browOuterUp_L"), ("brow", "browOuterUp_R")}
+    keys = obj.data.shape_keys
+    assert "FaceDrive" not in keys.key_blocks and not s.has_rig            # no muscle rig, no drive key
+    for fc in keys.animation_data.drivers:
+        assert fc.driver.is_simple_expression, fc.data_path             # plays without Python scripts
+    scene = bl.context.scene
+    mouth = []
+    for f in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(f)
+        mouth.append(obj["fd_mouth"])
+        for key in {r.key for r in s.key_map}:
+            assert keys.key_blocks[key].value == pytest.approx(_expected(obj, key), abs=1e-5), (f, key)
+    assert max(mouth) > 0.05                                            # the speaker's mouth moved it
+    assert keys.key_blocks["mouthFunnel"].value == 0.0                  # unmapped keys stay the user's
+
+
+def test_an_animators_key_on_a_curve_moves_its_shape_keys(bl, character, grid_clip, tmp_path):
+    """The README's recipe: key the curve as it is on both sides, then the value wanted between. (Keys
+    inserted from a script show once Blender rebuilds the object's animation, as the UI's key insertion,
+    a render or opening the file does; the muscles' handler happens to do it on every frame, so the file
+    is saved and opened again here.)"""
+    obj = character
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    scene = bl.context.scene
+    for f in (25, 35):
+        scene.frame_set(f)
+        obj.keyframe_insert('["fd_face"]', frame=f)
+    scene.frame_set(30)
+    obj["fd_face"] = 0.8
+    obj.keyframe_insert('["fd_face"]', frame=30)
+    name = obj.name
+    bl.ops.wm.save_as_mainfile(filepath=str(tmp_path / "keyed.blend"))
+    bl.ops.wm.open_mainfile(filepath=str(tmp_path / "keyed.blend"))
+    scene, obj = bl.context.scene, bl.data.objects[name]
+    scene.frame_set(31)
+    scene.frame_set(30)
+    kb = obj.data.shape_keys.key_blocks
+    assert kb["mouthSmile_L"].value == pytest.approx(0.8, abs=1e-5)
+    assert kb["mouthSmile_R"].value == pytest.approx(0.8, abs=1e-5)
+
+
+def test_the_mapping_is_edited_in_place_and_the_drivers_follow(bl, character, grid_clip):
+    obj = character
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    s = obj.facedrive
+    jaw = next(r for r in s.key_map if r.key == "jawOpen")
+    jaw.gain = 0.5
+    scene = bl.context.scene
+    frame = max(range(scene.frame_start, scene.frame_end + 1), key=lambda f: (scene.frame_set(f), obj["fd_mouth"])[1])
+    scene.frame_set(frame)
+    kb = obj.data.shape_keys.key_blocks
+    assert kb["jawOpen"].value == pytest.approx(0.5 * obj["fd_mouth"], abs=1e-5)
+    assert bl.ops.facedrive.key_map_add() == {"FINISHED"}
+    row = s.key_map[-1]
+    row.curve, row.key, row.gain = "mouth", "mouthFunnel", 0.25
+    scene.frame_set(frame)
+    assert kb["mouthFunnel"].value == pytest.approx(0.25 * obj["fd_mouth"], abs=1e-5)
+    assert bl.ops.facedrive.key_map_remove(index=len(s.key_map) - 1) == {"FINISHED"}
+    scene.frame_set(frame)
+    ad = obj.data.shape_keys.animation_data
+    assert ad.drivers.find('key_blocks["mouthFunnel"].value') is None
+
+
+def test_the_driven_keys_play_without_the_addon_and_clear_removes_only_ours(bl, character, grid_clip, tmp_path,
+                                                                             addon):
+    obj = character
+    keys = obj.data.shape_keys
+    theirs = keys.key_blocks["cheekPuff_L"].driver_add("value")      # the user's own driver stays
+    theirs.driver.expression = "0.125"
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    scene = bl.context.scene
+    scene.frame_set(40)
+    want = {k.name: k.value for k in keys.key_blocks}
+    blend = tmp_path / "character.blend"
+    bl.ops.wm.save_as_mainfile(filepath=str(blend))
+    name = obj.name
+    addon.unregister()
+    try:
+        bl.ops.wm.open_mainfile(filepath=str(blend))
+        bl.context.scene.frame_set(41)
+        bl.context.scene.frame_set(40)
+        got = {k.name: k.value for k in bl.data.objects[name].data.shape_keys.key_blocks}
+        assert got == pytest.approx(want, abs=1e-6)
+    finally:
+        addon.register()
+    obj = bl.data.objects[name]
+    bl.context.view_layer.objects.active = obj
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    ad = obj.data.shape_keys.animation_data
+    assert [fc.data_path for fc in ad.drivers] == ['key_blocks["cheekPuff_L"].value']
+    assert not obj.facedrive.keys_driven
+
+
+def test_muscles_can_still_be_chosen(bl, character, grid_clip):
+    obj = character
+    obj.facedrive.drive_target = "MUSCLES"
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    assert obj.facedrive.driving and obj.facedrive.has_rig and not obj.facedrive.keys_driven
+    ad = obj.data.shape_keys.animation_data
+    assert ad is None or not len(ad.drivers)
+
+
+def test_a_key_the_user_already_drives_is_refused_by_name(bl, character, grid_clip):
+    obj = character
+    obj.data.shape_keys.key_blocks["jawOpen"].driver_add("value").driver.expression = "0.5"
+    with pytest.raises(RuntimeError, match="'jawOpen' of 'ICT head' is already driven by a driver of yours"):
+        bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip))
+    assert not obj.facedrive.keys_driven and not len(obj.facedrive.key_map)
