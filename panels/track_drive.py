@@ -32,7 +32,7 @@ def _wrapped(layout, text: str, width: int = 48, icon="NONE"):
 def _draw_key_map(layout, obj, by_keys):
     """What the curves drive: muscles or the mesh's ARKit shape keys, and the mapping to those keys."""
     col = layout.column(align=True)
-    col.prop(obj.facedrive, "drive_target")
+    col.prop(obj.facedrive, "drive_target", text="Drive")
     if not by_keys:
         return
     keys = obj.data.shape_keys
@@ -42,12 +42,14 @@ def _draw_key_map(layout, obj, by_keys):
         col.label(text=f"Default mapping, {len(default)} rows (written by Track & Drive)", icon="INFO")
     for i, r in enumerate(rows):
         row = col.row(align=True)
-        row.prop(r, "curve", text="")
+        split = row.split(factor=0.27, align=True)      # the key's name gets the room
+        split.prop(r, "curve", text="")
+        rest = split.split(factor=0.72, align=True)
         if keys is not None:
-            row.prop_search(r, "key", keys, "key_blocks", text="")
+            rest.prop_search(r, "key", keys, "key_blocks", text="", icon="NONE")
         else:
-            row.prop(r, "key", text="")
-        row.prop(r, "gain", text="")
+            rest.prop(r, "key", text="")
+        rest.prop(r, "gain", text="")
         row.operator("facedrive.key_map_remove", text="", icon="X").index = i
     col.operator("facedrive.key_map_add", icon="ADD", text="Edit Mapping" if not len(rows) else "Add Row")
 
@@ -148,7 +150,7 @@ def draw_panel(layout, context):
     row.prop(s, "alpha")
     row.prop(s, "beta")
     row.prop(s, "gamma")
-    if face_ok:
+    if face_ok and not by_keys:
         col.prop(obj.facedrive, "jaw_mode")
         row = col.row(align=True)
         row.prop(obj.facedrive, "jaw_alpha")

@@ -1,6 +1,6 @@
 """Set up a real Blender for a screenshot of the N-panel (maintainers; run under a display):
 
-    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] [--head-rig] [--calibrated] &
+    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] [--head-rig] [--calibrated] [--face NAME] &
     # wait for FACEDRIVE_READY on stdout, then: import -window root docs/panel.png
     # (Blender 4.3 under Xvfb may keep the sidebar on its Item tab: click the FaceDrive tab first,
     #  e.g. xdotool mousemove 1308 259 click 1 on a 1600 × 1000 screen.)
@@ -20,6 +20,7 @@ zip_path, scene_path = args[:2]
 TRACK = "--no-track" not in args          # with --no-track the button is left for a click
 HEAD_RIG = "--head-rig" in args
 CALIBRATED = "--calibrated" in args
+FACE = args[args.index("--face") + 1] if "--face" in args else "FaceDrive head"   # the face object's name
 
 
 def shoot():
@@ -46,7 +47,7 @@ def shoot():
 def start():
     bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default", enable_on_install=True)
     bpy.ops.wm.open_mainfile(filepath=scene_path)
-    head = bpy.data.objects["FaceDrive head"]
+    head = bpy.data.objects[FACE]
     for o in bpy.context.view_layer.objects:
         o.select_set(o == head)
     bpy.context.view_layer.objects.active = head
@@ -70,7 +71,7 @@ def start():
             print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
         head.facedrive.show_muscles = True
         head.facedrive.show_details = True
-        bpy.context.scene.frame_set(130)
+        bpy.context.scene.frame_set(min(130, bpy.context.scene.frame_end))
     bpy.app.timers.register(shoot, first_interval=2.0)
     return None
 
