@@ -153,7 +153,7 @@ def import_live_link(obj, scene, text: str, source: str = "the CSV") -> str:
         raise FaceDriveError(f"{source}'s timecodes do not rise row by row (at {rate} fps)")
     from .keydrive import arkit_keys
 
-    targets = arkit_keys(obj)
+    targets = arkit_keys(obj, ours_too=True)
     if not targets:
         raise FaceDriveError(f"'{obj.name}' has no shape keys named after ARKit's shapes (jawOpen, eyeBlinkLeft, "
                              "eyeBlink_L, …): nothing to key")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import fcurves, handler, owned, rig_io
-from .core.bake import bake_error_bound, bake_keys, bake_values
+from .core.bake import ARKIT_BAKE, arkit_shapes, bake_error_bound, bake_keys, bake_values
 from .core.linkage import FRAME_LOCAL_MODES
 
 BAKE_PREFIX = "FD "
@@ -96,3 +96,32 @@ def bake(obj, scene, frame_start: int, frame_end: int) -> str:
     scene.frame_set(current)
     return (f"baked {len(frames)} frames of '{obj.name}' into {len(keys)} shape keys "
             f"(largest difference from the driven face {bake_error_bound(drv):.2e} object units)")
+
+
+def bake_arkit(obj) -> str:
+    """Make the ARKit shape keys the rig's channels can make (:data:`.core.bake.ARKIT_BAKE`) as shape keys
+    of the mesh at value 0, FaceDrive's (Clear removes them); any tool that drives ARKit shapes can then
+    drive the mesh. Refused where the mesh has ARKit-named keys of those names already."""
+    from . import keydrive
+    from .errors import FaceDriveError
+
+    have = set(keydrive.arkit_keys(obj, ours_too=True).values()) & set(ARKIT_BAKE)
+    if have:
+        raise FaceDriveError(f"'{obj.name}' already has ARKit shape keys ({', '.join(sorted(have))}): remove them "
+                             "first, or drive those with Drive With: Shape Keys")
+    drv = rig_io.driver_for(obj)
+    shapes = arkit_shapes(drv, rig_io.gains_of(obj, drv))
+    rest = rig_io.rest_of(obj)
+    if obj.data.shape_keys is None:
+        owned.add_shape_key(obj, "Basis")
+    ref = obj.data.shape_keys.reference_key
+    made = []
+    for name, off in shapes.items():
+        kb = owned.add_shape_key(obj, name)
+        rig_io.write_key(kb, (rest + off).astype(np.float32))
+        kb.value = 0.0
+        kb.relative_key = ref
+        made.append(kb.name)
+    owned.remember_key_names(obj)
+    return (f"baked {len(made)} ARKit shape keys on '{obj.name}' ({', '.join(made)}) from its rig: any tool "
+            "that drives ARKit shapes can drive them")

@@ -37,13 +37,15 @@ def _path(key: str) -> str:
     return f'key_blocks["{key}"].value'
 
 
-def arkit_keys(obj) -> dict:
+def arkit_keys(obj, ours_too: bool = False) -> dict:
     """{shape key name: ARKit name} of the keys whose names spell ARKit shapes (the Basis and FaceDrive's
-    own keys left out)."""
+    drive key left out, and, unless ``ours_too``, the ARKit keys FaceDrive baked from the muscles: those
+    the muscles already make)."""
     keys = obj.data.shape_keys if obj is not None and obj.type == "MESH" else None
     if keys is None:
         return {}
-    mine = set(owned.names(obj, owned.SHAPE_KEY)) | {obj.facedrive.drive_key}
+    mine = ({obj.facedrive.drive_key} if ours_too else set(owned.names(obj, owned.SHAPE_KEY))
+            | {obj.facedrive.drive_key})
     out = {}
     for kb in keys.key_blocks:
         if kb == keys.reference_key or kb.name in mine:

@@ -36,3 +36,28 @@ class FACEDRIVE_OT_bake(bpy.types.Operator):
         obj.facedrive.status = msg
         self.report({"INFO"}, msg)
         return {"FINISHED"}
+
+
+class FACEDRIVE_OT_bake_arkit(bpy.types.Operator):
+    """Make the ARKit shape keys the rig can make (jawOpen, eyeBlinkLeft/Right, mouthSmileLeft/Right,
+    browInnerUp, browOuterUpLeft/Right) as shape keys of the mesh, so that any tool that drives ARKit
+    shapes (a Live Link Face capture, Import ARKit CSV) can drive it"""
+
+    bl_idname = "facedrive.bake_arkit"
+    bl_label = "Bake ARKit Shape Keys"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return face_poll(cls, context, need_rig=True)
+
+    def execute(self, context):
+        obj, scene = rig_io.active_face(context), context.scene
+        try:
+            with all_or_nothing(obj, scene, None, self.bl_label):
+                msg = baking.bake_arkit(obj)
+        except Exception as exc:
+            return report_failure(self, exc, self.bl_label)
+        obj.facedrive.status = msg
+        self.report({"INFO"}, msg)
+        return {"FINISHED"}

@@ -59,7 +59,7 @@ class FACEDRIVE_OT_import_live_link(bpy.types.Operator, ImportHelper):
     def poll(cls, context):
         if not face_poll(cls, context):
             return False
-        if not keydrive.arkit_keys(rig_io.active_face(context)):
+        if not keydrive.arkit_keys(rig_io.active_face(context), ours_too=True):
             cls.poll_message_set("The active mesh has no shape keys named after ARKit's shapes (jawOpen, …)")
             return False
         return True

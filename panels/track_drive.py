@@ -174,6 +174,7 @@ def draw_panel(layout, context):
     else:
         row.operator("facedrive.drive", icon="PLAY").enable = True
     row.operator("facedrive.bake", icon="SHAPEKEY_DATA")
+    col.operator("facedrive.bake_arkit", icon="SHAPEKEY_DATA")
     row = col.row(align=True)
     row.operator("facedrive.export_live_link", icon="EXPORT")
     row.operator("facedrive.import_live_link", icon="IMPORT")

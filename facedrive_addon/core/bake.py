@@ -15,7 +15,8 @@ import numpy as np
 
 from .drive import FaceDriver
 
-__all__ = ["BakedKey", "bake_keys", "bake_values", "bake_error_bound", "JAW_SAMPLES", "LID_SAMPLES"]
+__all__ = ["BakedKey", "bake_keys", "bake_values", "bake_error_bound", "JAW_SAMPLES", "LID_SAMPLES", "ARKIT_BAKE",
+           "arkit_shapes"]
 
 JAW_SAMPLES = 24
 """Jaw keys over β ∈ [0, 2α]: a step of about 1° at the scans' 25° opening, so that the chord between
@@ -129,3 +130,46 @@ def bake_error_bound(driver: FaceDriver) -> float:
             step = abs(ang) / LID_SAMPLES * float(np.abs(rot.weights).max())
             bound += r * step ** 2 / 8.0
     return bound
+
+
+ARKIT_BAKE = {
+    "jawOpen": (0, None),
+    "eyeBlinkLeft": (1, None),
+    "eyeBlinkRight": (2, None),
+    "mouthSmileLeft": (3, "L"),
+    "mouthSmileRight": (3, "R"),
+    "browInnerUp": (4, "frontalis_medial"),
+    "browOuterUpLeft": (4, "frontalis.L"),
+    "browOuterUpRight": (4, "frontalis.R"),
+}
+"""The ARKit shapes a rig's channels make: the curve (index into l1 … l5) at 1, and which of its muscles:
+None all of them; ``"L"`` / ``"R"`` that side's (``.L`` / ``.R``) with the muscles of both sides at half
+gain, so that the two sides' shapes make the whole channel's; else that muscle alone."""
+
+
+def arkit_shapes(driver: FaceDriver, gains=None) -> dict:
+    """{ARKit name: offsets (N, 3) float32} of the shapes in :data:`ARKIT_BAKE`, each its curve at 1 with
+    its muscles at their gains (the rig's default gains where ``gains`` is None), the jaw at its widest
+    opening for jawOpen, the lid closed for the blinks. The muscles' shares of a side are linear in their
+    gains only as far as each muscle's field is, so a left and a right smile at 1 sum to the face curve
+    at 1 within that."""
+    rig = driver.rig
+    g = rig.default_gains() if gains is None else np.asarray(gains, dtype=np.float64)
+    names = [m.name for m in rig.muscles]
+    out = {}
+    for shape, (curve, which) in ARKIT_BAKE.items():
+        if which is None:
+            keep = np.ones(len(names))
+        elif which in ("L", "R"):
+            keep = np.array([1.0 if n.endswith("." + which) else 0.0 if n.endswith((".L", ".R")) else 0.5
+                             for n in names])
+        else:
+            keep = np.array([1.0 if n == which else 0.0 for n in names])
+        c = np.zeros(5)
+        c[curve] = 1.0
+        if rig.jaw is None or rig.jaw.mode in ("AMPLITUDE", "OPENING"):
+            out[shape] = driver.offsets(c, g * keep)
+        else:                                        # a crank mode: the crank angle that opens widest
+            tries = [driver.offsets(c, g * keep, a) for a in np.linspace(0.0, 2 * np.pi, 36, endpoint=False)]
+            out[shape] = max(tries, key=lambda o: float(np.abs(o).sum())) if curve == 0 else tries[0]
+    return out

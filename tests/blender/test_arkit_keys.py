@@ -154,3 +154,66 @@ def test_a_key_the_user_already_drives_is_refused_by_name(bl, character, grid_cl
     with pytest.raises(RuntimeError, match="'jawOpen' of 'ICT head' is already driven by a driver of yours"):
         bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip))
     assert not obj.facedrive.keys_driven and not len(obj.facedrive.key_map)
+
+
+SCAN_OF_KEY = {"jawOpen": ("jawOpen",), "eyeBlinkLeft": ("eyeBlink_L",), "eyeBlinkRight": ("eyeBlink_R",),
+               "mouthSmileLeft": ("mouthSmile_L",), "mouthSmileRight": ("mouthSmile_R",),
+               "browInnerUp": ("browInnerUp_L", "browInnerUp_R"), "browOuterUpLeft": ("browOuterUp_L",),
+               "browOuterUpRight": ("browOuterUp_R",)}
+NOT_MET = {"browInnerUp": "issue 19 open: the inner brow raise is the medial frontalis alone, whose field (fitted "
+                          "with the outer frontalis to the whole brow raise) reads a cosine of 0.83 against the "
+                          "scan's browInnerUp"}
+
+
+@pytest.fixture(scope="module")
+def baked_cosines(addon, shared_data):
+    """ICT's neutral head (as an OBJ import leaves it, painted, no expression keys), rigged from its true
+    landmarks (as the rig's own scan comparison is, scripts/scan_match.py), its ARKit keys baked: each
+    key's offsets against ICT's scan of that shape on the face area (cosine, magnitude ratio). (From
+    the landmarks Set Up Rig finds on it the blinks read 0.84: the found lids are the opening's.)"""
+    import bpy
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    import scan_match as S
+    from film_ict import LEFT_OUT, add_ict_head
+    from ict import ICT
+
+    from facedrive.facedrive_addon import rig_io
+    from facedrive.facedrive_addon.core.arkit import canonical
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    ict = ICT(shared_data / "ict_facekit")
+    obj, _ = add_ict_head(bpy.context.scene.collection, ict, keys=[])
+    bpy.context.view_layer.objects.active = obj
+    rig_io.store_landmarks(obj, S.true_landmarks(ict, ict.neutral))       # the mesh keeps the file's cm
+    assert bpy.ops.facedrive.setup_rig() == {"FINISHED"}
+    assert bpy.ops.facedrive.bake_arkit() == {"FINISHED"}
+    keep = np.ones(len(ict.neutral), bool)
+    keep[LEFT_OUT.start:LEFT_OUT.stop] = False
+    area = np.zeros(len(ict.neutral), bool)
+    area[S.FACE_AREA] = True
+    face = area[keep]
+    kb = obj.data.shape_keys.key_blocks
+    basis = np.array([v.co[:] for v in kb[0].data])
+    out = {}
+    for name, scans in SCAN_OF_KEY.items():
+        ours = np.array([v.co[:] for v in kb[name].data]) - basis
+        scan = sum(ict.expressions[s] for s in scans)[keep]
+        a, b = ours[face].ravel(), scan[face].ravel()
+        out[name] = (float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b))), float(np.linalg.norm(a) / np.linalg.norm(b)))
+        assert canonical(name) == name
+    out["_status"] = obj.facedrive.status
+    return out
+
+
+def test_bake_arkit_makes_the_keys_and_says_so(baked_cosines):
+    assert "baked 8 ARKit shape keys" in baked_cosines["_status"]
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=NOT_MET[n]))
+                                  if n in NOT_MET else n for n in SCAN_OF_KEY])
+def test_each_baked_key_moves_the_face_as_the_scan_of_that_shape(baked_cosines, name):
+    """Issue 19's goal: the baked ARKit keys of a FaceDrive-rigged ICT face against the scan's own shapes,
+    cosine ≥ 0.9."""
+    cos, ratio = baked_cosines[name]
+    assert cos >= 0.9, (name, round(cos, 3), round(ratio, 3))

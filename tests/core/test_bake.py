@@ -30,3 +30,27 @@ def test_baked_blend_matches_the_driver(sample_head, mode):
     assert worst <= bound + 1e-6, (worst, bound)
     assert values.min() >= 0 and values.max() <= 1
     assert len(keys) == len(rig.muscles) + JAW_SAMPLES + LID_SAMPLES * len(rig.eyelids)
+
+
+def test_the_arkit_shapes_split_each_channel_by_side_and_muscle():
+    """A left and a right smile make the face curve's shape (the shared muscles at half gain each: the
+    muscles' fields are linear in the gain up to float32); the brow's inner and outer parts are their
+    own muscles'; every shape moves the face."""
+    from facedrive_addon.core.bake import ARKIT_BAKE, arkit_shapes
+    from facedrive_addon.core.drive import FaceDriver
+    from facedrive_addon.core.rigdef import build_rig
+    from facedrive_addon.samples.head import HeadParams, make_head
+
+    h = make_head(HeadParams(n_around=88, n_down=56))
+    exclude = np.zeros(len(h.vertices), bool)
+    exclude[h.groups["exclude"]] = True
+    drv = FaceDriver(h.vertices, build_rig(h.vertices, h.landmarks, exclude=exclude, edges=h.edges()))
+    shapes = arkit_shapes(drv)
+    assert set(shapes) == set(ARKIT_BAKE)
+    assert all(np.abs(o).max() > 1e-4 for o in shapes.values()), {k: float(np.abs(o).max()) for k, o in shapes.items()}
+    face = drv.offsets(np.array([0, 0, 0, 1.0, 0]))
+    both = shapes["mouthSmileLeft"] + shapes["mouthSmileRight"]
+    assert np.abs(both - face).max() <= 1e-3 * np.abs(face).max()
+    left = shapes["mouthSmileLeft"]
+    x = h.vertices[:, 0] - h.landmarks["N"][0]
+    assert np.abs(left[x > 0.02]).sum() > 5 * np.abs(left[x < -0.02]).sum()     # the subject's left (+x) moves
