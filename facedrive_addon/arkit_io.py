@@ -173,15 +173,8 @@ def import_live_link(obj, scene, text: str, source: str = "the CSV") -> str:
     rest = json.loads(obj.facedrive.arkit_rest) if obj.facedrive.arkit_rest else \
         {k: keys.key_blocks[k].value for k in targets}
     remove_import(obj)
-    act, fcs = fcurves.new_action(f"{ARKIT_ACTION}: {obj.name}", keys)
-    for name, shape in targets.items():
-        fcurves.keyed_curve(fcs, f'key_blocks["{name}"].value', frames, cap.weights[rows, column[shape]], "LINEAR")
-    if keys.animation_data is None:
-        owned.own(obj, owned.KEY_ANIM_DATA)
-    ad = keys.animation_data_create()
-    ad.action = act
-    if hasattr(ad, "action_slot") and hasattr(act, "slots") and len(act.slots):
-        ad.action_slot = act.slots[0]
+    act = fcurves.key_values_action(obj, f"{ARKIT_ACTION}: {obj.name}", frames,
+                                    {name: cap.weights[rows, column[shape]] for name, shape in targets.items()})
     obj.facedrive.arkit_action = act
     obj.facedrive.arkit_rest = json.dumps({k: rest.get(k, keys.key_blocks[k].value) for k in targets})
     unused = sorted({n for n in arkit.ARKIT_NAMES if cap.weights[:, column[n]].any()} - set(targets.values()))

@@ -71,22 +71,14 @@ def bake(obj, scene, frame_start: int, frame_end: int) -> str:
     remove_bake(obj)
     rig_io.ensure_drive_key(obj)
     rest = rig_io.rest_of(obj)
-    key = obj.data.shape_keys
     made = []
     for k in keys:
         kb = owned.add_shape_key(obj, k.name)       # "FD jaw 01.001" where the user has one of that name
         rig_io.write_key(kb, (rest + k.offsets).astype(np.float32))
         kb.value = 0.0
         made.append(kb.name)
-    act, fcs = fcurves.new_action(f"{BAKE_ACTION}: {obj.name}", key)
-    for j, name in enumerate(made):
-        fcurves.keyed_curve(fcs, f'key_blocks["{name}"].value', frames, values[:, j], "LINEAR")
-    if key.animation_data is None:
-        owned.own(obj, owned.KEY_ANIM_DATA)
-    ad = key.animation_data_create()
-    ad.action = act
-    if hasattr(ad, "action_slot") and hasattr(act, "slots") and len(act.slots):
-        ad.action_slot = act.slots[0]
+    act = fcurves.key_values_action(obj, f"{BAKE_ACTION}: {obj.name}", frames,
+                                    {name: values[:, j] for j, name in enumerate(made)})
     obj.facedrive.bake_action = act
     obj.facedrive.driving = False
     kb = rig_io.drive_key(obj)

@@ -50,6 +50,23 @@ def new_action(name: str, idblock):
     return act, act.fcurves
 
 
+def key_values_action(obj, name: str, frames, values: dict):
+    """A new action on the object's shape keys keying each named key's value per frame (``values``:
+    {key name: (F,) values}), assigned to the shape-key block (its animation data made, and recorded as
+    FaceDrive's, where it had none). Returns the action."""
+    key = obj.data.shape_keys
+    act, fcs = new_action(name, key)
+    for k, v in values.items():
+        keyed_curve(fcs, f'key_blocks["{k}"].value', frames, v, "LINEAR")
+    if key.animation_data is None:
+        owned.own(obj, owned.KEY_ANIM_DATA)
+    ad = key.animation_data_create()
+    ad.action = act
+    if hasattr(ad, "action_slot") and hasattr(act, "slots") and len(act.slots):
+        ad.action_slot = act.slots[0]
+    return act
+
+
 def action_fcurves(action):
     """All F-curves of an action (every slot's), for reading."""
     if _layered(action):
