@@ -17,10 +17,8 @@ import tempfile
 
 import numpy as np
 
-from . import baking, clip_io, fcurves, owned
+from . import baking, fcurves, head_motion, owned
 from .core import arkit
-from .core.curves import bridge_gaps
-from .core.pose import head_pose, smooth_pose
 from .errors import FaceDriveError
 
 
@@ -44,11 +42,8 @@ def head_angles_for(obj, scene, frames) -> tuple[np.ndarray, str]:
         return zeros, f"no head angles: {exc}"
     scene_frames = np.asarray(scene_frames, dtype=np.float64)
     neutral = int(np.argmin(np.abs(scene_frames - obj.facedrive.neutral_frame)))
-    bridged, _ = bridge_gaps(pts, present)
-    focal, centre = clip_io.clip_camera(clip)
     try:
-        pose = smooth_pose(head_pose(bridged, neutral, centre=centre, focal_px=focal),
-                           np.arange(len(bridged), dtype=np.float64))
+        pose = head_motion.measure_pose(pts, present, neutral, clip)
     except ValueError as exc:
         return zeros, f"no head angles: {exc}"
     ypr = arkit.head_angles(pose.rotvec)
@@ -114,10 +109,7 @@ def remove_import(obj) -> None:
     keys = obj.data.shape_keys if obj.type == "MESH" else None
     if keys is not None and act is not None and keys.animation_data is not None and keys.animation_data.action == act:
         keys.animation_data.action = None
-        if owned.owns(obj, owned.KEY_ANIM_DATA, "") and not len(keys.animation_data.drivers) \
-                and not len(keys.animation_data.nla_tracks):
-            keys.animation_data_clear()
-            owned.disown(obj, owned.KEY_ANIM_DATA)
+        owned.release_key_anim_data(obj)
     if keys is not None and obj.facedrive.arkit_rest:
         for name, value in json.loads(obj.facedrive.arkit_rest).items():
             kb = keys.key_blocks.get(name)

@@ -19,7 +19,7 @@ def remove_bake(obj) -> None:
     act = obj.facedrive.bake_action
     keys = obj.data.shape_keys
     if keys is not None:
-        keep = {obj.facedrive.drive_key, keys.reference_key.name}
+        keep = {obj.facedrive.drive_key, keys.reference_key.name} | set(owned.names(obj, owned.ARKIT_KEY))
         for n in [n for n in owned.names(obj, owned.SHAPE_KEY) if n not in keep]:
             kb = keys.key_blocks.get(n)
             if kb is not None:
@@ -29,9 +29,7 @@ def remove_bake(obj) -> None:
         if keys is not None and keys.animation_data is not None and act is not None \
                 and keys.animation_data.action == act:
             keys.animation_data.action = None
-            if owned.owns(obj, owned.KEY_ANIM_DATA, ""):
-                keys.animation_data_clear()
-                owned.disown(obj, owned.KEY_ANIM_DATA)
+            owned.release_key_anim_data(obj)
     obj.facedrive.bake_action = None
     if act is not None and act.users == 0:
         bpy.data.actions.remove(act)
@@ -110,6 +108,7 @@ def bake_arkit(obj) -> str:
     made = []
     for name, off in shapes.items():
         kb = owned.add_shape_key(obj, name)
+        owned.own(obj, owned.ARKIT_KEY, kb.name)
         rig_io.write_key(kb, (rest + off).astype(np.float32))
         kb.value = 0.0
         kb.relative_key = ref

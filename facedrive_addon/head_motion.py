@@ -102,14 +102,21 @@ def own_transform(obj) -> np.ndarray:
     return np.array(obj.matrix_basis, dtype=np.float64)
 
 
+def measure_pose(points, valid, neutral: int, clip):
+    """The head's pose in every frame of tracked points (F, 15, 2) with gaps (``valid``), as the clip's
+    camera sees it, relative to the ``neutral`` frame, smoothed (:func:`.core.pose.smooth_pose`). Raises
+    ValueError where no pose can be measured."""
+    bridged, _ = bridge_gaps(points, valid)
+    focal, centre = clip_io.clip_camera(clip)
+    pose = head_pose(bridged, neutral, centre=centre, focal_px=focal)
+    return smooth_pose(pose, np.arange(len(bridged), dtype=np.float64))
+
+
 def plan(obj, points, valid, neutral: int, clip, landmarks) -> HeadMotion:
     """The head motion of tracked points (F, 15, 2) for the object with these landmarks (object space)."""
-    bridged, _ = bridge_gaps(points, valid)
     cam = clip.tracking.camera
-    focal, centre = clip_io.clip_camera(clip)
     try:
-        pose = head_pose(bridged, neutral, centre=centre, focal_px=focal)
-        pose = smooth_pose(pose, np.arange(len(bridged), dtype=np.float64))
+        pose = measure_pose(points, valid, neutral, clip)
         frame = face_frame(landmarks)
     except ValueError as exc:
         raise FaceDriveError(f"the head's motion cannot be measured: {exc}") from None
@@ -159,4 +166,4 @@ def put_back(obj) -> None:
         s.has_pose = False
 
 
-__all__ = ["HeadMotion", "plan", "written", "put_back", "own_transform", "head_bone"]
+__all__ = ["HeadMotion", "measure_pose", "plan", "written", "put_back", "own_transform", "head_bone"]

@@ -129,10 +129,7 @@ def remove_drivers(obj) -> None:
             fc = ad.drivers.find(_path(key))
             if fc is not None:
                 ad.drivers.remove(fc)
-        if owned.owns(obj, owned.KEY_ANIM_DATA, "") and ad.action is None and not len(ad.drivers) \
-                and not len(ad.nla_tracks):
-            keys.animation_data_clear()
-            owned.disown(obj, owned.KEY_ANIM_DATA)
+        owned.release_key_anim_data(obj)
     owned.disown(obj, owned.KEY_DRIVER)
 
 

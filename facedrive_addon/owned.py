@@ -25,7 +25,8 @@ BLEND_TYPE = "blend_type"        # the animation data's blend type before FaceDr
 ANIM_DATA = "anim_data"          # FaceDrive created the object's animation data
 KEY_ANIM_DATA = "key_anim_data"  # … and the shape-key block's
 KEY_DRIVER = "key_driver"        # a driver on a shape key's value (name = the key's)
-_KINDS = (PROP, SHAPE_KEY, OBJECT, BLEND_TYPE, ANIM_DATA, KEY_ANIM_DATA, KEY_DRIVER)
+ARKIT_KEY = "arkit_key"          # a shape key baked as an ARKit shape (also a SHAPE_KEY; a muscle bake keeps it)
+_KINDS = (PROP, SHAPE_KEY, OBJECT, BLEND_TYPE, ANIM_DATA, KEY_ANIM_DATA, KEY_DRIVER, ARKIT_KEY)
 
 
 def _records(obj):
@@ -63,6 +64,19 @@ def disown(obj, kind: str, name: str | None = None, id_=None) -> None:
         r = recs[i]
         if r.kind == kind and (name is None or r.name == name) and (id_ is None or r.id == id_):
             recs.remove(i)
+
+
+def release_key_anim_data(obj) -> None:
+    """Clear the shape-key block's animation data where FaceDrive made it and nothing is left in it (no
+    action, driver or NLA track: a driver the user added since stays, and the data with it)."""
+    keys = obj.data.shape_keys if obj.type == "MESH" else None
+    if keys is None or not owns(obj, KEY_ANIM_DATA, ""):
+        return
+    ad = keys.animation_data
+    if ad is None or (ad.action is None and not len(ad.drivers) and not len(ad.nla_tracks)):
+        if ad is not None:
+            keys.animation_data_clear()
+        disown(obj, KEY_ANIM_DATA)
 
 
 def set_prop(obj, name: str, value) -> None:

@@ -217,3 +217,25 @@ def test_each_baked_key_moves_the_face_as_the_scan_of_that_shape(baked_cosines, 
     cosine ≥ 0.9."""
     cos, ratio = baked_cosines[name]
     assert cos >= 0.9, (name, round(cos, 3), round(ratio, 3))
+
+
+def test_a_muscle_bake_keeps_the_baked_arkit_keys(bl, head, grid_clip):
+    """Bake to Shape Keys replaces its own earlier bake, not the ARKit keys baked beside it."""
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    assert bl.ops.facedrive.bake_arkit() == {"FINISHED"}
+    assert bl.ops.facedrive.bake() == {"FINISHED"}
+    assert bl.ops.facedrive.bake() == {"FINISHED"}
+    names = set(head.data.shape_keys.key_blocks.keys())
+    assert {"jawOpen", "eyeBlinkLeft", "browOuterUpRight"} <= names
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    assert head.data.shape_keys is None or not {"jawOpen", "eyeBlinkLeft"} & set(head.data.shape_keys.key_blocks.keys())
+
+
+def test_clear_keeps_a_driver_the_user_added_on_the_shape_keys_after_a_bake(bl, head, grid_clip):
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    assert bl.ops.facedrive.bake() == {"FINISHED"}
+    mine = head.shape_key_add(name="smile", from_mix=False)
+    mine.driver_add("value").driver.expression = "0.25"
+    assert bl.ops.facedrive.clear() == {"FINISHED"}
+    ad = head.data.shape_keys.animation_data
+    assert ad is not None and [fc.data_path for fc in ad.drivers] == ['key_blocks["smile"].value']
