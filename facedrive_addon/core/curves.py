@@ -18,6 +18,10 @@ col   curve       property     made of
 
 Lost points (NaN samples) are bridged by linear interpolation in time before anything else and
 reported in :class:`GapReport`; they never reach the curves as NaN.
+
+Beside the five, :func:`compute_curves` measures the extra channels of :mod:`.channels` (each side's
+smile and stretch, the pucker, the jaw's and the lips' sideways motion, the inner and each outer brow)
+from the same front view, as the weights of the ARKit shapes they stand for; the five stay as they are.
 """
 from __future__ import annotations
 
@@ -32,7 +36,7 @@ from .pose import FACE_DEPTH, face_depth, fit_pinhole, fit_pose, rotations  # no
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
     "to_local", "bridge_gaps", "normalise", "frontal", "FrontPose", "front_pose", "frontal_pinhole", "pinhole_view",
-    "depths_from_turns", "TURN_DEPTH_PRIOR", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "SCAN_EYE_OPEN", "EYE_OPEN_MIN", "displacements", "raw_curves", "still_curves",
+    "depths_from_turns", "TURN_DEPTH_PRIOR", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "SCAN_EYE_OPEN", "EYE_OPEN_MIN", "displacements", "raw_curves", "still_curves", "extra_curves",
     "compute_curves",
 ]
 
@@ -212,6 +216,9 @@ class CurveResult:
         one picked (:func:`.neutral.pick_neutral`) where they leave it to the clip.
     neutral_note : str
         Where the neutral frame came from, in words.
+    extra_raw, extra_fitted : (F, 12) float64
+        The extra channels (:mod:`.channels`): raw weights (:func:`extra_curves`) and fitted with the same
+        settings as the five, clamped to [0, 1].
     """
 
     frames: np.ndarray
@@ -222,6 +229,8 @@ class CurveResult:
     warnings: list[str] = field(default_factory=list)
     neutral: int = 0
     neutral_note: str = ""
+    extra_raw: np.ndarray | None = None
+    extra_fitted: np.ndarray | None = None
 
 
 def _longest_run(mask: np.ndarray) -> int:
@@ -521,7 +530,27 @@ def still_curves(points_px, params: CurveParams = CurveParams()) -> list[str]:
     return _raw_curves(points_px, params)[1]
 
 
-def _raw_curves(points_px, params):
+def _front(a, local, params) -> np.ndarray:
+    """The points seen from the front in each frame's eye-corner frame (F, 15, 2): the head's pose fitted
+    once (to the nose tip and the eye corners), the other points' depths from the clip's turns."""
+    shape = face_depth(local[params.neutral] - local[params.neutral, P.NOSE])
+    if params.focal_px is None:
+        view = front_pose(local, params.neutral, shape).view
+    else:
+        centre = a[params.neutral, P.NOSE] if params.centre is None else params.centre
+        view = pinhole_view(a, params.neutral, params.focal_px, centre, shape)
+    return eye_frame(view(depths_from_turns(view, shape)))
+
+
+def extra_curves(points_px, params: CurveParams = CurveParams()) -> np.ndarray:
+    """The extra channels' raw samples (F, 12) in :data:`.channels.EXTRA_CHANNELS`' order: the weights of
+    the ARKit shapes they stand for (:func:`.channels.extra_channels`), always on the calibrated scale (a
+    weight over its clip's maximum would make every clip's jaw sideways a full one), 0 where the motion
+    a channel explains stays below ``params.noise_floor``. ``points_px`` as :func:`raw_curves`'."""
+    return _raw_curves(points_px, params, extras=True)[2]
+
+
+def _raw_curves(points_px, params, extras: bool = False):
     a = _check_points(points_px)
     if params.neutral is None:
         from .neutral import pick_neutral
@@ -554,13 +583,7 @@ def _raw_curves(points_px, params):
         # into a smile).
         # The pose is fitted once (to the nose tip and the eye corners); the other points' depths come
         # from the clip's turns.
-        shape = face_depth(local[params.neutral] - local[params.neutral, P.NOSE])
-        if params.focal_px is None:
-            view = front_pose(local, params.neutral, shape).view
-        else:
-            centre = a[params.neutral, P.NOSE] if params.centre is None else params.centre
-            view = pinhole_view(a, params.neutral, params.focal_px, centre, shape)
-        q = eye_frame(view(depths_from_turns(view, shape)))
+        q = _front(a, local, params)
         # The mouth is the jaw: how far the lower lip has come down, not how far the lips part (a smile
         # that bares the teeth parts them with the jaw closed).
         i2 = P.index_of("P2")
@@ -591,7 +614,13 @@ def _raw_curves(points_px, params):
     dz = np.asarray(params.dead_zone, dtype=np.float64)
     raw = np.maximum(raw - dz, 0.0) / (1.0 - dz) * np.asarray(params.gain, dtype=np.float64)
     still = [CURVES[k] for k in range(N_CURVES) if still_mask[k] or not np.any(raw[:, k] > 0)]
-    return raw, still
+    if not extras:
+        return raw, still, None
+    from .channels import explained, extra_channels
+
+    w = extra_channels(q if params.scale != "CLIP_MAX" else _front(a, local, params), params.neutral)
+    w[:, explained(w).max(axis=0) <= params.noise_floor] = 0.0
+    return raw, still, w
 
 
 def compute_curves(points_px, frames=None, valid=None, params: CurveParams = CurveParams(),
@@ -643,11 +672,13 @@ def compute_curves(points_px, frames=None, valid=None, params: CurveParams = Cur
         lost_at_neutral = [P.POINTS[i].id for i in np.flatnonzero(gaps.bridged[params.neutral])]
         if lost_at_neutral:
             warnings.append(f"neutral frame: {', '.join(lost_at_neutral)} bridged from other frames")
-    raw, still = _raw_curves(bridged, params)
+    raw, still, extra = _raw_curves(bridged, params, extras=True)
     if still:
         warnings.append(f"no motion above the noise floor ({params.noise_floor:g} eye distances) on "
                         f"{', '.join(still)}: {'that curve is' if len(still) == 1 else 'those curves are'} 0")
     result = fit_curves(f, raw, fit)
     warnings.extend(result.warnings)
+    extra_fit = fit_curves(f, extra, fit)                  # the same fit; its warnings are the five's
     return CurveResult(frames=f, raw=raw, fitted=result.evaluate(f), fit=result, gaps=gaps, warnings=warnings,
-                       neutral=int(params.neutral), neutral_note=note)
+                       neutral=int(params.neutral), neutral_note=note, extra_raw=extra,
+                       extra_fitted=np.clip(extra_fit.evaluate(f), 0.0, 1.0))
