@@ -1,7 +1,8 @@
 """ARKit captures in and out as Live Link Face CSVs (:mod:`.core.arkit`).
 
-Export: the five curves are sampled as the scene plays them (the fit in its NLA track with the
-animator's keys on top), mapped to ARKit's shapes by :data:`.core.arkit.DEFAULT_MAPPING`, and written
+Export: the five curves and the extra channels are sampled as the scene plays them (the fit in its NLA
+track with the animator's keys on top), mapped to ARKit's shapes by :data:`.core.arkit.DEFAULT_MAPPING`
+(a fit made before the extra channels by :data:`.core.arkit.FIVE_CURVE_MAPPING`), and written
 with the head's yaw, pitch and roll from the clip the curves came from (its point tracks, relative to
 the fit's neutral frame, as Head Motion measures them). Nothing in the file is changed.
 
@@ -71,7 +72,8 @@ def export_live_link(obj, scene, path: str) -> str:
         raise FaceDriveError(f"'{folder}' is a file, not a folder: choose where the CSV goes")
     frames = np.arange(scene.frame_start, scene.frame_end + 1)
     fps = scene.render.fps / scene.render.fps_base
-    curves, _ = baking.sample_curves(obj, scene, frames)
+    extras = fcurves.has_extras(obj)
+    curves, _ = baking.sample_curves(obj, scene, frames, extras=extras)
     if not np.all(np.isfinite(curves)):
         raise FaceDriveError(f"the curves of '{obj.name}' are not finite on some frames (a key set to NaN?): "
                              "nothing was written")
@@ -91,7 +93,8 @@ def export_live_link(obj, scene, path: str) -> str:
     finally:
         if tmp is not None and os.path.exists(tmp):
             os.remove(tmp)
-    used = sorted({n for targets in arkit.DEFAULT_MAPPING.values() for n, _ in targets})
+    mapping = arkit.DEFAULT_MAPPING if extras else arkit.FIVE_CURVE_MAPPING
+    used = sorted({n for targets in mapping.values() for n, _ in targets})
     return (f"wrote {len(frames)} frames of '{obj.name}' to {os.path.basename(path)} (ARKit weights: "
             f"{', '.join(used)}; the other {len(arkit.ARKIT_NAMES) - len(used)} at 0; {note})")
 

@@ -36,19 +36,24 @@ def remove_bake(obj) -> None:
     owned.remember_key_names(obj)
 
 
-def sample_curves(obj, scene, frames, drv=None):
+def sample_curves(obj, scene, frames, drv=None, extras: bool = False):
     """The five curves as the scene plays them (the fit, the NLA, the animator's keys) on each frame
-    (F, 5), and with a driver whose jaw turns by its own crank, θ2 per frame (else None). Driving is off
-    while sampling (the curves are evaluated, not the mesh); the current frame is put back."""
+    (F, 5), with ``extras`` the extra channels after them (F, 17), and with a driver whose jaw turns by its
+    own crank, θ2 per frame (else None). Driving is off while sampling (the curves are evaluated, not the
+    mesh); the current frame is put back."""
+    from .core.channels import EXTRA_PROPS
+
     was = obj.facedrive.driving
     obj.facedrive.driving = False
-    curves = np.empty((len(frames), 5))
+    curves = np.empty((len(frames), 5 + (len(EXTRA_PROPS) if extras else 0)))
     crank = np.empty(len(frames)) if drv is not None and obj.facedrive.jaw_mode not in FRAME_LOCAL_MODES else None
     current = scene.frame_current
     try:
         for i, f in enumerate(frames):
             scene.frame_set(int(f))
-            curves[i] = handler.curve_values(obj)
+            curves[i, :5] = handler.curve_values(obj)
+            if extras:
+                curves[i, 5:] = [float(obj.get(p, 0.0)) for p in EXTRA_PROPS]
             if crank is not None:
                 crank[i] = handler.crank_for(obj, scene, drv)
     finally:

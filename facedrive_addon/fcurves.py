@@ -2,7 +2,9 @@
 
 Layout on the face object (SPEC §6–7):
 
-- custom properties ``fd_mouth``, ``fd_eye_l``, ``fd_eye_r``, ``fd_face``, ``fd_brow`` (0 … 1);
+- custom properties ``fd_mouth``, ``fd_eye_l``, ``fd_eye_r``, ``fd_face``, ``fd_brow`` (0 … 1), and the
+  extra channels' ``fd_smile_l`` … ``fd_brow_outer_r`` (:mod:`.core.channels`; they drive ARKit shape
+  keys, not the muscles);
 - an action "FaceDrive fit: <object>" holding one key per frame of each fitted curve, plus the raw
   normalised samples on ``fd_mouth_raw`` … (shown beside the fit in the Graph Editor; they drive
   nothing) and, for the curve-driven jaw mode, the crank angle ``fd_crank``;
@@ -25,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import owned
+from .core.channels import ARKIT_OF, EXTRA_CHANNELS, EXTRA_PROPS
 from .core.curves import CURVE_PROPS, CURVES
 
 FIT_TRACK = "FaceDrive fit"
@@ -99,17 +102,28 @@ def keyed_curve(fcurves, data_path: str, frames, values, interpolation: str = "L
     return fc
 
 
-def ensure_curve_props(obj) -> None:
-    """The five curve properties, 0 … 1, with tooltips (values kept if already there)."""
-    for name, prop in zip(CURVES, CURVE_PROPS):
+def ensure_curve_props(obj, extras: bool = True) -> None:
+    """The five curve properties (and the extra channels'), 0 … 1, with tooltips (values kept if already
+    there)."""
+    tips = [(p, f"FaceDrive curve {n}: 0 neutral … 1 the full expression (on the paper's "
+                                   "scale, the clip's extreme)") for n, p in zip(CURVES, CURVE_PROPS)]
+    if extras:
+        tips += [(p, f"FaceDrive channel {n}: the weight of ARKit's {ARKIT_OF[n]} (0 … 1)")
+                 for n, p in zip(EXTRA_CHANNELS, EXTRA_PROPS)]
+    for prop, tip in tips:
         if prop not in obj.keys():
             owned.set_prop(obj, prop, 0.0)
         ui = obj.id_properties_ui(prop)
-        ui.update(min=0.0, max=1.0, soft_min=0.0, soft_max=1.0,
-                  description=f"FaceDrive curve {name}: 0 neutral … 1 the clip's extreme")
+        ui.update(min=0.0, max=1.0, soft_min=0.0, soft_max=1.0, description=tip)
 
 
-def write_fit(obj, frames, fitted, raw, crank=None, transforms=None) -> object:
+def has_extras(obj) -> bool:
+    """Whether the object's fit has the extra channels (a fit made before them has the five alone)."""
+    act = fit_action(obj)
+    return act is not None and any(fc.data_path == f'["{EXTRA_PROPS[0]}"]' for fc in action_fcurves(act))
+
+
+def write_fit(obj, frames, fitted, raw, crank=None, transforms=None, extra_fitted=None, extra_raw=None) -> object:
     """Replace the object's FaceDrive fit by these curves.
 
     Parameters
@@ -124,20 +138,27 @@ def write_fit(obj, frames, fitted, raw, crank=None, transforms=None) -> object:
     transforms : (F, 4, 4) float, optional
         The object's ``matrix_basis`` per frame (the head's motion): written as location and rotation
         curves in the object's rotation mode.
+    extra_fitted, extra_raw : (F, 12) float, optional
+        The extra channels (:mod:`.core.channels`), fitted and raw, on ``fd_smile_l`` … beside the five.
 
     Returns
     -------
     The new action.
     """
     remove_fit(obj)
-    ensure_curve_props(obj)
+    extras = extra_fitted is not None
+    ensure_curve_props(obj, extras)
     f = np.asarray(frames, dtype=np.float64)
     act, fcurves = new_action(f"FaceDrive fit: {obj.name}", obj)
-    for k, prop in enumerate(CURVE_PROPS):
-        keyed_curve(fcurves, f'["{prop}"]', f, fitted[:, k], "LINEAR", group="FaceDrive curves")
-        raw_prop = prop + RAW_SUFFIX
-        owned.set_prop(obj, raw_prop, float(raw[0, k]))
-        keyed_curve(fcurves, f'["{raw_prop}"]', f, raw[:, k], "CONSTANT", group="FaceDrive raw samples")
+    columns = [(CURVE_PROPS, fitted, raw, "FaceDrive curves")]
+    if extras:
+        columns.append((EXTRA_PROPS, extra_fitted, extra_raw, "FaceDrive extra channels"))
+    for props, fit_, raw_, group in columns:
+        for k, prop in enumerate(props):
+            keyed_curve(fcurves, f'["{prop}"]', f, fit_[:, k], "LINEAR", group=group)
+            raw_prop = prop + RAW_SUFFIX
+            owned.set_prop(obj, raw_prop, float(raw_[0, k]))
+            keyed_curve(fcurves, f'["{raw_prop}"]', f, raw_[:, k], "CONSTANT", group="FaceDrive raw samples")
     if crank is not None:
         owned.set_prop(obj, "fd_crank", float(crank[0]))
         keyed_curve(fcurves, '["fd_crank"]', f, crank, "LINEAR", group="FaceDrive jaw")

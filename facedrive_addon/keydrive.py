@@ -3,15 +3,16 @@
 On a mesh whose shape keys carry ARKit names (:func:`.core.arkit.canonical`: ``jawOpen``, ``JawOpen``,
 ``jaw_open``, ``eyeBlink_L`` …), the object's *Drive With* setting (``facedrive.drive_target``: Auto,
 the default, takes the shape keys where any is found) makes Track & Drive and Drive write, on each mapped
-key's value, a plain driver that reads the curves' custom properties: ``gain × fd_mouth`` (a sum where
-several curves map to one key). A driver of this form is one of Blender's simple expressions, evaluated
+key's value, a plain driver that reads the channels' custom properties: ``gain × fd_mouth`` (a sum where
+several channels map to one key; the five curves and the extra channels of :mod:`.core.channels`). A driver of this form is one of Blender's simple expressions, evaluated
 without Python, so the file plays and renders without the add-on; the animator's keys on ``fd_mouth`` …
 (the NLA story of :mod:`.fcurves`) move the shape keys as they move the muscles.
 
 The mapping is the object's ``facedrive.key_map`` (curve, key, gain), shown and edited in the panel; a new
 one is :data:`.core.arkit.DEFAULT_MAPPING` on the mesh's keys (mouth → jawOpen, the eyes → eyeBlinkLeft /
-Right, face → mouthSmileLeft + Right, brow → browInnerUp + browOuterUpLeft + Right; both halves of a shape
-the mesh splits, as ICT-FaceKit's browInnerUp_L/_R). The drivers are recorded as FaceDrive's (:mod:`.owned`),
+Right, face → mouthSmileLeft + Right, brow → browInnerUp + browOuterUpLeft + Right, the extra channels →
+their own keys (mouthPucker, mouthStretchLeft …); both halves of a shape the mesh splits, as ICT-FaceKit's
+browInnerUp_L/_R). The drivers are recorded as FaceDrive's (:mod:`.owned`),
 so Clear removes them and only them; a key that already has a driver of the user's is refused by name.
 """
 from __future__ import annotations
@@ -21,7 +22,8 @@ from dataclasses import dataclass
 
 from . import owned
 from .core import arkit
-from .core.curves import CURVE_PROPS, CURVES
+from .core.arkit import CHANNELS
+from .core.curves import CURVES
 from .errors import FaceDriveError
 
 
@@ -57,11 +59,18 @@ def arkit_keys(obj, ours_too: bool = False) -> dict:
 
 
 def default_map(obj) -> list[tuple[str, str, float]]:
-    """The default mapping on this mesh's keys: (curve, key, gain) rows, [] where no key matches."""
+    """The default mapping on this mesh's keys: (channel, key, gain) rows, [] where no key matches. The
+    extra channels' rows (:data:`.core.arkit.DEFAULT_MAPPING`) come in unless the object's fit has the five
+    curves alone (made before the extra channels)."""
+    from . import fcurves
+
     found = arkit_keys(obj)
+    mapping = arkit.DEFAULT_MAPPING
+    if fcurves.fit_action(obj) is not None and not fcurves.has_extras(obj):
+        mapping = arkit.FIVE_CURVE_MAPPING
     rows = []
-    for curve in CURVES:
-        for shape, gain in arkit.DEFAULT_MAPPING.get(curve, ()):
+    for curve in CHANNELS:
+        for shape, gain in mapping.get(curve, ()):
             rows += [(curve, key, float(gain)) for key, name in found.items() if name == shape]
     return rows
 
@@ -97,8 +106,8 @@ def plan(obj) -> KeyPlan:
     keys = obj.data.shape_keys
     drivers: dict = {}
     for curve, key, gain in rows:
-        if curve not in CURVES:
-            raise FaceDriveError(f"the shape key mapping of '{obj.name}' names a curve FaceDrive does not have: "
+        if curve not in CHANNELS:
+            raise FaceDriveError(f"the shape key mapping of '{obj.name}' names a channel FaceDrive does not have: "
                                  f"{curve!r}")
         if not key:
             raise FaceDriveError(f"a row of the shape key mapping of '{obj.name}' ({curve}) names no shape key")
@@ -134,8 +143,12 @@ def remove_drivers(obj) -> None:
 
 
 def write_drivers(obj, drivers: dict) -> None:
-    """Replace FaceDrive's shape-key drivers with ``drivers`` ({key: ((curve, gain), …)})."""
+    """Replace FaceDrive's shape-key drivers with ``drivers`` ({key: ((channel, gain), …)}); the channels'
+    properties are made where they are not yet (0 until a fit)."""
+    from . import fcurves
+
     remove_drivers(obj)
+    fcurves.ensure_curve_props(obj)
     keys = obj.data.shape_keys
     if keys.animation_data is None:
         owned.own(obj, owned.KEY_ANIM_DATA)
@@ -153,7 +166,7 @@ def write_drivers(obj, drivers: dict) -> None:
             var.type = "SINGLE_PROP"
             var.targets[0].id_type = "OBJECT"
             var.targets[0].id = obj
-            var.targets[0].data_path = f'["{CURVE_PROPS[CURVES.index(curve)]}"]'
+            var.targets[0].data_path = f'["fd_{curve}"]'
             parts.append(f"{gain:.6g} * c{i}")
         d.expression = " + ".join(parts)
         for m in list(fc.modifiers):                  # driver_add gives a generator modifier: the value is the driver's
@@ -179,8 +192,15 @@ def apply(obj, plan_: KeyPlan) -> str:
         row.curve, row.key, row.gain = curve, key, gain
     write_drivers(obj, plan_.drivers)
     s.keys_driven = True
-    return (f"driving {len(plan_.drivers)} shape keys of '{obj.name}' ("
-            + ", ".join(sorted(plan_.drivers)[:8]) + (", …" if len(plan_.drivers) > 8 else "") + ")")
+    msg = (f"driving {len(plan_.drivers)} shape keys of '{obj.name}' ("
+           + ", ".join(sorted(plan_.drivers)[:8]) + (", …" if len(plan_.drivers) > 8 else "") + ")")
+    from . import fcurves
+
+    unfitted = sorted({c for terms in plan_.drivers.values() for c, _ in terms if c not in CURVES})
+    if unfitted and fcurves.fit_action(obj) is not None and not fcurves.has_extras(obj):
+        msg += (f"; the fit has no extra channels ({', '.join(unfitted)}: made before them), so their keys stay at "
+                "0: Fit Curves again")
+    return msg
 
 
 def mapping_changed(obj) -> None:

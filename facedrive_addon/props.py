@@ -10,6 +10,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, IntVectorProperty, PointerProperty, StringProperty)
 
 from .core import linkage
+from .core.channels import ARKIT_OF, EXTRA_CHANNELS
 from .core.curves import CurveParams
 from .core.fitting import FitSettings
 
@@ -155,7 +156,11 @@ def _key_map_changed(self, context):
 
 
 _CURVE_ITEMS = tuple((c, c.replace("_l", " L").replace("_r", " R").title(), f"The {c} curve (fd_{c})")
-                     for c in ("mouth", "eye_l", "eye_r", "face", "brow"))
+                     for c in ("mouth", "eye_l", "eye_r", "face", "brow")) + tuple(
+    (c, c.replace("_l", " L").replace("_r", " R").replace("_", " ").title(),
+     f"The {c.replace('_', ' ')} channel (fd_{c}): the weight of ARKit's {ARKIT_OF[c]}") for c in EXTRA_CHANNELS)
+"""The channels a mapping row can name: the five curves, then the extra ones (appended, so that files
+saved with the five keep their rows)."""
 
 
 class FaceDriveKeyMapItem(bpy.types.PropertyGroup):

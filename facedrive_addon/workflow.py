@@ -320,7 +320,7 @@ def apply_curves(obj, res, scene, clip_name: str = "", drv=None, motion=None) ->
     if drv is None and rig_io.has_rig(obj):
         drv = rig_io.driver_for(obj)
     fcurves.write_fit(obj, res.frames, res.fitted, res.raw, _crank(obj, drv, res, scene),
-                      None if motion is None else motion.transforms)
+                      None if motion is None else motion.transforms, res.extra_fitted, res.extra_raw)
     if motion is None or motion.transforms is None:
         head_motion.put_back(obj)
     else:

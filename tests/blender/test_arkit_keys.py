@@ -31,8 +31,7 @@ def character(bl, shared_data):
 
 def _expected(obj, key):
     """The key's value as the mapping says: Σ gain × curve over its rows, within the key's slider."""
-    total = sum(r.gain * obj[PROPS[("mouth", "eye_l", "eye_r", "face", "brow").index(r.curve)]]
-                for r in obj.facedrive.key_map if r.key == key)
+    total = sum(r.gain * obj[f"fd_{r.curve}"] for r in obj.facedrive.key_map if r.key == key)
     kb = obj.data.shape_keys.key_blocks[key]
     return min(max(total, kb.slider_min), kb.slider_max)
 
@@ -42,11 +41,17 @@ def test_track_and_drive_drives_the_characters_own_keys(bl, character, grid_clip
     assert obj.facedrive.drive_target == "AUTO"
     assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
     s = obj.facedrive
-    assert "through 9 of its shape keys" in s.status and s.keys_driven and not s.driving
+    assert "through 16 of its shape keys" in s.status and s.keys_driven and not s.driving
     mapped = {(r.curve, r.key) for r in s.key_map}
     assert mapped == {("mouth", "jawOpen"), ("eye_l", "eyeBlink_L"), ("eye_r", "eyeBlink_R"), ("face", "mouthSmile_L"),
                       ("face", "mouthSmile_R"), ("brow", "browInnerUp_L"), ("brow", "browInnerUp_R"),
-                      ("brow", "browOuterUp_L"), ("brow", "browOuterUp_R")}
+                      ("brow", "browOuterUp_L"), ("brow", "browOuterUp_R"),
+                      # the extra channels, on the keys the five curves leave alone (issue 19, item 2)
+                      ("stretch_l", "mouthStretch_L"), ("stretch_r", "mouthStretch_R"), ("pucker", "mouthPucker"),
+                      ("jaw_left", "jawLeft"), ("jaw_right", "jawRight"), ("mouth_left", "mouthLeft"),
+                      ("mouth_right", "mouthRight")}
+    for prop in ("fd_smile_l", "fd_pucker", "fd_jaw_left", "fd_brow_outer_r"):
+        assert prop in obj.keys(), prop                                 # every extra channel is fitted
     keys = obj.data.shape_keys
     assert "FaceDrive" not in keys.key_blocks and not s.has_rig            # no muscle rig, no drive key
     for fc in keys.animation_data.drivers:
@@ -239,3 +244,45 @@ def test_clear_keeps_a_driver_the_user_added_on_the_shape_keys_after_a_bake(bl, 
     assert bl.ops.facedrive.clear() == {"FINISHED"}
     ad = head.data.shape_keys.animation_data
     assert ad is not None and [fc.data_path for fc in ad.drivers] == ['key_blocks["smile"].value']
+
+
+def test_a_fit_from_before_the_extra_channels_keeps_the_five_curves_mapping(bl, character):
+    """A file whose fit has the five curves alone (made before the extra channels): Drive maps the five
+    curves as it did (nine keys, no row on a channel the fit does not have), and the Live Link export
+    writes the five curves' shapes alone."""
+    from facedrive.facedrive_addon import arkit_io, fcurves
+    from facedrive.facedrive_addon.core import arkit
+
+    obj = character
+    frames = np.arange(1, 21)
+    five = np.linspace(0.0, 0.8, 20)[:, None] * np.ones(5)
+    fcurves.write_fit(obj, frames, five, five)
+    assert not fcurves.has_extras(obj)
+    assert bl.ops.facedrive.drive() == {"FINISHED"}
+    s = obj.facedrive
+    assert {r.curve for r in s.key_map} == {"mouth", "eye_l", "eye_r", "face", "brow"} and len(s.key_map) == 9
+    scene = bl.context.scene
+    scene.frame_start, scene.frame_end = 1, 20
+    arkit_io.export_live_link(obj, scene, str(Path(bl.app.tempdir) / "five.csv"))
+    cap = arkit.read_live_link_csv((Path(bl.app.tempdir) / "five.csv").read_text())
+    used = {n for i, n in enumerate(arkit.ARKIT_NAMES) if cap.weights[:, i].any()}
+    assert used == {n for t in arkit.FIVE_CURVE_MAPPING.values() for n, _ in t}
+
+
+def test_a_row_on_an_extra_channel_drives_its_key(bl, character, grid_clip):
+    """A mapping row edited to the left smile's own channel: mouthSmile_L then follows fd_smile_l."""
+    obj = character
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    row = next(r for r in obj.facedrive.key_map if r.key == "mouthSmile_L")
+    row.curve = "smile_l"
+    scene = bl.context.scene
+    kb = obj.data.shape_keys.key_blocks
+    seen = []
+    for f in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(f)
+        # (a driven key's value below 1e-4 reads 0)
+        assert kb["mouthSmile_L"].value == pytest.approx(min(obj["fd_smile_l"], 1.0), abs=1e-4), f
+        seen.append(obj["fd_smile_l"])
+    assert max(seen) > 0.01
+    fc = obj.data.shape_keys.animation_data.drivers.find('key_blocks["mouthSmile_L"].value')
+    assert fc.driver.variables[0].targets[0].data_path == '["fd_smile_l"]' and fc.driver.is_simple_expression

@@ -26,7 +26,7 @@ def test_the_export_writes_every_frame_of_each_curve_as_its_arkit_shapes(bl, hea
     played = {}
     for f in frames:
         scene.frame_set(f)
-        played[f] = [head[p] for p in ("fd_mouth", "fd_eye_l", "fd_eye_r", "fd_face", "fd_brow")]
+        played[f] = [head[f"fd_{c}"] for c in arkit.CHANNELS]           # the five curves and the extra channels
     scene.frame_set(12)
     out = tmp_path / "capture.csv"
     assert bl.ops.facedrive.export_live_link(filepath=str(out)) == {"FINISHED"}
@@ -35,9 +35,10 @@ def test_the_export_writes_every_frame_of_each_curve_as_its_arkit_shapes(bl, hea
     assert len(cap.timecodes) == len(frames)
     col = {n: cap.weights[:, i] for i, n in enumerate(arkit.ARKIT_NAMES)}
     expect = np.array([played[f] for f in frames])
-    for k, curve in enumerate(("mouth", "eye_l", "eye_r", "face", "brow")):
-        for name, gain in arkit.DEFAULT_MAPPING[curve]:
+    for k, curve in enumerate(arkit.CHANNELS):
+        for name, gain in arkit.DEFAULT_MAPPING.get(curve, ()):
             np.testing.assert_allclose(col[name], np.clip(gain * expect[:, k], 0, 1), atol=2e-6, err_msg=name)
+    assert col["mouthPucker"].any() or col["mouthStretchLeft"].any()   # the speaker's lips moved an extra channel
     assert col["jawOpen"][40 - scene.frame_start] == pytest.approx(0.7, abs=2e-6)
     mapped = {n for t in arkit.DEFAULT_MAPPING.values() for n, _ in t}
     assert not any(col[n].any() for n in arkit.ARKIT_NAMES if n not in mapped)

@@ -52,7 +52,7 @@ def test_a_mapping_sums_its_gains_within_0_and_1():
     assert np.count_nonzero(w) == 1
 
 
-@pytest.mark.parametrize("mapping, match", [({"nose": (("jawOpen", 1.0),)}, "curve FaceDrive does not have"),
+@pytest.mark.parametrize("mapping, match", [({"nose": (("jawOpen", 1.0),)}, "channel FaceDrive does not have"),
                                             ({"mouth": (("yawn", 1.0),)}, "no ARKit blendshape name"),
                                             ({"mouth": (("jawOpen", float("nan")),)}, "finite number")])
 def test_a_bad_mapping_is_refused_with_the_reason(mapping, match):
