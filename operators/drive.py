@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import bpy
 
-from ..facedrive_addon import rig_io, workflow
+from ..facedrive_addon import keydrive, rig_io, workflow
 from ..facedrive_addon.errors import FaceDriveError
 from ._modal import ModalJobMixin, report_failure
 from .fit import face_poll
@@ -65,7 +65,9 @@ class FACEDRIVE_OT_drive(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return face_poll(cls, context, need_rig=True)
+        obj = rig_io.active_face(context)
+        by_keys = obj is not None and obj.type == "MESH" and keydrive.uses_keys(obj)   # no muscle rig needed
+        return face_poll(cls, context, need_rig=not by_keys)
 
     def execute(self, context):
         obj = rig_io.active_face(context)
