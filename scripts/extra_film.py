@@ -2,9 +2,9 @@
 (MIT), as a camera sees the fifteen points: what ``bench/bench_channels.py`` and
 ``tests/core/test_channels.py`` measure the channels against.
 
-A performance is a run of expressions, each a smooth rise and fall of half a second to a second, made
-of one to three of the twelve channels' scans (never both sides of the jaw's or the lips' sideways
-motion at once), often over an opening jaw; the first half second is at rest.
+A performance is a run of expressions, each a smooth rise and fall of 0.4–0.7 s, made of two or three
+of the twelve channels' scans (never both sides of the jaw's or the lips' sideways motion at once),
+often over an opening jaw; the first half second is at rest.
 """
 from __future__ import annotations
 
@@ -28,22 +28,29 @@ _APART = [(EXTRA_CHANNELS.index(a), EXTRA_CHANNELS.index(b)) for a, b in (("jaw_
 
 
 def performance(n: int, seed: int, fps: float = 25.0) -> tuple[np.ndarray, np.ndarray]:
-    """(n, 12) weights of the extra channels and (n,) of ``jawOpen``, from ``seed``."""
+    """(n, 12) weights of the extra channels and (n,) of ``jawOpen``, from ``seed``. The channels take
+    their turns in a shuffled order, two per expression, with now and then a third at random, so that
+    150 frames (6 s at 25 fps) hold every channel at least once."""
     rng = np.random.default_rng(seed)
-    W, jaw = np.zeros((n, len(EXTRA_CHANNELS))), np.zeros(n)
+    K = len(EXTRA_CHANNELS)
+    W, jaw = np.zeros((n, K)), np.zeros(n)
+    order = list(rng.permutation(K))
     start = int(0.5 * fps)
     while start < n:
-        length = int(rng.uniform(0.5, 1.0) * fps)
+        length = int(rng.uniform(0.4, 0.7) * fps)
         window = np.sin(np.pi * np.arange(length) / length) ** 2
         end = min(start + length, n)
-        on = rng.choice(len(EXTRA_CHANNELS), size=rng.integers(1, 4), replace=False)
+        if len(order) < 2:
+            order += list(rng.permutation(K))
+        on = [order.pop(0), order.pop(0)] + ([int(rng.integers(K))] if rng.random() < 0.3 else [])
         for a, b in _APART:
             if a in on and b in on:
-                on = on[on != b]
+                order.append(on.pop(on.index(b)))               # one side at a time; the other later
+        on = np.unique(on)
         W[start:end, on] = np.maximum(W[start:end, on], window[:end - start, None] * rng.uniform(0.3, 1.0, len(on)))
         if rng.random() < 0.4:
             jaw[start:end] = np.maximum(jaw[start:end], window[:end - start] * rng.uniform(0.2, 0.7))
-        start = end + int(rng.uniform(0.0, 0.3) * fps)
+        start = end + int(rng.uniform(0.0, 0.2) * fps)
     return W, jaw
 
 

@@ -265,8 +265,9 @@ def add_ict_head(collection, ict: ICT, keys=None, face: int | None = None, name:
     return obj, ict.points(v)
 
 
-def key_weights(obj, weights: np.ndarray, first: int = 1) -> None:
-    """Key each channel's weight (F, 5) on its scan shapes, one linear key per frame."""
+def key_weights(obj, weights: np.ndarray, first: int = 1, channels: dict | None = None) -> None:
+    """Key each channel's weight (F, C) on its scan shapes (``channels``: name → scans, default
+    :data:`CHANNELS`), one linear key per frame."""
     from facedrive.facedrive_addon import fcurves
 
     kd = obj.data.shape_keys
@@ -275,7 +276,7 @@ def key_weights(obj, weights: np.ndarray, first: int = 1) -> None:
     if hasattr(action, "slots"):
         kd.animation_data.action_slot = action.slots[0]
     frames = np.arange(first, first + len(weights), dtype=np.float32)
-    for c, keys in enumerate(CHANNELS.values()):
+    for c, keys in enumerate((channels or CHANNELS).values()):
         for k in keys:
             if kd.key_blocks.get(k) is None:
                 continue
@@ -298,8 +299,11 @@ def head_turn(n_frames: int, yaw: float = TURN[0], pitch: float = TURN[1]) -> np
 
 def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, face: int | None = None,
          folder: Path | None = None, render: bool = True, turn: bool = False, still: bool = False,
-         new_seed: bool = False):
+         new_seed: bool = False, known: tuple | None = None):
     """Render the ICT head performing :func:`performance` into ``out`` (PNG frames ``ict_0001.png`` …).
+
+    ``known``: another performance instead, (weights (F, C), {channel: scans}) (the extra channels' of
+    ``scripts/extra_film.py``, for one).
 
     ``turn`` adds :func:`head_turn` about the neck (the head's pose changes, the camera stays);
     ``still`` keeps the face at rest (all weights 0), so that a turn is all there is; ``new_seed`` renders
@@ -329,8 +333,12 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     scene.cycles.use_animated_seed = new_seed
     scene.render.fps = FPS
     scene.frame_start, scene.frame_end = 1, n_frames
-    weights = np.zeros((n_frames, len(CHANNELS))) if still else performance(n_frames)
-    key_weights(head, weights)
+    channels = CHANNELS if known is None else known[1]
+    weights = (np.zeros((n_frames, len(CHANNELS))) if still else performance(n_frames)) if known is None \
+        else np.asarray(known[0], dtype=np.float64)
+    if len(weights) != n_frames:
+        raise ValueError(f"the known performance has {len(weights)} frames, the film {n_frames}")
+    key_weights(head, weights, channels=channels)
     if turn:
         # The neck: 1.2 eye distances behind the nose tip and 1.5 below it (the camera looks along +Y).
         from facedrive.facedrive_addon.core.points import index_of
@@ -350,7 +358,7 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     scene.frame_set(1)
     bpy.context.view_layer.update()
     v = ict.neutral if face is None else ict.sampled_face(face)
-    shapes = [sum(ict.expressions[k] for k in keys) for keys in CHANNELS.values()]
+    shapes = [sum(ict.expressions[k] for k in keys) for keys in channels.values()]
     truth = np.empty((n_frames, len(points), 2))
     for f, row in enumerate(weights):
         if turn:
@@ -377,13 +385,14 @@ STRIP = {"rest": 0, "blink": 22, "jaw 0.8": 32, "smile, brows": 75, "wink": 134}
 """The frames (0-based, of the 150-frame performance) a strip shows."""
 
 
-def strip(path: Path, first_frame: Path, truth: np.ndarray, tracked: np.ndarray, label: str = "") -> None:
-    """A strip of :data:`STRIP`'s frames, cropped to the face and doubled: the true points as green dots,
-    the tracked ones as red circles."""
+def strip(path: Path, first_frame: Path, truth: np.ndarray, tracked: np.ndarray, label: str = "",
+          frames: dict | None = None) -> None:
+    """A strip of ``frames`` (name → 0-based frame; default :data:`STRIP`'s), cropped to the face and
+    doubled: the true points as green dots, the tracked ones as red circles."""
     import cv2
 
     tiles = []
-    for name, f in STRIP.items():
+    for name, f in (frames or STRIP).items():
         img = cv2.imread(str(first_frame.with_name(f"ict_{f + 1:04d}.png")))
         if img is None or f >= len(truth):
             continue

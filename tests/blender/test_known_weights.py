@@ -76,3 +76,74 @@ def test_calibrated_curves_from_a_rendered_face_are_its_known_weights(fitted, cu
         request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
     r, rmse = figures[curve]
     assert r >= R_MIN and rmse <= RMSE_MAX, (face, curve, note)
+
+
+_ACROSS = ("issue 15 open: the tracker does not follow the lips across the face: the lip middles' sideways "
+           "motion is not tracked (P1: 0.001 eye distances of spread where the film's is 0.058; the lower lip is "
+           "held on the corners' line) and the mouth corners follow about 40 % of theirs, so the unmix has no "
+           "sideways motion to read; from the film's true points r ≥ 0.90. Tracked: r = {r}, RMSE {rmse}")
+EXTRA_NOT_MET = {c: _ACROSS.format(r=r, rmse=e) for c, r, e in (
+    ("stretch_l", -0.095, 0.123), ("stretch_r", -0.088, 0.136), ("pucker", 0.341, 0.117), ("jaw_left", -0.077, 0.115),
+    ("jaw_right", -0.124, 0.144), ("mouth_left", 0.363, 0.206), ("mouth_right", -0.196, 0.202))}
+"""Extra channels whose figures from the rendered film miss the goal, with the reason."""
+
+
+@pytest.fixture(scope="module")
+def extras_fitted(addon, shared_data, tmp_path_factory):
+    """The neutral ICT face performing known runs of the twelve extra channels' scans over an opening jaw
+    (scripts/extra_film.py, seed 7), rendered, tracked from its first frame's true points, fitted with the
+    scene's defaults: each extra channel against its weight."""
+    import bpy
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    from extra_film import SCANS, performance
+    from film_ict import film, strip
+
+    from facedrive.facedrive_addon import workflow
+    from facedrive.facedrive_addon.core import points as P
+    from facedrive.facedrive_addon.core.channels import EXTRA_CHANNELS
+
+    W, jaw = performance(FRAMES, 7)
+    known = (np.c_[W, jaw], dict(SCANS) | {"jaw": ("jawOpen",)})
+    out = tmp_path_factory.mktemp("ict_extra_film")
+    first_frame, _, truth, _ = film(out, FRAMES, SIZE, SAMPLES, folder=shared_data / "ict_facekit", known=known)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.fps = 25
+    clip = bpy.data.movieclips.load(str(first_frame))
+    scene.active_clip = clip
+    w, h = clip.size
+    for p, (x, y) in zip(P.POINTS, truth[0]):
+        track = clip.tracking.tracks.new(name=P.track_name(p), frame=1)
+        track.markers.find_frame(1).co = (x / w, 1.0 - y / h)
+    workflow.track_clip(clip, scene)
+    res = workflow.curves_from_clip(clip, scene)
+    tracked, _, _ = workflow.points_from_clip(clip)
+    art = REPO / "out" / "test-artifacts"
+    art.mkdir(parents=True, exist_ok=True)
+    np.savez(art / "known_weights_extra.npz", truth=truth, tracked=tracked, weights=W, jaw=jaw)
+    peaks = {c: int(np.argmax(W[:, EXTRA_CHANNELS.index(c)])) for c in ("pucker", "stretch_l", "jaw_left", "mouth_right")}
+    strip(art / "known_weights_extra.png", first_frame, truth, tracked, "extra", {"rest": 0} | peaks)
+    from facedrive.facedrive_addon.core.curves import CurveParams, compute_curves
+
+    exact = compute_curves(truth, params=CurveParams(scale="CALIBRATED", neutral=res.neutral))
+    figures = {}
+    for k, c in enumerate(EXTRA_CHANNELS):
+        got, want = res.extra_fitted[:, k], W[:, k]
+        figures[c] = (float(np.corrcoef(got, want)[0, 1]), float(np.sqrt(np.mean((got - want) ** 2))),
+                      float(np.corrcoef(exact.extra_fitted[:, k], want)[0, 1]))
+    print("extra channels, rendered and tracked (r, RMSE; r from the true points):",
+          {c: tuple(round(v, 3) for v in f) for c, f in figures.items()})
+    return figures
+
+
+@pytest.mark.parametrize("channel", ["smile_l", "smile_r", "stretch_l", "stretch_r", "pucker", "jaw_left", "jaw_right",
+                                     "mouth_left", "mouth_right", "brow_inner", "brow_outer_l", "brow_outer_r"])
+def test_extra_channels_from_a_rendered_face_are_its_known_weights(extras_fitted, channel, request):
+    """Issue 19's bound for every mapped key (r ≥ 0.9, RMSE ≤ 0.1), on the extra channels: a character's
+    mouthPucker … key is its channel times the mapping's gain (1)."""
+    reason = EXTRA_NOT_MET.get(channel)
+    if reason:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
+    r, rmse, _ = extras_fitted[channel]
+    assert r >= R_MIN and rmse <= RMSE_MAX, (channel, round(r, 3), round(rmse, 3))
