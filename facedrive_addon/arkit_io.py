@@ -1,8 +1,8 @@
 """ARKit captures in and out as Live Link Face CSVs (:mod:`.core.arkit`).
 
-Export: the five curves and the extra channels are sampled as the scene plays them (the fit in its NLA
-track with the animator's keys on top), mapped to ARKit's shapes by :data:`.core.arkit.DEFAULT_MAPPING`
-(a fit made before the extra channels by :data:`.core.arkit.FIVE_CURVE_MAPPING`), and written
+Export: the five curves (or, on request, the extra channels) are sampled as the scene plays them (the fit
+in its NLA track with the animator's keys on top), mapped to ARKit's shapes by
+:data:`.core.arkit.DEFAULT_MAPPING` (:data:`.core.arkit.EXTRA_MAPPING`), and written
 with the head's yaw, pitch and roll from the clip the curves came from (its point tracks, relative to
 the fit's neutral frame, as Head Motion measures them). Nothing in the file is changed.
 
@@ -52,14 +52,16 @@ def head_angles_for(obj, scene, frames) -> tuple[np.ndarray, str]:
     return out, f"head angles from the tracks of '{clip.name}', relative to frame {obj.facedrive.neutral_frame}"
 
 
-def export_live_link(obj, scene, path: str) -> str:
+def export_live_link(obj, scene, path: str, extra_channels: bool = False) -> str:
     """Write the capture of ``obj`` over the scene's frame range as a Live Link Face CSV at ``path`` (the
-    file appears whole or not at all). Returns the report.
+    file appears whole or not at all), the five curves on their shapes (:data:`.core.arkit.DEFAULT_MAPPING`)
+    or, with ``extra_channels``, :data:`.core.arkit.EXTRA_MAPPING`. Returns the report.
 
     Raises
     ------
     FaceDriveError
-        No curves on the object, an empty frame range, or a file that cannot be written.
+        No curves on the object (or no extra channels, where asked for), an empty frame range, or a file
+        that cannot be written.
     """
     if fcurves.fit_action(obj) is None:
         raise FaceDriveError(f"'{obj.name}' has no FaceDrive curves to export: Track & Drive or Fit Curves first")
@@ -72,12 +74,15 @@ def export_live_link(obj, scene, path: str) -> str:
         raise FaceDriveError(f"'{folder}' is a file, not a folder: choose where the CSV goes")
     frames = np.arange(scene.frame_start, scene.frame_end + 1)
     fps = scene.render.fps / scene.render.fps_base
-    extras = fcurves.has_extras(obj)
-    curves, _ = baking.sample_curves(obj, scene, frames, extras=extras)
+    if extra_channels and not fcurves.has_extras(obj):
+        raise FaceDriveError(f"the fit of '{obj.name}' has no extra channels (it was made before them): Fit Curves "
+                             "again, or export without Extra Channels")
+    mapping = arkit.EXTRA_MAPPING if extra_channels else arkit.DEFAULT_MAPPING
+    curves, _ = baking.sample_curves(obj, scene, frames, extras=extra_channels)
     if not np.all(np.isfinite(curves)):
         raise FaceDriveError(f"the curves of '{obj.name}' are not finite on some frames (a key set to NaN?): "
                              "nothing was written")
-    weights = arkit.weights(curves)
+    weights = arkit.weights(curves, mapping)
     head, note = head_angles_for(obj, scene, frames)
     text = arkit.write_live_link_csv((frames - frames[0]) / fps, fps, weights, head)
     tmp = None
@@ -93,7 +98,6 @@ def export_live_link(obj, scene, path: str) -> str:
     finally:
         if tmp is not None and os.path.exists(tmp):
             os.remove(tmp)
-    mapping = arkit.DEFAULT_MAPPING if extras else arkit.FIVE_CURVE_MAPPING
     used = sorted({n for targets in mapping.values() for n, _ in targets})
     return (f"wrote {len(frames)} frames of '{obj.name}' to {os.path.basename(path)} (ARKit weights: "
             f"{', '.join(used)}; the other {len(arkit.ARKIT_NAMES) - len(used)} at 0; {note})")

@@ -10,9 +10,10 @@ without Python, so the file plays and renders without the add-on; the animator's
 
 The mapping is the object's ``facedrive.key_map`` (curve, key, gain), shown and edited in the panel; a new
 one is :data:`.core.arkit.DEFAULT_MAPPING` on the mesh's keys (mouth → jawOpen, the eyes → eyeBlinkLeft /
-Right, face → mouthSmileLeft + Right, brow → browInnerUp + browOuterUpLeft + Right, the extra channels →
-their own keys (mouthPucker, mouthStretchLeft …); both halves of a shape the mesh splits, as ICT-FaceKit's
-browInnerUp_L/_R). The drivers are recorded as FaceDrive's (:mod:`.owned`),
+Right, face → mouthSmileLeft + Right, brow → browInnerUp + browOuterUpLeft + Right; both halves of a shape
+the mesh splits, as ICT-FaceKit's browInnerUp_L/_R). The panel's *Use Extra Channels* sets the mapping
+to :data:`.core.arkit.EXTRA_MAPPING` instead: each side's smile, the pucker, the stretches, the jaw's and
+lips' sideways motion and the brows' parts on their own keys. The drivers are recorded as FaceDrive's (:mod:`.owned`),
 so Clear removes them and only them; a key that already has a driver of the user's is refused by name.
 """
 from __future__ import annotations
@@ -58,19 +59,13 @@ def arkit_keys(obj, ours_too: bool = False) -> dict:
     return out
 
 
-def default_map(obj) -> list[tuple[str, str, float]]:
-    """The default mapping on this mesh's keys: (channel, key, gain) rows, [] where no key matches. The
-    extra channels' rows (:data:`.core.arkit.DEFAULT_MAPPING`) come in unless the object's fit has the five
-    curves alone (made before the extra channels)."""
-    from . import fcurves
-
+def default_map(obj, mapping=None) -> list[tuple[str, str, float]]:
+    """A mapping (default :data:`.core.arkit.DEFAULT_MAPPING`; :data:`.core.arkit.EXTRA_MAPPING` for the
+    extra channels) on this mesh's keys: (channel, key, gain) rows, [] where no key matches."""
     found = arkit_keys(obj)
-    mapping = arkit.DEFAULT_MAPPING
-    if fcurves.fit_action(obj) is not None and not fcurves.has_extras(obj):
-        mapping = arkit.FIVE_CURVE_MAPPING
     rows = []
     for curve in CHANNELS:
-        for shape, gain in mapping.get(curve, ()):
+        for shape, gain in (arkit.DEFAULT_MAPPING if mapping is None else mapping).get(curve, ()):
             rows += [(curve, key, float(gain)) for key, name in found.items() if name == shape]
     return rows
 

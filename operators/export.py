@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import bpy
-from bpy.props import StringProperty
+from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..facedrive_addon import arkit_io, fcurves, keydrive, rig_io
@@ -23,6 +23,11 @@ class FACEDRIVE_OT_export_live_link(bpy.types.Operator, ExportHelper):
 
     filename_ext = ".csv"
     filter_glob: StringProperty(default="*.csv", options={"HIDDEN"})
+    extra_channels: BoolProperty(
+        name="Extra Channels", default=False,
+        description="Write the extra channels on their own ARKit shapes (each side's smile and stretch, "
+                    "mouthPucker, jawLeft/Right, mouthLeft/Right, the inner and each outer brow) in place of the "
+                    "face and brow curves")
 
     @classmethod
     def poll(cls, context):
@@ -36,7 +41,7 @@ class FACEDRIVE_OT_export_live_link(bpy.types.Operator, ExportHelper):
     def execute(self, context):
         obj = rig_io.active_face(context)
         try:
-            msg = arkit_io.export_live_link(obj, context.scene, bpy.path.abspath(self.filepath))
+            msg = arkit_io.export_live_link(obj, context.scene, bpy.path.abspath(self.filepath), self.extra_channels)
         except Exception as exc:
             return report_failure(self, exc, self.bl_label)
         self.report({"INFO"}, msg)

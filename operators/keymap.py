@@ -34,6 +34,37 @@ class FACEDRIVE_OT_key_map_add(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class FACEDRIVE_OT_key_map_extra(bpy.types.Operator):
+    """Map the extra channels (each side's smile and stretch, the pucker, the jaw and lips sideways, the
+    inner and each outer brow) to their own ARKit keys, in place of the face and brow curves (the jaw and
+    eyes stay); the rows replace the mapping's"""
+
+    bl_idname = "facedrive.key_map_extra"
+    bl_label = "Use Extra Channels"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return face_poll(cls, context)
+
+    def execute(self, context):
+        from ..facedrive_addon.core import arkit
+
+        obj = rig_io.active_face(context)
+        rows = keydrive.default_map(obj, arkit.EXTRA_MAPPING)
+        if not rows:
+            self.report({"ERROR"}, f"'{obj.name}' has no shape key named after ARKit's shapes to map")
+            return {"CANCELLED"}
+        s = obj.facedrive
+        s.key_map.clear()
+        for curve, key, gain in rows:
+            row = s.key_map.add()
+            row.curve, row.key, row.gain = curve, key, gain
+        keydrive.mapping_changed(obj)
+        self.report({"INFO"}, f"{len(rows)} rows: the extra channels on {len({r[1] for r in rows})} keys")
+        return {"FINISHED"}
+
+
 class FACEDRIVE_OT_key_map_remove(bpy.types.Operator):
     """Remove this row from the shape-key mapping (its key is then driven by the other rows, or not at all)"""
 

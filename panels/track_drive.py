@@ -51,7 +51,9 @@ def _draw_key_map(layout, obj, by_keys):
             rest.prop(r, "key", text="")
         rest.prop(r, "gain", text="")
         row.operator("facedrive.key_map_remove", text="", icon="X").index = i
-    col.operator("facedrive.key_map_add", icon="ADD", text="Edit Mapping" if not len(rows) else "Add Row")
+    row = col.row(align=True)
+    row.operator("facedrive.key_map_add", icon="ADD", text="Edit Mapping" if not len(rows) else "Add Row")
+    row.operator("facedrive.key_map_extra", icon="SHAPEKEY_DATA", text="Use Extra Channels")
 
 
 def draw_panel(layout, context):

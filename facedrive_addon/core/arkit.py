@@ -6,10 +6,10 @@ weights per frame. This module is what FaceDrive needs of that world:
 
 - :data:`ARKIT_NAMES`: the 52 names in ARKit's (and Live Link Face's) order; :func:`canonical` reads the
   usual spellings of them (``jawOpen``, ``JawOpen``, ``jaw_open``, ``eyeBlink_L``, ``EyeBlinkLeft`` …);
-- :data:`DEFAULT_MAPPING`: which ARKit shapes each of FaceDrive's channels stands for, with a gain
+- :data:`DEFAULT_MAPPING`: which ARKit shapes each of FaceDrive's five curves stands for, with a gain
   (mouth → jawOpen; the eyes → eyeBlinkLeft / eyeBlinkRight; face → both mouthSmiles; brow → browInnerUp
-  and both browOuterUps; the extra channels (:mod:`.channels`) → mouthStretch, mouthPucker, jawLeft /
-  Right, mouthLeft / Right), and :func:`weights` that turns channels into ARKit weights with it;
+  and both browOuterUps); :data:`EXTRA_MAPPING`, the same with the extra channels (:mod:`.channels`) on
+  their own shapes; and :func:`weights` that turns channels into ARKit weights with one;
 - :func:`write_live_link_csv` / :func:`read_live_link_csv`: the CSV as Live Link Face writes it: a
   ``Timecode`` (``HH:MM:SS:FF.mmm``), ``BlendShapeCount`` (61), the 52 weights (0 where FaceDrive
   has no curve), then the head's yaw, pitch and roll and the eyes' (FaceDrive measures no gaze: 0).
@@ -31,7 +31,7 @@ from .curves import CURVES
 CHANNELS = CURVES + EXTRA_CHANNELS
 """Everything a mapping can name: the paper's five curves, then the extra channels (:mod:`.channels`)."""
 
-__all__ = ["ARKIT_NAMES", "LIVE_LINK_ROTATIONS", "LIVE_LINK_HEADER", "CHANNELS", "DEFAULT_MAPPING", "FIVE_CURVE_MAPPING",
+__all__ = ["ARKIT_NAMES", "LIVE_LINK_ROTATIONS", "LIVE_LINK_HEADER", "CHANNELS", "DEFAULT_MAPPING", "EXTRA_MAPPING",
            "canonical", "weights",
            "head_angles", "write_live_link_csv", "read_live_link_csv", "LiveLinkCapture", "timecode_seconds",
            "rows_on_frames"]
@@ -57,24 +57,23 @@ LIVE_LINK_HEADER = (("Timecode", "BlendShapeCount") + tuple(n[0].upper() + n[1:]
                     + LIVE_LINK_ROTATIONS)
 """A Live Link Face CSV's header row."""
 
-_OWN_KEYS = ("stretch_l", "stretch_r", "pucker", "jaw_left", "jaw_right", "mouth_left", "mouth_right")
-"""The extra channels whose ARKit shape none of the five curves stands for."""
-
 DEFAULT_MAPPING = {
     "mouth": (("jawOpen", 1.0),),
     "eye_l": (("eyeBlinkLeft", 1.0),),
     "eye_r": (("eyeBlinkRight", 1.0),),
     "face": (("mouthSmileLeft", 1.0), ("mouthSmileRight", 1.0)),
     "brow": (("browInnerUp", 1.0), ("browOuterUpLeft", 1.0), ("browOuterUpRight", 1.0)),
-} | {c: ((ARKIT_OF[c], 1.0),) for c in EXTRA_CHANNELS if c in _OWN_KEYS}
-"""FaceDrive's channel → the ARKit shapes it stands for, each with a gain. On the calibrated scale a curve
-of 1 is ICT-FaceKit's scan of that very shape (or shapes) at 1, so the gains are 1. The smiles and the
-brow raisers are the paper's face and brow curves' (the two sides' and the brow's parts are extra
-channels too, but measured less well: ``bench/bench_channels.py``; a mapping row can name them);
-the mouth's other shapes are the extra channels' own."""
+}
+"""FaceDrive's curve → the ARKit shapes it stands for, each with a gain. On the calibrated scale a curve
+of 1 is ICT-FaceKit's scan of that very shape (or shapes) at 1, so the gains are 1."""
 
-FIVE_CURVE_MAPPING = {c: DEFAULT_MAPPING[c] for c in CURVES}
-"""The default mapping of a fit that has the five curves alone (made before the extra channels)."""
+EXTRA_MAPPING = {c: DEFAULT_MAPPING[c] for c in ("mouth", "eye_l", "eye_r")} | {
+    c: ((ARKIT_OF[c], 1.0),) for c in EXTRA_CHANNELS}
+"""The mapping with the extra channels (:mod:`.channels`): the jaw and the eyes as by default, and every
+extra channel to its own shape (each side's smile to its mouthSmile, the inner and outer brows to theirs,
+in place of the face and brow curves; the pucker, the stretches and the jaw's and lips' sideways motion
+to shapes no curve stands for). Not the default: on the real recording only the smiles follow the
+annotation as the five curves do (``bench/bench_channels.py``, the README's table)."""
 
 _SIDE = re.compile(r"(?:[_.\- ]?(left|right|l|r))$", re.IGNORECASE)
 _BY_KEY = {n.lower(): n for n in ARKIT_NAMES}
@@ -124,7 +123,7 @@ def weights(curves, mapping=None) -> np.ndarray:
     :data:`CHANNELS`' order, or (F, 5), the five curves alone (a fit made before the extra channels;
     the rows of the mapping that name extra channels are then left out). Each shape is the sum of gain ×
     channel over the channels mapped to it, within 0 … 1; 0 for the shapes no channel maps to.
-    ``mapping`` defaults to :data:`DEFAULT_MAPPING` (:data:`FIVE_CURVE_MAPPING` for five curves).
+    ``mapping`` defaults to :data:`DEFAULT_MAPPING` (:data:`EXTRA_MAPPING` takes the extra channels).
 
     Raises
     ------
@@ -136,8 +135,7 @@ def weights(curves, mapping=None) -> np.ndarray:
         raise ValueError(f"curves must have shape (F, {len(CHANNELS)}) or (F, {len(CURVES)}), got {c.shape}")
     if not np.all(np.isfinite(c)):
         raise ValueError("the curves contain NaN or infinite values")
-    five = c.shape[1] == len(CURVES)
-    m = _check_mapping((FIVE_CURVE_MAPPING if five else DEFAULT_MAPPING) if mapping is None else mapping)
+    m = _check_mapping(DEFAULT_MAPPING if mapping is None else mapping)
     out = np.zeros((len(c), len(ARKIT_NAMES)))
     index = {n: i for i, n in enumerate(ARKIT_NAMES)}
     for curve, targets in m.items():

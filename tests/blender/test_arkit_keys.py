@@ -41,17 +41,13 @@ def test_track_and_drive_drives_the_characters_own_keys(bl, character, grid_clip
     assert obj.facedrive.drive_target == "AUTO"
     assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
     s = obj.facedrive
-    assert "through 16 of its shape keys" in s.status and s.keys_driven and not s.driving
+    assert "through 9 of its shape keys" in s.status and s.keys_driven and not s.driving
     mapped = {(r.curve, r.key) for r in s.key_map}
     assert mapped == {("mouth", "jawOpen"), ("eye_l", "eyeBlink_L"), ("eye_r", "eyeBlink_R"), ("face", "mouthSmile_L"),
                       ("face", "mouthSmile_R"), ("brow", "browInnerUp_L"), ("brow", "browInnerUp_R"),
-                      ("brow", "browOuterUp_L"), ("brow", "browOuterUp_R"),
-                      # the extra channels, on the keys the five curves leave alone (issue 19, item 2)
-                      ("stretch_l", "mouthStretch_L"), ("stretch_r", "mouthStretch_R"), ("pucker", "mouthPucker"),
-                      ("jaw_left", "jawLeft"), ("jaw_right", "jawRight"), ("mouth_left", "mouthLeft"),
-                      ("mouth_right", "mouthRight")}
+                      ("brow", "browOuterUp_L"), ("brow", "browOuterUp_R")}
     for prop in ("fd_smile_l", "fd_pucker", "fd_jaw_left", "fd_brow_outer_r"):
-        assert prop in obj.keys(), prop                                 # every extra channel is fitted
+        assert prop in obj.keys(), prop                                 # every extra channel is fitted too
     keys = obj.data.shape_keys
     assert "FaceDrive" not in keys.key_blocks and not s.has_rig            # no muscle rig, no drive key
     for fc in keys.animation_data.drivers:
@@ -246,27 +242,50 @@ def test_clear_keeps_a_driver_the_user_added_on_the_shape_keys_after_a_bake(bl, 
     assert ad is not None and [fc.data_path for fc in ad.drivers] == ['key_blocks["smile"].value']
 
 
-def test_a_fit_from_before_the_extra_channels_keeps_the_five_curves_mapping(bl, character):
-    """A file whose fit has the five curves alone (made before the extra channels): Drive maps the five
-    curves as it did (nine keys, no row on a channel the fit does not have), and the Live Link export
-    writes the five curves' shapes alone."""
+def test_use_extra_channels_maps_each_channel_to_its_own_key(bl, character, grid_clip):
+    """*Use Extra Channels* (issue 19, item 2): the jaw and the eyes as before, every extra channel on its
+    own ARKit key (both halves of ICT's split browInnerUp), the face and brow curves' rows gone; the
+    drivers follow at once and each key is its channel on every frame."""
+    obj = character
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}
+    assert bl.ops.facedrive.key_map_extra() == {"FINISHED"}
+    s = obj.facedrive
+    assert {(r.curve, r.key) for r in s.key_map} == {
+        ("mouth", "jawOpen"), ("eye_l", "eyeBlink_L"), ("eye_r", "eyeBlink_R"), ("smile_l", "mouthSmile_L"),
+        ("smile_r", "mouthSmile_R"), ("stretch_l", "mouthStretch_L"), ("stretch_r", "mouthStretch_R"),
+        ("pucker", "mouthPucker"), ("jaw_left", "jawLeft"), ("jaw_right", "jawRight"), ("mouth_left", "mouthLeft"),
+        ("mouth_right", "mouthRight"), ("brow_inner", "browInnerUp_L"), ("brow_inner", "browInnerUp_R"),
+        ("brow_outer_l", "browOuterUp_L"), ("brow_outer_r", "browOuterUp_R")}
+    keys = obj.data.shape_keys
+    assert len(keys.animation_data.drivers) == 16
+    scene = bl.context.scene
+    for f in range(scene.frame_start, scene.frame_end + 1, 7):
+        scene.frame_set(f)
+        for key in {r.key for r in s.key_map}:
+            assert keys.key_blocks[key].value == pytest.approx(_expected(obj, key), abs=1e-4), (f, key)
+
+
+def test_a_fit_from_before_the_extra_channels_says_their_keys_stay_at_rest(bl, character):
+    """A file whose fit has the five curves alone (made before the extra channels): mapped to the extra
+    channels, Drive says their keys stay at 0 until the curves are fitted again, and the Live Link export
+    of the extra channels is refused with the reason, no file written."""
     from facedrive.facedrive_addon import arkit_io, fcurves
-    from facedrive.facedrive_addon.core import arkit
+    from facedrive.facedrive_addon.errors import FaceDriveError
 
     obj = character
-    frames = np.arange(1, 21)
     five = np.linspace(0.0, 0.8, 20)[:, None] * np.ones(5)
-    fcurves.write_fit(obj, frames, five, five)
+    fcurves.write_fit(obj, np.arange(1, 21), five, five)
     assert not fcurves.has_extras(obj)
+    assert bl.ops.facedrive.key_map_extra() == {"FINISHED"}
     assert bl.ops.facedrive.drive() == {"FINISHED"}
-    s = obj.facedrive
-    assert {r.curve for r in s.key_map} == {"mouth", "eye_l", "eye_r", "face", "brow"} and len(s.key_map) == 9
-    scene = bl.context.scene
-    scene.frame_start, scene.frame_end = 1, 20
-    arkit_io.export_live_link(obj, scene, str(Path(bl.app.tempdir) / "five.csv"))
-    cap = arkit.read_live_link_csv((Path(bl.app.tempdir) / "five.csv").read_text())
-    used = {n for i, n in enumerate(arkit.ARKIT_NAMES) if cap.weights[:, i].any()}
-    assert used == {n for t in arkit.FIVE_CURVE_MAPPING.values() for n, _ in t}
+    assert obj.facedrive.keys_driven
+    from facedrive.facedrive_addon import keydrive
+
+    assert "the fit has no extra channels" in keydrive.apply(obj, keydrive.plan(obj))
+    out = Path(bl.app.tempdir) / "extra.csv"
+    with pytest.raises(FaceDriveError, match="no extra channels"):
+        arkit_io.export_live_link(obj, bl.context.scene, str(out), extra_channels=True)
+    assert not out.exists()
 
 
 def test_a_row_on_an_extra_channel_drives_its_key(bl, character, grid_clip):

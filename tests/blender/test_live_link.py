@@ -38,13 +38,36 @@ def test_the_export_writes_every_frame_of_each_curve_as_its_arkit_shapes(bl, hea
     for k, curve in enumerate(arkit.CHANNELS):
         for name, gain in arkit.DEFAULT_MAPPING.get(curve, ()):
             np.testing.assert_allclose(col[name], np.clip(gain * expect[:, k], 0, 1), atol=2e-6, err_msg=name)
-    assert col["mouthPucker"].any() or col["mouthStretchLeft"].any()   # the speaker's lips moved an extra channel
+    assert not col["mouthPucker"].any()                               # the extra channels only on request
     assert col["jawOpen"][40 - scene.frame_start] == pytest.approx(0.7, abs=2e-6)
     mapped = {n for t in arkit.DEFAULT_MAPPING.values() for n, _ in t}
     assert not any(col[n].any() for n in arkit.ARKIT_NAMES if n not in mapped)
     assert cap.timecodes[0] == "00:00:00:00.000"
     # The GRID speaker faces the camera and holds still: the head's angles are small but measured.
     assert np.all(np.isfinite(cap.head)) and np.abs(cap.head).max() < np.radians(10) and np.abs(cap.head).max() > 0
+
+
+def test_the_extra_channels_go_out_on_their_own_shapes_on_request(bl, head, grid_clip, tmp_path):
+    """Export with Extra Channels: each side's smile, the pucker, the stretches, the jaw's and lips'
+    sideways motion and the brows' parts on their own ARKit shapes (arkit.EXTRA_MAPPING), as the scene
+    plays them."""
+    from facedrive.facedrive_addon.core import arkit
+
+    scene = drive_grid(bl, head, grid_clip)
+    frames = range(scene.frame_start, scene.frame_end + 1)
+    played = []
+    for f in frames:
+        scene.frame_set(f)
+        played.append([head[f"fd_{c}"] for c in arkit.CHANNELS])
+    out = tmp_path / "extra.csv"
+    assert bl.ops.facedrive.export_live_link(filepath=str(out), extra_channels=True) == {"FINISHED"}
+    cap = _read(out)
+    col = {n: cap.weights[:, i] for i, n in enumerate(arkit.ARKIT_NAMES)}
+    expect = np.array(played)
+    for k, channel in enumerate(arkit.CHANNELS):
+        for name, gain in arkit.EXTRA_MAPPING.get(channel, ()):
+            np.testing.assert_allclose(col[name], np.clip(gain * expect[:, k], 0, 1), atol=2e-6, err_msg=name)
+    assert col["mouthPucker"].any() or col["mouthStretchLeft"].any()   # the speaker's lips moved one
 
 
 def test_without_curves_there_is_nothing_to_export(bl, head, tmp_path):

@@ -129,3 +129,22 @@ def test_bad_points_are_refused():
         extra_channels(np.full((3, 15, 2), np.nan), 0)
     with pytest.raises(ValueError, match="shape"):
         extra_channels(np.zeros((3, 14, 2)), 0)
+
+
+@pytest.mark.shared_data
+@pytest.mark.parametrize("split", ["fgnet_talking_face_dev/landmarks68_frames0000-0999.npy",
+                                   "fgnet_talking_face_dev2/fgnet_2000_3999_landmarks68_360x288.npy"],
+                         ids=["dev", "dev2"])
+def test_a_talking_face_moves_its_jaw_and_lips_sideways_little(shared_data, split):
+    """The real recording's annotated points (a man talking and laughing toward the camera, the neutral
+    frame picked): the motions a talking face barely makes, the jaw and the lips sideways, stay below 0.3
+    in 95 % of the frames (issue 18's bound for a channel the clip barely moves), while the laughs reach
+    full smiles."""
+    from tests.fixtures.fgnet import fgnet_to_points
+
+    res = compute_curves(fgnet_to_points(np.load(shared_data / split)),
+                         params=CurveParams(scale="CALIBRATED", neutral=None))
+    p95 = dict(zip(EXTRA_CHANNELS, np.percentile(res.extra_fitted, 95, axis=0)))
+    for c in ("jaw_left", "jaw_right", "mouth_left", "mouth_right"):
+        assert p95[c] < 0.3, (c, round(p95[c], 3))
+    assert min(p95["smile_l"], p95["smile_r"]) > 0.7, p95
