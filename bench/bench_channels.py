@@ -9,7 +9,8 @@ frames 0–999 (its errors against the annotation, in eye distances, a stretch o
 value of the grid with the least mean RMSE of the fitted channels over both. The figures are on the 50 scanned
 identities (held out), through :func:`~facedrive_addon.core.curves.compute_curves` (raw and fitted), the
 head still or turning ±20° and nodding ±10°, the points exact or off as the tracker's are on frames
-2000–3999 (held out too; at 360×288 the annotation's own jitter is part of that error).
+2000–3999 (held out too; at 360×288 the annotation's own jitter is part of that error). First, on the
+real recording itself: the channels from the tracker's points against those from the annotation.
 """
 from _common import ict_facekit, shared_data_dir, table  # noqa: E402  (sets the thread count first)
 
@@ -35,13 +36,35 @@ def tracking_errors(data):
 
     from tests.fixtures.fgnet import eye_distance, fgnet_to_points
 
-    out = {}
+    out, tracks = {}, {}
     for name in ("dev", "dev2"):
         first, lm = splits(data, Path(tempfile.mkdtemp(prefix="fd_channels_")))[name]
         gt = fgnet_to_points(lm)
-        pts, _, _ = ours(first, len(lm), gt[0])
+        pts, lost, _ = ours(first, len(lm), gt[0])
         out[name] = (pts - gt) / eye_distance(lm)[:, None, None]
-    return out
+        tracks[name] = (gt, pts, lost)
+    return out, tracks
+
+
+def real_recording(tracks):
+    """The real recording: the extra channels from FaceDrive's track against those from the annotation
+    (the same fit; the neutral frame picked on the annotation), r, and the share of frames each reaches."""
+    from facedrive_addon.core.channels import EXTRA_CHANNELS
+    from facedrive_addon.core.curves import CurveParams, compute_curves
+
+    for name, (gt, pts, lost) in tracks.items():
+        a = compute_curves(gt, params=CurveParams(scale="CALIBRATED", neutral=None))
+        b = compute_curves(np.where(lost[..., None], np.nan, pts), valid=~lost,
+                           params=CurveParams(scale="CALIBRATED", neutral=a.neutral))
+        rows = []
+        for k, c in enumerate(EXTRA_CHANNELS):
+            x, y = a.extra_fitted[:, k], b.extra_fitted[:, k]
+            r = np.corrcoef(x, y)[0, 1] if x.std() > 0 and y.std() > 0 else float("nan")
+            rows.append((c, f"{r:.2f}", f"{np.percentile(x, 95):.2f}", f"{np.percentile(y, 95):.2f}"))
+        print(f"FGNet {name} ({'frames 0–999' if name == 'dev' else 'frames 2000–3999'}), tracked against the "
+              f"annotation ({a.neutral_note}):")
+        table(rows, ("channel", "r", "95th pct, annotation", "95th pct, tracked"))
+        print()
 
 
 def _films(ict, seeds, faces, yaw=None, pitch=None, errors=None):
@@ -113,7 +136,8 @@ def main():
         return 1
     from facedrive_addon.core.channels import RIDGE
 
-    errors = tracking_errors(shared_data_dir())
+    errors, tracks = tracking_errors(shared_data_dir())
+    real_recording(tracks)
     ridge = choose(ict, errors["dev"])
     if ridge != RIDGE:
         print(f"(the shipped RIDGE is {RIDGE}: the figures below are with the chosen {ridge})\n")

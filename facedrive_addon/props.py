@@ -155,10 +155,12 @@ def _key_map_changed(self, context):
     keydrive.mapping_changed(self.id_data)
 
 
+_EXTRA_LABELS = {"smile_l": "Smile L", "smile_r": "Smile R", "stretch_l": "Stretch L", "stretch_r": "Stretch R",
+                 "pucker": "Pucker", "jaw_left": "Jaw L", "jaw_right": "Jaw R", "mouth_left": "Lips L",
+                 "mouth_right": "Lips R", "brow_inner": "Brow In", "brow_outer_l": "Brow L", "brow_outer_r": "Brow R"}
 _CURVE_ITEMS = tuple((c, c.replace("_l", " L").replace("_r", " R").title(), f"The {c} curve (fd_{c})")
                      for c in ("mouth", "eye_l", "eye_r", "face", "brow")) + tuple(
-    (c, c.replace("_l", " L").replace("_r", " R").replace("_", " ").title(),
-     f"The {c.replace('_', ' ')} channel (fd_{c}): the weight of ARKit's {ARKIT_OF[c]}") for c in EXTRA_CHANNELS)
+    (c, _EXTRA_LABELS[c], f"The extra channel fd_{c}: the weight of ARKit's {ARKIT_OF[c]}") for c in EXTRA_CHANNELS)
 """The channels a mapping row can name: the five curves, then the extra ones (appended, so that files
 saved with the five keep their rows)."""
 

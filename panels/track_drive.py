@@ -42,7 +42,7 @@ def _draw_key_map(layout, obj, by_keys):
         col.label(text=f"Default mapping, {len(default)} rows (written by Track & Drive)", icon="INFO")
     for i, r in enumerate(rows):
         row = col.row(align=True)
-        split = row.split(factor=0.27, align=True)      # the key's name gets the room
+        split = row.split(factor=0.3, align=True)       # the key's name gets the room
         split.prop(r, "curve", text="")
         rest = split.split(factor=0.72, align=True)
         if keys is not None:

@@ -278,8 +278,8 @@ def key_weights(obj, weights: np.ndarray, first: int = 1, channels: dict | None 
     frames = np.arange(first, first + len(weights), dtype=np.float32)
     for c, keys in enumerate((channels or CHANNELS).values()):
         for k in keys:
-            if kd.key_blocks.get(k) is None:
-                continue
+            if kd.key_blocks.get(k) is None:           # the truth would have it, the film not
+                raise ValueError(f"the head has no shape key {k!r} to key the known weights on")
             fc = curves.new(f'key_blocks["{k}"].value')
             fc.keyframe_points.add(len(frames))
             fc.keyframe_points.foreach_set("co", np.c_[frames, weights[:, c]].astype(np.float32).ravel())
@@ -323,7 +323,8 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     ict = ICT(folder or REPO.parent / "shared" / "data" / "ict_facekit")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
-    head, points = add_ict_head(scene.collection, ict, face=face)
+    channels = CHANNELS if known is None else known[1]
+    head, points = add_ict_head(scene.collection, ict, face=face, keys=sorted({k for ks in channels.values() for k in ks}))
     # The nose tip 10 cm in front of the world origin, where the studio's camera looks.
     bpy.context.view_layer.update()
     nose = head.matrix_world @ Vector(points[-1])
@@ -333,7 +334,6 @@ def film(out: Path, n_frames: int = 150, size: int = 360, samples: int = 16, fac
     scene.cycles.use_animated_seed = new_seed
     scene.render.fps = FPS
     scene.frame_start, scene.frame_end = 1, n_frames
-    channels = CHANNELS if known is None else known[1]
     weights = (np.zeros((n_frames, len(CHANNELS))) if still else performance(n_frames)) if known is None \
         else np.asarray(known[0], dtype=np.float64)
     if len(weights) != n_frames:

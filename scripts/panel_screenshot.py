@@ -1,6 +1,7 @@
 """Set up a real Blender for a screenshot of the N-panel (maintainers; run under a display):
 
-    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] [--head-rig] [--calibrated] [--face NAME] &
+    blender --python scripts/panel_screenshot.py -- ZIP SCENE.blend [--no-track] [--head-rig] [--calibrated] [--face NAME]
+        [--extra-channels] &
     # wait for FACEDRIVE_READY on stdout, then: import -window root docs/panel.png
     # (Blender 4.3 under Xvfb may keep the sidebar on its Item tab: click the FaceDrive tab first,
     #  e.g. xdotool mousemove 1308 259 click 1 on a 1600 × 1000 screen.)
@@ -8,7 +9,8 @@
 Installs the extension zip into the (temporary) user folder, opens the scene, runs Track & Drive and
 shows the FaceDrive tab of the 3D Viewport's sidebar. With --head-rig, Head Motion goes onto the bone of
 an armature added under the head (the panel's Head Rig and Head Bone). With --calibrated, the curves are on
-the calibrated scale (the panel then shows the clip's lens). (Blender's own screen.screenshot reads back
+the calibrated scale (the panel then shows the clip's lens). With --extra-channels, the shape-key mapping is
+set to the extra channels (Use Extra Channels) after Track & Drive. (Blender's own screen.screenshot reads back
 black under a software-GL virtual display, hence the outside grab.)
 """
 import sys
@@ -21,6 +23,7 @@ TRACK = "--no-track" not in args          # with --no-track the button is left f
 HEAD_RIG = "--head-rig" in args
 CALIBRATED = "--calibrated" in args
 FACE = args[args.index("--face") + 1] if "--face" in args else "FaceDrive head"   # the face object's name
+EXTRA = "--extra-channels" in args        # the mapping set to the extra channels after Track & Drive
 
 
 def shoot():
@@ -69,6 +72,8 @@ def start():
     if TRACK:
         with bpy.context.temp_override(window=win, view_layer=bpy.context.scene.view_layers[0]):
             print("FACEDRIVE_TRACK", bpy.ops.facedrive.track_and_drive())
+            if EXTRA:
+                print("FACEDRIVE_EXTRA", bpy.ops.facedrive.key_map_extra())
         head.facedrive.show_muscles = True
         head.facedrive.show_details = True
         bpy.context.scene.frame_set(min(130, bpy.context.scene.frame_end))

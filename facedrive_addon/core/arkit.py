@@ -72,8 +72,9 @@ EXTRA_MAPPING = {c: DEFAULT_MAPPING[c] for c in ("mouth", "eye_l", "eye_r")} | {
 """The mapping with the extra channels (:mod:`.channels`): the jaw and the eyes as by default, and every
 extra channel to its own shape (each side's smile to its mouthSmile, the inner and outer brows to theirs,
 in place of the face and brow curves; the pucker, the stretches and the jaw's and lips' sideways motion
-to shapes no curve stands for). Not the default: on the real recording only the smiles follow the
-annotation as the five curves do (``bench/bench_channels.py``, the README's table)."""
+to shapes no curve stands for). Not the default: on a rendered face the stretches, the pucker and the
+jaw's sideways motion do not yet follow the known weights through the tracker, and on the real recording
+the tracked stretches read up to 1 where the annotation has none (the README's figures)."""
 
 _SIDE = re.compile(r"(?:[_.\- ]?(left|right|l|r))$", re.IGNORECASE)
 _BY_KEY = {n.lower(): n for n in ARKIT_NAMES}

@@ -78,13 +78,18 @@ def test_calibrated_curves_from_a_rendered_face_are_its_known_weights(fitted, cu
     assert r >= R_MIN and rmse <= RMSE_MAX, (face, curve, note)
 
 
-_ACROSS = ("issue 15 open: the tracker does not follow the lips across the face: the lip middles' sideways "
-           "motion is not tracked (P1: 0.001 eye distances of spread where the film's is 0.058; the lower lip is "
-           "held on the corners' line) and the mouth corners follow about 40 % of theirs, so the unmix has no "
-           "sideways motion to read; from the film's true points r ≥ 0.90. Tracked: r = {r}, RMSE {rmse}")
-EXTRA_NOT_MET = {c: _ACROSS.format(r=r, rmse=e) for c, r, e in (
-    ("stretch_l", -0.095, 0.123), ("stretch_r", -0.088, 0.136), ("pucker", 0.341, 0.117), ("jaw_left", -0.077, 0.115),
-    ("jaw_right", -0.124, 0.144), ("mouth_left", 0.363, 0.206), ("mouth_right", -0.196, 0.202))}
+_SMALL = ("issue 15 open: the motions that tell {what} apart from the smiles and the lips' sideways motion are a "
+          "few pixels ({how}), and the tracker's mouth points are off by up to 0.02-0.04 eye distances (90th "
+          "percentile) in this film; from the film's true points r {exact}. Tracked: r = {r}, RMSE {rmse}")
+EXTRA_NOT_MET = {c: _SMALL.format(what=what, how=how, exact=exact, r=r, rmse=e) for c, what, how, exact, r, e in (
+    ("stretch_l", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.941, "nan (it reads 0 "
+     "throughout)", 0.108),
+    ("stretch_r", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.959, 0.302, 0.119),
+    ("pucker", "a pucker", "it moves each corner 0.052 eye distances in", 0.922, 0.854, 0.100),
+    ("jaw_left", "the jaw's sideways motion", "it moves the lower lip 0.088 eye distances across, the corners 0.05",
+     0.955, 0.521, 0.117),
+    ("jaw_right", "the jaw's sideways motion", "it moves the lower lip 0.088 eye distances across, the corners 0.05",
+     0.903, 0.387, 0.120))}
 """Extra channels whose figures from the rendered film miss the goal, with the reason."""
 
 

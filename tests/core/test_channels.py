@@ -77,9 +77,9 @@ def test_each_shape_alone_reads_its_own_channel_on_other_faces(ict, channel):
 
 
 TURNING_MISSED = ("issue 19 open (and 18's depths): while the head turns, what is left of the turn in the front view "
-                  "moves the lower lip and the mouth corners across: jawLeft/Right read r 0.80, mouthPucker 0.88, "
-                  "mouthStretchLeft 0.86 on the 50 identities (bench/bench_channels.py); still, every channel "
-                  "r ≥ 0.95, RMSE ≤ 0.055")
+                  "moves the lower lip and the mouth corners across: on the 50 identities (bench/bench_channels.py) "
+                  "jawLeft/Right read r 0.84/0.79, mouthPucker 0.87, mouthStretchLeft 0.87; still, every channel "
+                  "r ≥ 0.94, RMSE ≤ 0.06")
 
 
 @pytest.mark.shared_data
