@@ -70,6 +70,15 @@ def default_map(obj, mapping=None) -> list[tuple[str, str, float]]:
     return rows
 
 
+def set_map(obj, rows) -> None:
+    """Replace the object's mapping by ``rows`` ((channel, key, gain), …)."""
+    s = obj.facedrive
+    s.key_map.clear()
+    for curve, key, gain in rows:
+        row = s.key_map.add()
+        row.curve, row.key, row.gain = curve, key, gain
+
+
 def uses_keys(obj) -> bool:
     """Whether the object is driven through its shape keys (its setting, or Auto and ARKit keys found)."""
     target = obj.facedrive.drive_target
@@ -182,9 +191,8 @@ def apply(obj, plan_: KeyPlan) -> str:
         owned.disown(obj, owned.SHAPE_KEY, name)
         s.drive_key = ""
         owned.remember_key_names(obj)
-    for curve, key, gain in plan_.new_map:
-        row = s.key_map.add()
-        row.curve, row.key, row.gain = curve, key, gain
+    if plan_.new_map:
+        set_map(obj, plan_.new_map)
     write_drivers(obj, plan_.drivers)
     s.keys_driven = True
     msg = (f"driving {len(plan_.drivers)} shape keys of '{obj.name}' ("

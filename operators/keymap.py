@@ -24,9 +24,7 @@ class FACEDRIVE_OT_key_map_add(bpy.types.Operator):
         s = obj.facedrive
         default = keydrive.default_map(obj)
         if not len(s.key_map) and default:
-            for curve, key, gain in default:
-                row = s.key_map.add()
-                row.curve, row.key, row.gain = curve, key, gain
+            keydrive.set_map(obj, default)
         else:
             row = s.key_map.add()
             row.curve, row.gain = "mouth", 1.0         # its key chosen next, in the row
@@ -55,11 +53,7 @@ class FACEDRIVE_OT_key_map_extra(bpy.types.Operator):
         if not rows:
             self.report({"ERROR"}, f"'{obj.name}' has no shape key named after ARKit's shapes to map")
             return {"CANCELLED"}
-        s = obj.facedrive
-        s.key_map.clear()
-        for curve, key, gain in rows:
-            row = s.key_map.add()
-            row.curve, row.key, row.gain = curve, key, gain
+        keydrive.set_map(obj, rows)
         keydrive.mapping_changed(obj)
         self.report({"INFO"}, f"{len(rows)} rows: the extra channels on {len({r[1] for r in rows})} keys")
         return {"FINISHED"}

@@ -30,20 +30,13 @@ NOT_MET = {"neutral": {
 }}
 
 
-@pytest.fixture(scope="module", params=list(FACES))
-def fitted(request, addon, shared_data, tmp_path_factory):
+def _users_scene(first_frame, truth):
+    """A user's scene: a new file, the film's frames opened as a clip, the fifteen points placed on its
+    first frame. Returns (scene, clip)."""
     import bpy
 
-    sys.path.insert(0, str(REPO / "scripts"))
-    from film_ict import film, strip
-
-    from facedrive.facedrive_addon import workflow
     from facedrive.facedrive_addon.core import points as P
 
-    out = tmp_path_factory.mktemp("ict_film")
-    first_frame, weights, truth, _ = film(out, FRAMES, SIZE, SAMPLES, face=FACES[request.param],
-                                          folder=shared_data / "ict_facekit")
-    # A user's scene: the frames opened as a clip, the fifteen points placed on its first frame.
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.render.fps = 25
@@ -53,6 +46,22 @@ def fitted(request, addon, shared_data, tmp_path_factory):
     for p, (x, y) in zip(P.POINTS, truth[0]):
         track = clip.tracking.tracks.new(name=P.track_name(p), frame=1)
         track.markers.find_frame(1).co = (x / w, 1.0 - y / h)
+    return scene, clip
+
+
+@pytest.fixture(scope="module", params=list(FACES))
+def fitted(request, addon, shared_data, tmp_path_factory):
+    import bpy
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    from film_ict import film, strip
+
+    from facedrive.facedrive_addon import workflow
+
+    out = tmp_path_factory.mktemp("ict_film")
+    first_frame, weights, truth, _ = film(out, FRAMES, SIZE, SAMPLES, face=FACES[request.param],
+                                          folder=shared_data / "ict_facekit")
+    scene, clip = _users_scene(first_frame, truth)
     print(workflow.track_clip(clip, scene))
     res = workflow.curves_from_clip(clip, scene)
     tracked, _, _ = workflow.points_from_clip(clip)
@@ -65,12 +74,40 @@ def fitted(request, addon, shared_data, tmp_path_factory):
     note = ("r = " + ", ".join(f"{x:.3f}" for x in r) + ";  RMSE = " + ", ".join(f"{x:.3f}" for x in rmse)
             + f"  ({res.neutral_note})")
     print(note)
-    return request.param, dict(zip(CURVES, zip(r, rmse))), note
+    # Issue 19, item 5: the same film driven back through a character's own ARKit keys. ICT's head (the
+    # neutral, as a user's character) with its 53 scans as shape keys, Fit Curves and Drive as a user runs
+    # them (Drive With: Auto takes the keys), each key's value read per frame as the scene plays it.
+    from film_ict import CHANNELS, add_ict_head
+    from ict import ICT
+
+    character, _ = add_ict_head(scene.collection, ICT(shared_data / "ict_facekit"),
+                                keys=sorted(ICT(shared_data / "ict_facekit").expressions), name="Character")
+    for kb in character.data.shape_keys.key_blocks[1:]:
+        kb.value = 0.0
+    bpy.context.view_layer.objects.active = character
+    character.select_set(True)
+    with bpy.context.temp_override(active_object=character, object=character):
+        assert bpy.ops.facedrive.fit_curves() == {"FINISHED"}
+        assert bpy.ops.facedrive.drive() == {"FINISHED"}
+    assert character.facedrive.keys_driven
+    scan_keys = {k: c for c, keys in zip(CURVES, CHANNELS.values()) for k in keys}
+    kb = character.data.shape_keys.key_blocks
+    values = {k: [] for k in scan_keys}
+    for f in range(1, FRAMES + 1):
+        scene.frame_set(f)
+        for k in scan_keys:
+            values[k].append(kb[k].value)
+    keys = {}
+    for k, curve in scan_keys.items():
+        got, want = np.array(values[k]), weights[:, CURVES.index(curve)]
+        keys[k] = (float(np.corrcoef(got, want)[0, 1]), float(np.sqrt(np.mean((got - want) ** 2))))
+    print("ARKit keys driven from the film:", {k: tuple(round(v, 3) for v in x) for k, x in keys.items()})
+    return request.param, dict(zip(CURVES, zip(r, rmse))), note, keys
 
 
 @pytest.mark.parametrize("curve", CURVES)
 def test_calibrated_curves_from_a_rendered_face_are_its_known_weights(fitted, curve, request):
-    face, figures, note = fitted
+    face, figures, note, _ = fitted
     reason = NOT_MET.get(face, {}).get(curve)
     if reason:
         request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
@@ -105,22 +142,13 @@ def extras_fitted(addon, shared_data, tmp_path_factory):
     from film_ict import film, strip
 
     from facedrive.facedrive_addon import workflow
-    from facedrive.facedrive_addon.core import points as P
     from facedrive.facedrive_addon.core.channels import EXTRA_CHANNELS
 
     W, jaw = performance(FRAMES, 7)
     known = (np.c_[W, jaw], dict(SCANS) | {"jaw": ("jawOpen",)})
     out = tmp_path_factory.mktemp("ict_extra_film")
     first_frame, _, truth, _ = film(out, FRAMES, SIZE, SAMPLES, folder=shared_data / "ict_facekit", known=known)
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    scene.render.fps = 25
-    clip = bpy.data.movieclips.load(str(first_frame))
-    scene.active_clip = clip
-    w, h = clip.size
-    for p, (x, y) in zip(P.POINTS, truth[0]):
-        track = clip.tracking.tracks.new(name=P.track_name(p), frame=1)
-        track.markers.find_frame(1).co = (x / w, 1.0 - y / h)
+    scene, clip = _users_scene(first_frame, truth)
     workflow.track_clip(clip, scene)
     res = workflow.curves_from_clip(clip, scene)
     tracked, _, _ = workflow.points_from_clip(clip)
@@ -152,3 +180,21 @@ def test_extra_channels_from_a_rendered_face_are_its_known_weights(extras_fitted
         request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
     r, rmse, _ = extras_fitted[channel]
     assert r >= R_MIN and rmse <= RMSE_MAX, (channel, round(r, 3), round(rmse, 3))
+
+
+KEY_OF = {"jawOpen": "mouth", "eyeBlink_L": "eye_l", "eyeBlink_R": "eye_r", "mouthSmile_L": "face",
+          "mouthSmile_R": "face", "browInnerUp_L": "brow", "browInnerUp_R": "brow", "browOuterUp_L": "brow",
+          "browOuterUp_R": "brow"}
+
+
+@pytest.mark.parametrize("key", list(KEY_OF))
+def test_a_characters_arkit_keys_driven_from_the_film_are_the_known_weights(fitted, key, request):
+    """Issue 19, item 5: the film tracked and driven back through a character's own ARKit shape keys (Fit
+    Curves, then Drive with the default mapping): each key's value against the weight that made the film,
+    r ≥ 0.9 and RMSE ≤ 0.1. A key misses where its curve does (NOT_MET)."""
+    face, _, note, keys = fitted
+    reason = NOT_MET.get(face, {}).get(KEY_OF[key])
+    if reason:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
+    r, rmse = keys[key]
+    assert r >= R_MIN and rmse <= RMSE_MAX, (face, key, round(r, 3), round(rmse, 3), note)
