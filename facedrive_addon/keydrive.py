@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from . import owned
+from . import fcurves, owned
 from .core import arkit
 from .core.arkit import CHANNELS
 from .core.curves import CURVES
@@ -149,8 +149,6 @@ def remove_drivers(obj) -> None:
 def write_drivers(obj, drivers: dict) -> None:
     """Replace FaceDrive's shape-key drivers with ``drivers`` ({key: ((channel, gain), …)}); the channels'
     properties are made where they are not yet (0 until a fit)."""
-    from . import fcurves
-
     remove_drivers(obj)
     fcurves.ensure_curve_props(obj)
     keys = obj.data.shape_keys
@@ -197,8 +195,6 @@ def apply(obj, plan_: KeyPlan) -> str:
     s.keys_driven = True
     msg = (f"driving {len(plan_.drivers)} shape keys of '{obj.name}' ("
            + ", ".join(sorted(plan_.drivers)[:8]) + (", …" if len(plan_.drivers) > 8 else "") + ")")
-    from . import fcurves
-
     unfitted = sorted({c for terms in plan_.drivers.values() for c, _ in terms if c not in CURVES})
     if unfitted and fcurves.fit_action(obj) is not None and not fcurves.has_extras(obj):
         msg += (f"; the fit has no extra channels ({', '.join(unfitted)}: made before them), so their keys stay at "
