@@ -80,8 +80,8 @@ def fitted(request, addon, shared_data, tmp_path_factory):
     from film_ict import CHANNELS, add_ict_head
     from ict import ICT
 
-    character, _ = add_ict_head(scene.collection, ICT(shared_data / "ict_facekit"),
-                                keys=sorted(ICT(shared_data / "ict_facekit").expressions), name="Character")
+    ict = ICT(shared_data / "ict_facekit")
+    character, _ = add_ict_head(scene.collection, ict, keys=sorted(ict.expressions), name="Character")
     for kb in character.data.shape_keys.key_blocks[1:]:
         kb.value = 0.0
     bpy.context.view_layer.objects.active = character
@@ -119,21 +119,22 @@ _SMALL = ("issue 15 open: the motions that tell {what} apart from the smiles and
           "few pixels ({how}), and the tracker's mouth points are off by up to 0.02-0.04 eye distances (90th "
           "percentile) in this film; from the film's true points r {exact}. Tracked: r = {r}, RMSE {rmse}")
 EXTRA_NOT_MET = {c: _SMALL.format(what=what, how=how, exact=exact, r=r, rmse=e) for c, what, how, exact, r, e in (
-    ("stretch_l", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.941, "nan (it reads 0 "
-     "throughout)", 0.108),
-    ("stretch_r", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.959, 0.302, 0.119),
-    ("pucker", "a pucker", "it moves each corner 0.052 eye distances in", 0.922, 0.854, 0.100),
+    ("stretch_l", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.977, 0.897, 0.048),
+    ("stretch_r", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.964, -0.031, 0.154),
+    ("pucker", "a pucker", "it moves each corner 0.052 eye distances in", 0.932, 0.872, 0.084),
     ("jaw_left", "the jaw's sideways motion", "it moves the lower lip 0.088 eye distances across, the corners 0.05",
-     0.955, 0.521, 0.117),
+     0.946, 0.475, 0.112),
     ("jaw_right", "the jaw's sideways motion", "it moves the lower lip 0.088 eye distances across, the corners 0.05",
-     0.903, 0.387, 0.120))}
+     0.888, 0.242, 0.186))}
+EXTRA_NOT_MET["mouth_right"] = ("issue 15 open: the lips' sideways motion to the right reads r 0.940, RMSE 0.101 "
+                                "through the tracker (0.999 from the film's true points), just above the bound")
 """Extra channels whose figures from the rendered film miss the goal, with the reason."""
 
 
 @pytest.fixture(scope="module")
 def extras_fitted(addon, shared_data, tmp_path_factory):
-    """The neutral ICT face performing known runs of the twelve extra channels' scans over an opening jaw
-    (scripts/extra_film.py, seed 7), rendered, tracked from its first frame's true points, fitted with the
+    """A face sampled from ICT's identities (seed 3; the channels' table is the generic neutral's) performing
+    known runs of the twelve extra channels' scans over an opening jaw (scripts/extra_film.py, seed 7), rendered, tracked from its first frame's true points, fitted with the
     scene's defaults: each extra channel against its weight."""
     import bpy
 
@@ -147,7 +148,8 @@ def extras_fitted(addon, shared_data, tmp_path_factory):
     W, jaw = performance(FRAMES, 7)
     known = (np.c_[W, jaw], dict(SCANS) | {"jaw": ("jawOpen",)})
     out = tmp_path_factory.mktemp("ict_extra_film")
-    first_frame, _, truth, _ = film(out, FRAMES, SIZE, SAMPLES, folder=shared_data / "ict_facekit", known=known)
+    first_frame, _, truth, _ = film(out, FRAMES, SIZE, SAMPLES, face=FACES["sampled"], folder=shared_data / "ict_facekit",
+                                    known=known)
     scene, clip = _users_scene(first_frame, truth)
     workflow.track_clip(clip, scene)
     res = workflow.curves_from_clip(clip, scene)
