@@ -12,6 +12,8 @@ fair test of other faces). Goal: cosine ≥ 0.90 and ratio within 0.8–1.25 on 
 After each table, the open jaw's folds on the same faces (``scripts/scan_match.py``'s ``folds``): how many
 of the face's triangles turn over and the 99th percentile of the bend between neighbours, against the
 scan's own jawOpen on that face. Goal: no more triangles turned than the scan turns, the bend within 30°.
+Then the ARKit keys Bake ARKit Shape Keys makes on those faces against the scans of those shapes (issue 19:
+cosine ≥ 0.90).
 """
 from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
@@ -37,24 +39,40 @@ def main():
     from facedrive_addon.core.curves import CURVES
 
     held_out = [None] + [i for i in range(len(ict.identities)) if i not in TRAIN]
-    figures, folds = {}, {}
+    figures, folds, keys = {}, {}, {}
     for face in held_out:
         figures[face], folds[face] = _measure(S, ict, ict.face(face))
+        keys[face] = S.baked_keys(ict, ict.face(face))
     header = ["face"] + [f"fd_{c} cos / ratio" for c in CURVES]
     rows = [["neutral" if f is None else f"identity {f:02d}"] + [f"{m.cosine:.2f} / {m.ratio:.2f}" for m in ms]
             for f, ms in list(figures.items())[:SHOWN + 1]]
     print(f"ICT neutral and {len(held_out) - 1} identities the rig was not fitted on (fitted on {list(TRAIN)})")
     _summarise(rows, figures, header, CURVES)
     _folds(folds)
-    sampled, sampled_folds = {}, {}
+    _keys(keys)
+    sampled, sampled_folds, sampled_keys = {}, {}, {}
     for seed in range(SAMPLED):
         sampled[seed], sampled_folds[seed] = _measure(S, ict, ict.sampled_face(seed))
+        sampled_keys[seed] = S.baked_keys(ict, ict.sampled_face(seed))
     rows = [[f"sampled face {f:02d}"] + [f"{m.cosine:.2f} / {m.ratio:.2f}" for m in ms]
             for f, ms in list(sampled.items())[:SHOWN]]
     print(f"\n{SAMPLED} faces sampled from ICT's identity shapes (seeds 0–{SAMPLED - 1})")
     _summarise(rows, sampled, header, CURVES)
     _folds(sampled_folds)
+    _keys(sampled_keys)
     return 0
+
+
+def _keys(keys):
+    """The baked ARKit keys (Bake ARKit Shape Keys, issue 19) against the scans of those shapes."""
+    names = list(next(iter(keys.values())))
+    cos = np.array([[k[n][0] for n in names] for k in keys.values()])
+    ratio = np.array([[k[n][1] for n in names] for k in keys.values()])
+    table([[n, f"{np.median(cos[:, j]):.2f}", f"{cos[:, j].min():.2f}", f"{np.median(ratio[:, j]):.2f}",
+            f"{ratio[:, j].min():.2f}–{ratio[:, j].max():.2f}"] for j, n in enumerate(names)],
+          ["baked ARKit key", f"cosine, median of {len(keys)}", "worst", "ratio, median", "range"])
+    met = [n for j, n in enumerate(names) if cos[:, j].min() >= 0.9]
+    print(f"goal (cosine ≥ 0.90 on every face) met by: {', '.join(met) or 'none'}")
 
 
 def _measure(S, ict, v):

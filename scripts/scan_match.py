@@ -107,6 +107,30 @@ def channel_fields(ict: ICT, v: np.ndarray, definition=None, landmarks=None) -> 
     return out
 
 
+SCAN_OF_KEY = {"jawOpen": ("jawOpen",), "eyeBlinkLeft": ("eyeBlink_L",), "eyeBlinkRight": ("eyeBlink_R",),
+               "mouthSmileLeft": ("mouthSmile_L",), "mouthSmileRight": ("mouthSmile_R",),
+               "browInnerUp": ("browInnerUp_L", "browInnerUp_R"), "browOuterUpLeft": ("browOuterUp_L",),
+               "browOuterUpRight": ("browOuterUp_R",)}
+"""The ARKit keys Bake ARKit Shape Keys makes (``core/bake.py``'s ``ARKIT_BAKE``) → ICT's scans of that shape
+(both halves of a shape ICT splits)."""
+
+
+def baked_keys(ict: ICT, v: np.ndarray, definition=None) -> dict[str, tuple[float, float]]:
+    """Each ARKit key that Bake ARKit Shape Keys makes on the face ``v`` rigged from its true landmarks
+    (``core/bake.py``'s ``arkit_shapes``, as the operator bakes them) against ICT's scan of that shape:
+    {key: (cosine, ratio)} over the face area (issue 19's measure)."""
+    from facedrive_addon.core.bake import arkit_shapes
+    from facedrive_addon.core.drive import FaceDriver
+    from facedrive_addon.core.rigdef import DEFAULT_DEFINITION, build_rig
+
+    exclude = np.zeros(len(v), bool)
+    exclude[SKIN.stop:] = True
+    rig = build_rig(v, true_landmarks(ict, v), definition or DEFAULT_DEFINITION, exclude=exclude, edges=ict.edges)
+    shapes = arkit_shapes(FaceDriver(v, rig))
+    return {k: compare(shapes[k].astype(np.float64), sum(ict.expressions[s] for s in scans))
+            for k, scans in SCAN_OF_KEY.items()}
+
+
 def scan_field(ict: ICT, curve: str) -> np.ndarray:
     return sum(ict.expressions[s] for s in SCAN_OF[curve])
 
@@ -165,19 +189,20 @@ def seen_triangles(v: np.ndarray, t: np.ndarray, pixel: float = 0.05) -> np.ndar
     return seen
 
 
-def visible_folds(ict: ICT, rest: np.ndarray, moved: np.ndarray) -> tuple[int, float]:
+def visible_folds(ict: ICT, rest: np.ndarray, moved: np.ndarray, seen=None) -> tuple[int, float]:
     """:func:`folds` over the face that is seen from the front at rest (:func:`seen_triangles`), leaving
     out the inner lips, which the outer ones hide: they curl into the mouth and join there (the scan's
     own jawOpen turns 31–42 of the face's triangles over and bends them by up to 165°, all but a few
     there). Returns the triangles that turned over there and the largest change of angle between two
-    neighbours both seen (degrees; issue 16's goal: 30)."""
+    neighbours both seen (degrees; issue 16's goal: 30). ``seen``: :func:`seen_triangles` of ``rest``,
+    where the caller has it already."""
     t, pairs = ict.face_triangles, ict.face_triangle_pairs
 
     def normals(v):
         n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
         return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
-    seen = seen_triangles(rest, t)
+    seen = seen_triangles(rest, t) if seen is None else seen
     n0, n1 = normals(rest), normals(moved)
     flipped = int(((np.einsum("ij,ij->i", n0, n1) < 0) & seen).sum())
     both = pairs[seen[pairs[:, 0]] & seen[pairs[:, 1]]]
