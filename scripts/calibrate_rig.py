@@ -6,10 +6,12 @@ One definition for every mesh (no per-face tuning): for each channel, the shape 
 lids) are searched (bounded Nelder–Mead) for the largest mean cosine between FaceDrive's offsets at
 curve = 1 and the scan's shape of the same expression (``scripts/scan_match.py``) over the training
 faces; for each shape tried, the muscles' contractions are the non-negative least-squares fit to the
-scans, scaled so that the motion in all matches theirs (ratio 1). The jaw's weights are shaped the
-same way, with costs on folds (triangles turned over, sharp bends: :data:`FOLD_COST`, :data:`BEND_COST`)
-and on moving more or less in all than the scan (:data:`RATIO_COST`), its α half of how far
-``jawOpen`` turns the scans' lower teeth.
+scans, scaled so that the motion in all matches theirs (ratio 1); the brow's shapes are also scored on
+how each part matches its own scan (:data:`PART_SCANS`: the inner raise, the outer). The jaw's weights
+are shaped the same way, as the rig makes them (:func:`rigdef.jaw_field`), with costs on folds
+(triangles turned over, sharp bends: :data:`FOLD_COST`, :data:`BEND_COST`, :data:`SEEN_BEND_COST`) and
+on moving more or less in all than the scan (:data:`RATIO_COST`), its α half of how far ``jawOpen``
+turns the scans' lower teeth.
 
 Training faces: ICT identities :data:`TRAIN` (the neutral and the other identities are held out:
 ``bench/bench_scan_match.py`` reports them). Writes ``facedrive_addon/core/rig_fit.json`` (what was
@@ -75,11 +77,15 @@ CHANNELS = {
     "face": ("face", _muscle_knobs("zygomatic_major", *SHAPE, *PLACE)
              + _muscle_knobs("risorius", *SHAPE)
              + _muscle_knobs("levator_labii_superioris", *SHAPE, *PLACE)),
-    "mouth": ("mouth", [Knob("jaw.cheek_band", 0.05, 1.6), Knob("jaw.cheek_below", 0.0, 0.8),
+    # The jaw joint's fade stops at 0.5: beyond it the skin behind the joint follows the jaw by a third or
+    # more, and under the jaw, where the fold cost (ICT's face area) does not look, the sample head's
+    # coarse rows fold (tests/core/test_rigdef.py), although ICT's scans would take it wider.
+    "mouth": ("mouth", [Knob("jaw.join_reach", 0.03, 0.3), Knob("jaw.behind_fade", 0.05, 0.5),
+                        Knob("jaw.cheek_band", 0.05, 1.6), Knob("jaw.cheek_below", 0.0, 0.8),
                         Knob("jaw.lateral_reach", 0.05, 0.8), Knob("jaw.weight_max", 0.5, 1.0),
                         Knob("jaw.corner_weight", 0.0, 0.8),
                          Knob("jaw.corner_reach", 0.1, 1.5), Knob("jaw.corner_depth", 0.05, 0.8),
-                         Knob("jaw.behind_fade", 0.05, 0.6), Knob("jaw.chin_drop", 0.1, 1.2),
+                         Knob("jaw.chin_drop", 0.1, 1.2),
                          Knob("jaw.neck_fade", 0.1, 1.2), Knob("jaw.upper_middle", 0.0, 0.3),
                          Knob("jaw.upper_corner", 0.0, 0.6), Knob("jaw.upper_reach", 0.1, 2.5),
                          Knob("jaw.upper_height", 0.05, 1.0)]),
@@ -94,6 +100,12 @@ CHANNELS = {
 }
 """Channel → (the curve it fits, its knobs). ``eyes`` fits both eyes' curves with one set of lid knobs;
 ``mouth`` the jaw weights' shape, then α (see the module docstring)."""
+
+JOINT_FIRST = {"mouth": ("jaw.join_reach", "jaw.behind_fade")}
+"""Knobs searched together on a grid (:data:`SEARCH_STEPS` values each across their bounds) before the
+passes over single knobs (version 6 on): the joins' reach and the jaw joint's fade decide where the open
+jaw folds the skin (at the lips or under the chin), each moves the fold to where the other decides, and
+set one at a time from a start that folded they led the search to a worse basin than pairs on this grid."""
 
 
 # --- reading and writing knobs ------------------------------------------------------------------
@@ -146,6 +158,7 @@ class Face:
     q: dict
     unit: float
     jaw_cache: dict = field(default_factory=dict)   # (α, mode, ω) → what _fast_jaw_offsets takes once
+    seen: np.ndarray | None = None                   # the face triangles the front view shows at rest
 
 
 def load_face(ict: ICT, identity, definition) -> Face:
@@ -156,7 +169,7 @@ def load_face(ict: ICT, identity, definition) -> Face:
     frame = face_frame(lm)
     q = {k: frame.to_face(x) for k, x in lm.items()}
     reg = rigdef.regions(v, lm, definition, ict.edges)
-    return Face(v, exclude, lm, reg, q, frame.unit)
+    return Face(v, exclude, lm, reg, q, frame.unit, seen=S.seen_triangles(v, ict.face_triangles))
 
 
 def driver(ict: ICT, face: Face, definition, lids_changed=False, jaw_changed=False) -> FaceDriver:
@@ -165,10 +178,7 @@ def driver(ict: ICT, face: Face, definition, lids_changed=False, jaw_changed=Fal
         reg = replace(reg, lids=rigdef.lid_weights(reg.face, face.q, reg.radii, reg.eyeball,
                                                    face_frame(face.landmarks), definition.lids))
     if jaw_changed:
-        jaw = rigdef.jaw_weights(reg.face, face.q, reg.slit, reg.beyond, reg.half_mouth, reg.separate_lips,
-                                 definition.jaw)
-        jaw[reg.eyeball] = 0.0
-        reg = replace(reg, jaw=jaw.astype(np.float32))
+        reg = replace(reg, jaw=_jaw_weights(ict, face, definition).astype(np.float32))
     rig = rigdef.build_rig(face.vertices, face.landmarks, definition, exclude=face.exclude, edges=ict.edges,
                            regions_=reg)
     return FaceDriver(face.vertices, rig)
@@ -191,15 +201,19 @@ def muscle_columns(drv: FaceDriver, curve: str, unit: float) -> dict[str, np.nda
     return cols
 
 
-def fit_contractions(ict, faces, definition, curve):
+def face_columns(ict, faces, definition, curve) -> list[dict[str, np.ndarray]]:
+    """:func:`muscle_columns` of each face."""
+    return [muscle_columns(driver(ict, face, definition), curve, face.unit) for face in faces]
+
+
+def fit_contractions(ict, faces, definition, curve, columns=None):
     """NNLS contractions (E) of the curve's muscles over the faces, scaled to ratio 1; with the mean
-    cosine and the per-face figures."""
+    cosine. ``columns``: :func:`face_columns`, where the caller has them already."""
     from scipy.optimize import nnls
 
     scan = S.scan_field(ict, curve)[S.FACE_AREA].ravel()
     blocks, targets, names = [], [], None
-    for face in faces:
-        cols = muscle_columns(driver(ict, face, definition), curve, face.unit)
+    for face, cols in zip(faces, columns or face_columns(ict, faces, definition, curve)):
         names = list(cols)
         blocks.append(np.column_stack([cols[n] for n in names]) / face.unit)
         targets.append(scan / face.unit)
@@ -211,6 +225,31 @@ def fit_contractions(ict, faces, definition, curve):
     cosines = [float(f @ t / (np.linalg.norm(f) * np.linalg.norm(t))) if np.linalg.norm(f) > 0 else 0.0
                for f, t in zip(fits, targets)]
     return dict(zip(names, x)), float(np.mean(cosines))
+
+
+PART_SCANS = {"frontalis": ("browOuterUp_L", "browOuterUp_R"), "frontalis_medial": ("browInnerUp_L", "browInnerUp_R")}
+"""Muscles (both sides together) that make an ARKit shape of their own when baked (``core/bake.py``:
+browOuterUpLeft/Right each side's frontalis, browInnerUp the medial one), and the scans of that part of
+the expression. Version 6 on, the brow's shapes are fitted to these too, not only to the whole raise:
+fitted to the whole alone, the medial frontalis took some of the outer raise, and its own field, baked as
+browInnerUp, matched that scan less than issue 19 asks."""
+PART_WEIGHT = 0.5
+"""The brow's objective: the whole raise's mean cosine, plus this times the parts' mean cosine."""
+
+
+def part_cosines(ict, faces, definition, curve, columns=None) -> dict[str, float]:
+    """Mean cosine over the faces of each :data:`PART_SCANS` muscle's own field (its columns at any
+    contraction: a cosine does not see the scale) against its part of the scans, for the muscles of
+    ``curve`` that have one. ``columns``: :func:`face_columns`, where the caller has them already."""
+    out: dict[str, list] = {}
+    for cols in columns or face_columns(ict, faces, definition, curve):
+        for name, shapes in PART_SCANS.items():
+            if name in cols:
+                scan = sum(ict.expressions[s] for s in shapes)[S.FACE_AREA].ravel()
+                col = cols[name]
+                n = np.linalg.norm(col) * np.linalg.norm(scan)
+                out.setdefault(name, []).append(float(col @ scan / n) if n > 0 else 0.0)
+    return {k: float(np.mean(v)) for k, v in out.items()}
 
 
 def refit_contractions(ict, faces, definition, channel) -> tuple:
@@ -274,6 +313,15 @@ def lid_figures(ict, faces, definition, fast=False):
     return float(np.mean(cos)), float(np.mean(ratio))
 
 
+def _jaw_weights(ict, face, definition, inside=None):
+    """The jaw's weights on the face as the rig gives them (:func:`rigdef.jaw_field`: the joins' smoothing
+    and the parts inside the mouth included), for the definition's jaw."""
+    reg = face.regions
+    return rigdef.jaw_field(face.vertices, np.asarray(ict.edges, np.int64).reshape(-1, 2), reg.face, face.q, reg.slit,
+                            reg.beyond, reg.eyeball, reg.half_mouth, reg.separate_lips, definition.jaw, face.unit,
+                            inside=inside)
+
+
 def _fast_jaw_offsets(ict, face, definition):
     """The open jaw's offsets over the face area alone, as the driver makes them there: its weights
     (:func:`rigdef.jaw_weights`, the parts inside the mouth by side) turned by the β that the mouth
@@ -291,11 +339,7 @@ def _fast_jaw_offsets(ict, face, definition):
                                     definition.jaw.tilted_teeth)
         face.jaw_cache[key] = (drv.jaw_angle(np.array([1.0, 0, 0, 0, 0])), drv.rig.jaw.pivot, drv.rig.jaw.axis, inside)
     beta, pivot, axis, inside = face.jaw_cache[key]
-    jaw = rigdef.jaw_weights(reg.face, face.q, reg.slit, reg.beyond, reg.half_mouth, reg.separate_lips,
-                             definition.jaw)
-    if definition.jaw.loose_parts:
-        jaw = np.where(np.isnan(inside), jaw, inside)
-    jaw[reg.eyeball] = 0.0
+    jaw = _jaw_weights(ict, face, definition, inside)
     off = np.zeros_like(face.vertices)
     off[S.FACE_AREA] = Rotor(face.vertices[S.FACE_AREA], pivot, axis, jaw[S.FACE_AREA].astype(np.float32)).offsets(beta)
     return off
@@ -303,10 +347,12 @@ def _fast_jaw_offsets(ict, face, definition):
 
 def jaw_figures(ict, faces, definition, bends=False, fast=False):
     """Mean cosine and ratio of the open jaw (mouth = 1) against ``jawOpen`` over the faces; with
-    ``bends``, also the mean count of face triangles turned over and the mean 99th percentile of the
-    bend between neighbouring ones (:func:`scan_match.folds`); ``fast``: the jaw over the face area
-    alone (:func:`_fast_jaw_offsets`, the search's objective), else through the whole driver."""
-    cos, ratio, flipped, bend = [], [], [], []
+    ``bends``, also the mean count of face triangles turned over, the mean 99th percentile of the
+    bend between neighbouring ones (:func:`scan_match.folds`), the largest bend between two
+    triangles of the face seen from the front (:func:`scan_match.visible_folds`, over all the faces);
+    ``fast``: the jaw over the face area alone (:func:`_fast_jaw_offsets`, the search's objective), else
+    through the whole driver."""
+    cos, ratio, flipped, bend, seen_bend = [], [], [], [], []
     for face in faces:
         if fast:
             off = _fast_jaw_offsets(ict, face, definition)
@@ -319,8 +365,9 @@ def jaw_figures(ict, faces, definition, bends=False, fast=False):
             n, p99, _ = S.folds(ict, face.vertices, face.vertices + off)
             flipped.append(n)
             bend.append(p99)
+            seen_bend.append(S.visible_folds(ict, face.vertices, face.vertices + off, seen=face.seen)[1])
     out = (float(np.mean(cos)), float(np.mean(ratio)))
-    return out + (float(np.mean(flipped)), float(np.mean(bend))) if bends else out
+    return out + (float(np.mean(flipped)), float(np.mean(bend)), float(np.max(seen_bend))) if bends else out
 
 
 FOLD_COST = 1e-3
@@ -332,6 +379,10 @@ RATIO_FREE = 0.05
 BEND_COST, BEND_FREE = 5e-3, 12.0
 """… and each degree of the 99th-percentile bend between neighbouring triangles beyond what the scan's
 own jawOpen bends (12° on the neutral)."""
+SEEN_BEND_COST, SEEN_BEND_FREE = 5e-3, 20.0
+"""… and each degree of the largest bend between two triangles of the face seen from the front, over the
+training faces, beyond 20° (issue 16's goal is 30° on every face: the margin is for faces not trained
+on). Version 6 on; version 5's fit, which did not pay it, bent the lower lip's outer surface beyond 30°."""
 
 
 def jaw_alpha(ict, faces) -> float:
@@ -342,22 +393,46 @@ def jaw_alpha(ict, faces) -> float:
 
 SEARCH_STEPS = 5
 """Values tried across each knob's bounds before the simplex starts."""
+SEARCH_PASSES = 3
+"""… in at most this many passes over the knobs, until a pass changes none (version 6 on: one pass took
+the first knobs to make up for a start that folded, and the simplex stayed near there)."""
 
 
-def coordinate_search(objective, x, bounds):
-    """One pass over the knobs, each set to the best of :data:`SEARCH_STEPS` values across its bounds
-    (the others held): the simplex that follows starts near its own scale of the start, and a knob
-    whose better value lies far off (the jaw joint's fade, where a narrow one folds the skin over the
-    jaw's angle) would otherwise never be reached."""
+def joint_search(objective, x, bounds, which):
+    """The best of :data:`SEARCH_STEPS` values across the bounds of each knob ``which`` (indices), every
+    combination tried, the others held; ``x`` where none is better."""
+    import itertools
+
     x = np.array(x, dtype=np.float64)
     best = objective(x)
-    for i, (lo, hi) in enumerate(bounds):
-        for value in np.linspace(lo, hi, SEARCH_STEPS):
-            y = x.copy()
-            y[i] = value
-            f = objective(y)
-            if f < best:
-                best, x = f, y
+    grids = [np.linspace(*bounds[i], SEARCH_STEPS) for i in which]
+    for values in itertools.product(*grids):
+        y = x.copy()
+        y[list(which)] = values
+        f = objective(y)
+        if f < best:
+            best, x = f, y
+    return x
+
+
+def coordinate_search(objective, x, bounds, passes=SEARCH_PASSES):
+    """Passes over the knobs, each set to the best of :data:`SEARCH_STEPS` values across its bounds
+    (the others held), until a pass changes none: the simplex that follows starts near its own scale
+    of the start, and a knob whose better value lies far off (the jaw joint's fade, where a narrow one
+    folds the skin over the jaw's angle) would otherwise never be reached."""
+    x = np.array(x, dtype=np.float64)
+    best = objective(x)
+    for _ in range(passes):
+        moved = False
+        for i, (lo, hi) in enumerate(bounds):
+            for value in np.linspace(lo, hi, SEARCH_STEPS):
+                y = x.copy()
+                y[i] = value
+                f = objective(y)
+                if f < best:
+                    best, x, moved = f, y, True
+        if not moved:
+            break
     return x
 
 
@@ -390,14 +465,24 @@ def fit_channel(ict, faces, definition, channel, maxfev):
                 cos, ratio = lid_figures(ict, faces, d, fast=True)
                 return -cos + RATIO_COST * max(abs(np.log(ratio)) - RATIO_FREE, 0.0)
             if channel == "mouth":
-                cos, ratio, flipped, bend = jaw_figures(ict, faces, d, bends=True, fast=True)
+                cos, ratio, flipped, bend, seen_bend = jaw_figures(ict, faces, d, bends=True, fast=True)
                 return (-cos + FOLD_COST * flipped + BEND_COST * max(bend - BEND_FREE, 0.0)
-                        + RATIO_COST * abs(np.log(ratio)))
-            return -fit_contractions(ict, faces, d, curve)[1]
+                        + SEEN_BEND_COST * max(seen_bend - SEEN_BEND_FREE, 0.0) + RATIO_COST * abs(np.log(ratio)))
+            columns = face_columns(ict, faces, d, curve)
+            whole = fit_contractions(ict, faces, d, curve, columns)[1]
+            parts = part_cosines(ict, faces, d, curve, columns) if channel == "brow" else {}
+            return -(whole + PART_WEIGHT * np.mean(list(parts.values()))) if parts else -whole
         except ValueError:                      # an impossible shape (R_f ≤ R_s, …): the worst score
             return 1.0
 
-    before = -objective(start) if channel != "mouth" else jaw_figures(ict, faces, shaped(start))[0]
+    if channel == "mouth":
+        before = jaw_figures(ict, faces, shaped(start))[0]
+    elif channel == "eyes":
+        before = -objective(start)
+    else:
+        before = fit_contractions(ict, faces, shaped(start), curve)[1]
+    if channel in JOINT_FIRST:
+        start = joint_search(objective, start, bounds, [[k.path for k in knobs].index(p) for p in JOINT_FIRST[channel]])
     start = coordinate_search(objective, start, bounds)
     res = minimize(objective, start, method="Nelder-Mead", bounds=bounds,
                    options={"maxfev": maxfev, "xatol": 1e-3, "fatol": 1e-4})
@@ -407,12 +492,15 @@ def fit_channel(ict, faces, definition, channel, maxfev):
         contractions = {}
     elif channel == "mouth":
         contractions = {}
-        cos, ratio, flipped, bend = jaw_figures(ict, faces, d, bends=True)
-        extra = {"flipped_triangles": round(flipped, 1), "bend_p99_deg": round(bend, 1)}
+        cos, ratio, flipped, bend, seen_bend = jaw_figures(ict, faces, d, bends=True)
+        extra = {"flipped_triangles": round(flipped, 1), "bend_p99_deg": round(bend, 1),
+                 "seen_bend_max_deg": round(seen_bend, 1)}
     else:
         contractions, cos = fit_contractions(ict, faces, d, curve)
         d = with_contractions(d, contractions)
         ratio = 1.0
+        if channel == "brow":
+            extra = {"part_cosines": {k: round(v, 4) for k, v in part_cosines(ict, faces, d, curve).items()}}
     changes = {k.path: (float(a), float(b)) for k, a, b in zip(knobs, start, res.x)}
     if channel == "mouth":
         changes["jaw.alpha_deg"] = (float(alpha0), float(get_knob(d, "jaw.alpha_deg")))

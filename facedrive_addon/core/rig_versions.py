@@ -8,19 +8,23 @@ hand, no parts inside the mouth following the jaw). Version 2: the first fit to 
 :data:`.rigdef.THIRD_DEFINITION`, the jaw refitted (a wider fade at the jaw joint: the skin over the
 jaw's angle no longer folds). Version 4: :data:`.rigdef.FOURTH_DEFINITION`, refitted with the lids'
 slide toward the nose (a real blink's lower lid slides medially more than it rises) and the jaw drawing
-the skin above the slit down beside the mouth corners. Version 5: :data:`.rigdef.DEFAULT_DEFINITION`,
+the skin above the slit down beside the mouth corners. Version 5: :data:`.rigdef.FIFTH_DEFINITION`,
 version 4's fit with the jaw's weights made smooth where split lips' surfaces join (inside the mouth,
 at the corners), which version 4 folded, and split lips told by the skin's own vertices (version 4 took
-teeth lying against fused lips for a seam). Never edit a shipped version: add one.
+teeth lying against fused lips for a seam). Version 6: :data:`.rigdef.DEFAULT_DEFINITION`, those joins
+smoothed by the biharmonic equation (no kink in the weight's slope where the smoothing ends, at which
+version 5 bent the lower lip), the jaw fitted again through its whole weights, and the brows fitted
+also to each part's own scan (the inner raise to browInnerUp, the outer to browOuterUp). Never edit a
+shipped version: add one.
 """
 from __future__ import annotations
 
-from .rigdef import (DEFAULT_DEFINITION, FIRST_DEFINITION, FOURTH_DEFINITION, SECOND_DEFINITION, THIRD_DEFINITION,
-                     RigDefinition)
+from .rigdef import (DEFAULT_DEFINITION, FIFTH_DEFINITION, FIRST_DEFINITION, FOURTH_DEFINITION, SECOND_DEFINITION,
+                     THIRD_DEFINITION, RigDefinition)
 
 __all__ = ["RIG_VERSION", "FIRST_DEFINITION", "definition_of"]
 
-RIG_VERSION = 5
+RIG_VERSION = 6
 """The version new rigs get."""
 
 
@@ -35,6 +39,8 @@ def definition_of(version: int) -> RigDefinition:
     if version == 4:
         return FOURTH_DEFINITION
     if version == 5:
+        return FIFTH_DEFINITION
+    if version == 6:
         return DEFAULT_DEFINITION
     raise ValueError(f"rig version {version} is not one this FaceDrive knows (1 … {RIG_VERSION}): the file was "
                      "rigged by a newer FaceDrive; update the add-on, or Set Up Rig again")

@@ -136,6 +136,14 @@ class JawDef:
     # made harmonic along the surface, so the opening stretches that sheet instead of folding it
     # (:func:`smooth_across_joins`; version 5 on). 0: the weight steps there as the sides have it.
     join_reach: float = 0.0
+    # … by Laplace's equation (1: the weight is continuous at the zone's edge, its slope is not, and
+    # the skin there bends at that kink; version 5) or by the biharmonic one (2: weight and slope both
+    # run on from the weights around; version 6 on).
+    join_order: int = 1
+    # Fused lips: the reach of that smoothing about the mouth corners' joins (None: join_reach). Their
+    # weights' blend across the slit is what parts them, and a wide reach smoothed it away: the lips
+    # stretched down with the chin instead of opening (version 6 on: version 5's reach).
+    fused_join_reach: float | None = None
     # Version 5 on: split lips are told by pairs of the skin's own vertices (the largest part), not by a
     # tooth or gum lying against a lip (which made fused lips read as split).
     skin_seams_only: bool = False
@@ -314,11 +322,24 @@ FOURTH_DEFINITION = apply_fit(FOURTH_BASE, _load_fit(FIT_FILE_V4))
 JOIN_REACH = 0.1
 """E: version 5's :attr:`JawDef.join_reach`. Chosen on the calibration's training faces (ICT identities
 0–4) among 0.03–0.2, where their jawOpen cosine is highest; ``bench/bench_scan_match.py`` reports the
-held-out faces."""
-CURRENT_BASE = replace(FOURTH_BASE, jaw=replace(FOURTH_BASE.jaw, join_reach=JOIN_REACH, skin_seams_only=True))
-"""What the newest version adds beside the fit: version 4's, the jaw's weights made smooth where the lips'
+held-out faces. From version 6 on the calibration fits it with the jaw's other knobs."""
+FIFTH_BASE = replace(FOURTH_BASE, jaw=replace(FOURTH_BASE.jaw, join_reach=JOIN_REACH, skin_seams_only=True))
+"""What version 5 added beside its fit: version 4's, the jaw's weights made harmonic where the lips'
 surfaces join (:func:`smooth_across_joins`), and split lips told by the skin's own vertices alone
-(:attr:`JawDef.skin_seams_only`). The definition the calibration fits."""
+(:attr:`JawDef.skin_seams_only`)."""
+FIT_FILE_V5 = Path(__file__).with_name("rig_fit_v5.json")
+"""The fit of rig version 5, kept as it shipped (version 4's fit: its jaw was fitted before the joins were
+smoothed, and where Laplace's smoothing met the lower lip's outer surface the skin bent at its kink)."""
+FIFTH_DEFINITION = apply_fit(FIFTH_BASE, _load_fit(FIT_FILE_V5))
+"""Rig version 5, as it shipped: :data:`FIFTH_BASE` with :data:`FIT_FILE_V5`."""
+
+CURRENT_BASE = replace(FIFTH_BASE, jaw=replace(FIFTH_BASE.jaw, join_order=2, fused_join_reach=JOIN_REACH))
+"""What the newest version adds beside the fit: version 5's, with the joins smoothed by the biharmonic
+equation (:attr:`JawDef.join_order` 2: no kink in the weight's slope where the smoothing ends), on fused
+lips within version 5's reach of the corners (:attr:`JawDef.fused_join_reach`: the fit, made on split
+lips, takes a wider one, which smoothed away the blend across a fused slit that parts it), and the
+jaw fitted through the whole of its weights (:func:`jaw_field`, the joins' smoothing included, which
+version 5's fit did not see). The definition the calibration fits."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
@@ -504,18 +525,8 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                 side = _nearer_edge(p, e, upper, lower, limit=0.12 * frame.unit)
                 near = (np.abs(rel) < 0.04) & (beyond < 0.02) & (side != 0)
                 rel = np.where(near, side * (np.abs(rel) + 0.003), rel)
-    jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, definition.jaw)
-    if e is not None and definition.jaw.join_reach > 0:
-        # Split lips join inside the mouth and at the corners; fused lips join all along the slit, where
-        # the weight's blend across the lips is what parts them: there only the corners' joins count.
-        mouth = _mouth_zone(beyond, rel, eyeball)
-        jaw_w = smooth_across_joins(p, e, jaw_w, rel > 0, definition.jaw.join_reach * frame.unit,
-                                    where=mouth if separate else mouth & (beyond > -0.05))
+    jaw_w = jaw_field(p, e, f, q, rel, beyond, eyeball, half_mouth, separate, definition.jaw, frame.unit)
     pivot_w = q["JAW"][2]
-    if e is not None and definition.jaw.loose_parts:
-        inside = mouth_parts(f, e, q, half_mouth, definition.jaw.tilted_teeth)
-        jaw_w = np.where(np.isnan(inside), jaw_w, inside)
-    jaw_w[eyeball] = 0.0
     near_mouth = (np.abs(u - mouth_u) < 1.35 * half_mouth) & (v > q["P2"][1] - 0.45) & (v < q["N"][1]) \
         & (w > pivot_w)
     upper_lip = near_mouth & (rel > 0)
@@ -527,7 +538,30 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                    half_mouth=float(half_mouth))
 
 
-def smooth_across_joins(p, edges, weights, upper, reach: float, where=None) -> np.ndarray:
+def jaw_field(p, edges, f, q: dict, rel, beyond, eyeball, half_mouth: float, separate: bool, J: JawDef,
+              unit: float, inside=None) -> np.ndarray:
+    """The jaw's per-vertex weights (N,) float64 as the rig gives them: :func:`jaw_weights`, made smooth
+    where split lips' surfaces join (:func:`smooth_across_joins`), the parts inside the mouth by side
+    (:func:`mouth_parts`; ``inside``: that function's answer, where the caller has it already), none on
+    the eyeballs. ``p``: the vertices (object units, ``unit`` to one E); ``edges`` None: by height alone.
+    The calibration (``scripts/calibrate_rig.py``) fits the jaw through this function."""
+    jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, J)
+    if edges is not None and J.join_reach > 0:
+        # Split lips join inside the mouth and at the corners; fused lips join all along the slit, where
+        # the weight's blend across the lips is what parts them: there only the corners' joins count.
+        mouth = _mouth_zone(beyond, rel, eyeball)
+        reach = J.join_reach if separate or J.fused_join_reach is None else J.fused_join_reach
+        jaw_w = smooth_across_joins(p, edges, jaw_w, rel > 0, reach * unit,
+                                    where=mouth if separate else mouth & (beyond > -0.05), order=J.join_order)
+    if edges is not None and J.loose_parts:
+        if inside is None:
+            inside = mouth_parts(f, edges, q, half_mouth, J.tilted_teeth)
+        jaw_w = np.where(np.isnan(inside), jaw_w, inside)
+    jaw_w[eyeball] = 0.0
+    return jaw_w
+
+
+def smooth_across_joins(p, edges, weights, upper, reach: float, where=None, order: int = 1) -> np.ndarray:
     """Jaw weights ``weights`` (N,) made harmonic near where split lips' surfaces are one sheet.
 
     Split lips lie on each other in front, but a mesh joins them somewhere: inside the mouth (a
@@ -542,6 +576,11 @@ def smooth_across_joins(p, edges, weights, upper, reach: float, where=None) -> n
     such edge or lies wholly within reach of one. ``where`` (N,) bool, optional: only edges between two
     of these vertices count (the mouth: elsewhere the slit's height runs across the cheeks and the back
     of the head, where nothing joins two lips).
+
+    ``order`` 2 solves the biharmonic equation instead (the graph Laplacian applied twice, through the
+    inverse degrees), held by the two rings of weights around the zone: the weight then also leaves the
+    zone at the slope it finds there. Laplace's solution meets the weights around with a kink in slope,
+    and on a lip's outer surface, where the zone ends, the opening jaw bent the skin at that kink.
     """
     from scipy.sparse import coo_matrix, diags
     from scipy.sparse.csgraph import connected_components
@@ -567,10 +606,14 @@ def smooth_across_joins(p, edges, weights, upper, reach: float, where=None) -> n
     if inside.size == 0:
         return w
     degree = np.asarray(W.sum(axis=1)).ravel()
-    Wz = W[inside]
-    A = (diags(degree[inside]) - Wz[:, inside]).tocsc()
+    if order not in (1, 2):
+        raise ValueError(f"join smoothing order must be 1 (harmonic) or 2 (biharmonic), got {order!r}")
+    L = (diags(degree) - W).tocsr()
+    if order == 2:
+        L = (L @ diags(1.0 / np.maximum(degree, 1e-12)) @ L).tocsr()
+    rows = L[inside]
     out = w.copy()
-    out[inside] = spsolve(A, Wz[:, np.flatnonzero(~zone)] @ w[~zone])
+    out[inside] = spsolve(rows[:, inside].tocsc(), -(rows[:, np.flatnonzero(~zone)] @ w[~zone]))
     return out
 
 

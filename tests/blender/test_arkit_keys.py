@@ -161,9 +161,10 @@ SCAN_OF_KEY = {"jawOpen": ("jawOpen",), "eyeBlinkLeft": ("eyeBlink_L",), "eyeBli
                "mouthSmileLeft": ("mouthSmile_L",), "mouthSmileRight": ("mouthSmile_R",),
                "browInnerUp": ("browInnerUp_L", "browInnerUp_R"), "browOuterUpLeft": ("browOuterUp_L",),
                "browOuterUpRight": ("browOuterUp_R",)}
-NOT_MET = {"browInnerUp": "issue 19 open: the inner brow raise is the medial frontalis alone, whose field (fitted "
-                          "with the outer frontalis to the whole brow raise) reads a cosine of 0.83 against the "
-                          "scan's browInnerUp"}
+NOT_MET = {"browInnerUp": "issue 19 open: the inner brow raise is the medial frontalis alone, whose field reads a "
+                          "cosine of 0.85 against the scan's browInnerUp (0.83 with rig version 5; version 6's fit "
+                          "also weighs each part's match, and a sheet muscle's shape gets no nearer on the training "
+                          "faces: 0.854 there)"}
 
 
 @pytest.fixture(scope="module")

@@ -87,7 +87,17 @@ REFERENCE_4 = {  # the same figures for version 4 (lids that slide, the jaw draw
 }
 
 
-@pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3), (4, REFERENCE_4)])
+REFERENCE_5 = {  # the same figures for version 5 (the joins' harmonic smoothing), by the rig of commit 150a54a
+    (1, 0, 0, 0, 0): (47.1028387, 1.14257958, -22.7051119),
+    (0, 1, 0, 0, 0): (0.135315831, 0.000517138487, -0.0631560189),
+    (0, 0, 0, 1, 0): (15.4177308, 0.0909597483, 6.41696927),
+    (0, 0, 0, 0, 1): (3.31887254, 0.0148639724, 2.1972173),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (20.207213, 0.0939485929, -0.45762952),
+}
+
+
+@pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3), (4, REFERENCE_4),
+                                                (5, REFERENCE_5)])
 def test_fitted_versions_deform_as_they_did(small_head, version, reference):
     h, exclude = small_head
     rig = build_rig(h.vertices, h.landmarks, definition_of(version), exclude=exclude, edges=h.edges())

@@ -198,6 +198,31 @@ def test_a_weight_step_where_the_lips_join_becomes_an_even_ramp_along_the_sheet(
     np.testing.assert_allclose(column[lo:hi + 1], np.linspace(1.0, 0.0, hi - lo + 1), atol=1e-9)
 
 
+def test_the_biharmonic_ramp_leaves_the_zone_without_a_kink():
+    """Version 6's smoothing (order 2) on the same sheet: the weights still go from one side's to the
+    other's, monotone, and nothing beyond reach changes, but where the zone ends the weight's slope
+    runs on from the side's (0) instead of turning at once to the ramp's: the largest change of slope
+    between neighbouring rows, which is where the skin bends, is smaller than Laplace's."""
+    from facedrive_addon.core.rigdef import smooth_across_joins
+
+    p, edges = _grid()
+    upper = p[:, 1] > 10
+    w = np.where(upper, 0.0, 1.0)
+    col = p[:, 0] == 10
+    order = np.argsort(p[col, 1])
+    kinks = {}
+    for k in (1, 2):
+        out = smooth_across_joins(p, edges, w, upper, reach=3.0, order=k)
+        far = np.abs(p[:, 1] - 10.5) > 4.0
+        np.testing.assert_array_equal(out[far], w[far])
+        column = out[col][order]
+        assert np.all(np.diff(column) <= 1e-12) and column[0] == 1.0 and column[-1] == 0.0
+        kinks[k] = np.abs(np.diff(column, 2)).max()
+    assert kinks[2] < 0.6 * kinks[1], kinks
+    with pytest.raises(ValueError, match="order must be 1"):
+        smooth_across_joins(p, edges, w, upper, reach=3.0, order=3)
+
+
 def test_sides_that_meet_only_across_a_split_or_on_a_piece_within_reach_keep_their_weights():
     """No edge joins the two sides (a cut mouth, its lips apart): nothing changes. A small piece wholly
     within reach of a joining edge has nothing around it to hold the weights: it keeps its own."""

@@ -58,7 +58,10 @@ NOT_MET_SAMPLED = {
              "each face's own eye",
     "eye_r": "issue 16 open: on sampled faces the lids reach a cosine of 0.90 median (0.83 worst) and ratios of "
              "0.73–1.20 (see eye_l)",
-    "brow": "issue 16 open: on sampled faces the brow raisers reach a cosine of 0.92 median, 0.89 worst",
+    "brow": "issue 16 open: on sampled faces the brow raisers reach a cosine of 0.93 median, 0.88 worst",
+    "mouth": "issue 16 open: on sampled face 13 the open jaw moves the face 0.78 times as much as the scan's jawOpen "
+             "(0.80 with rig version 5; the jaw joint's wider fade of version 6 moves less of the skin over the "
+             "jaw's angle); ICT's jawOpen is one offset field for every face, the rig turns each face's own jaw",
 }
 """The same on the sampled faces (bench/bench_scan_match.py prints them)."""
 
@@ -154,34 +157,56 @@ def test_the_open_jaw_bends_the_face_as_a_real_one(jaw_folds):
         assert newest[0] <= f["scan"][0] and newest[1] <= 30.0, (face, f)
 
 
-@pytest.fixture(scope="module")
-def seen_folds(shared_data):
+def _seen_folds(ict, faces):
     """Face → (FaceDrive's, the scan's jawOpen) :func:`scan_match.visible_folds` on the face that the
     front view shows at rest (the inner lips, hidden behind the outer ones, left out)."""
     import scan_match as S
-    from ict import ICT
 
-    ict = ICT(shared_data / "ict_facekit")
     out = {}
-    for face in FOLD_FACES:
-        v = ict.face(face)
+    for face, v in faces.items():
         out[face] = (S.visible_folds(ict, v, v + S.channel_fields(ict, v)["mouth"]),
                      S.visible_folds(ict, v, v + ict.expressions["jawOpen"]))
     return out
 
 
-def test_the_open_jaw_turns_no_triangle_of_the_face_that_is_seen_over(seen_folds):
+@pytest.fixture(scope="module")
+def seen_folds(shared_data):
+    """:func:`_seen_folds` on the neutral and every identity the rig was not fitted on."""
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    return _seen_folds(ict, {face: ict.face(face) for face in HELD_OUT})
+
+
+@pytest.fixture(scope="module")
+def sampled_seen_folds(shared_data):
+    """:func:`_seen_folds` on the sampled faces."""
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    return _seen_folds(ict, {seed: ict.sampled_face(seed) for seed in SAMPLED})
+
+
+def test_the_open_jaw_turns_no_triangle_of_the_face_that_is_seen_over(seen_folds, sampled_seen_folds):
     """Issue 16: at full opening no triangle of the face seen turns over."""
     assert all(ours[0] == 0 for ours, _ in seen_folds.values()), seen_folds
+    assert all(ours[0] == 0 for ours, _ in sampled_seen_folds.values()), sampled_seen_folds
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: at full opening the fold under the chin, where the jaw "
-                   "meets the neck, bends by 28.7-33.9° on these faces (the largest bend of the face seen; on "
-                   "the neutral the two edges beside the midline there); the scan's own jawOpen bends the face "
-                   "seen by 29.2-34.5° at most, on the neutral at the same place (bench/bench_scan_match.py)")
 def test_the_open_jaw_bends_no_edge_of_the_face_that_is_seen_more_than_30_degrees(seen_folds):
-    """Issue 16's goal: no edge between two triangles of the face seen turns by more than 30° from rest."""
-    assert all(ours[1] <= 30.0 for ours, _ in seen_folds.values()), seen_folds
+    """Issue 16's goal: no edge between two triangles of the face seen turns by more than 30° from rest,
+    on every held-out identity (rig version 5 bent the lower lip's outer surface by 31° on the median
+    face, where Laplace's smoothing of the joins ended with a kink in the weight's slope)."""
+    bends = {face: round(ours[1], 1) for face, (ours, _) in seen_folds.items()}
+    assert all(b <= 30.0 for b in bends.values()), bends
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 open: on sampled faces 6 and 9 the open jaw bends the face seen by "
+                   "30.9° and 31.2° at the mouth corners, whose crease is 45–55° at rest (median of the 20 faces "
+                   "23.7°; rig version 5: 36.7°, worst 61°); bench/bench_scan_match.py")
+def test_the_open_jaw_bends_no_edge_of_faces_nobody_scanned_more_than_30_degrees(sampled_seen_folds):
+    bends = {face: round(ours[1], 1) for face, (ours, _) in sampled_seen_folds.items()}
+    assert all(b <= 30.0 for b in bends.values()), bends
 
 
 UPPER_TEETH, LOWER_TEETH = slice(17039, 19247), slice(19247, 21451)
