@@ -272,4 +272,11 @@ def test_the_open_jaw_parts_the_lips_and_turns_no_triangle_of_the_face_over(topo
     opened = np.linalg.norm(moved[up] - moved[low]) - np.linalg.norm(h.vertices[up] - h.vertices[low])
     # Metres: the bound is the error it guards (an imported head's yawn parted its lips by under 3 mm).
     assert opened > 0.003 and np.linalg.norm(moved[up] - h.vertices[up]) < 0.2 * np.linalg.norm(moved[low] - h.vertices[low])
+    # The lower lip goes down with the chin, on fused lips as on split ones: where the smoothing of the
+    # corners' joins reached across a fused slit (rig version 6 before JawDef.fused_join_reach) it went
+    # 0.69 of the chin's way, and the lips stretched down closed instead of opening (docs/two_meshes.png).
+    f = face_frame(h.landmarks).to_face(h.vertices)
+    p2 = face_frame(h.landmarks).to_face(h.landmarks["P2"])
+    chin = int(np.argmin(np.where((np.abs(f[:, 0]) < 0.05) & (f[:, 2] > p2[2] - 0.5), f[:, 1], np.inf)))
+    assert np.linalg.norm(moved[low] - h.vertices[low]) > 0.8 * np.linalg.norm(moved[chin] - h.vertices[chin])
     assert regions(h.vertices, h.landmarks, edges=h.edges()).separate_lips == (topology == "latlong")
