@@ -41,8 +41,7 @@ def main():
     held_out = [None] + [i for i in range(len(ict.identities)) if i not in TRAIN]
     figures, folds, keys = {}, {}, {}
     for face in held_out:
-        figures[face], folds[face] = _measure(S, ict, ict.face(face))
-        keys[face] = S.baked_keys(ict, ict.face(face))
+        figures[face], folds[face], keys[face] = _measure(S, ict, ict.face(face))
     header = ["face"] + [f"fd_{c} cos / ratio" for c in CURVES]
     rows = [["neutral" if f is None else f"identity {f:02d}"] + [f"{m.cosine:.2f} / {m.ratio:.2f}" for m in ms]
             for f, ms in list(figures.items())[:SHOWN + 1]]
@@ -52,8 +51,7 @@ def main():
     _keys(keys)
     sampled, sampled_folds, sampled_keys = {}, {}, {}
     for seed in range(SAMPLED):
-        sampled[seed], sampled_folds[seed] = _measure(S, ict, ict.sampled_face(seed))
-        sampled_keys[seed] = S.baked_keys(ict, ict.sampled_face(seed))
+        sampled[seed], sampled_folds[seed], sampled_keys[seed] = _measure(S, ict, ict.sampled_face(seed))
     rows = [[f"sampled face {f:02d}"] + [f"{m.cosine:.2f} / {m.ratio:.2f}" for m in ms]
             for f, ms in list(sampled.items())[:SHOWN]]
     print(f"\n{SAMPLED} faces sampled from ICT's identity shapes (seeds 0–{SAMPLED - 1})")
@@ -76,12 +74,14 @@ def _keys(keys):
 
 
 def _measure(S, ict, v):
-    """The channels' matches on the face ``v`` and the open jaw's folds, FaceDrive's and the scan's."""
-    fields = S.channel_fields(ict, v)
+    """The channels' matches on the face ``v``, the open jaw's folds (FaceDrive's and the scan's) and the
+    baked ARKit keys' matches, from one rig of the face."""
+    driver = S.rigged(ict, v)
+    fields = S.channel_fields(ict, v, driver=driver)
     matches = [S.Match(c, *S.compare(fields[c], S.scan_field(ict, c))) for c in fields]
     ours, scan = v + fields["mouth"], v + ict.expressions["jawOpen"]
     return matches, (S.folds(ict, v, ours), S.folds(ict, v, scan), S.visible_folds(ict, v, ours),
-                     S.visible_folds(ict, v, scan))
+                     S.visible_folds(ict, v, scan)), S.baked_keys(ict, v, driver=driver)
 
 
 def _folds(folds):

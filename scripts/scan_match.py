@@ -88,17 +88,24 @@ class Match:
     ratio: float
 
 
-def channel_fields(ict: ICT, v: np.ndarray, definition=None, landmarks=None) -> dict[str, np.ndarray]:
-    """FaceDrive's offsets (N, 3) with each curve at 1 alone, on the face ``v``."""
-    from facedrive_addon.core.curves import CURVES
+def rigged(ict: ICT, v: np.ndarray, definition=None, landmarks=None):
+    """A :class:`FaceDriver` of the face ``v`` rigged with ``definition`` (the default one) from
+    ``landmarks`` (its true ones), everything beyond the skin left out."""
     from facedrive_addon.core.drive import FaceDriver
     from facedrive_addon.core.rigdef import DEFAULT_DEFINITION, build_rig
 
     exclude = np.zeros(len(v), bool)
     exclude[SKIN.stop:] = True
     lm = true_landmarks(ict, v) if landmarks is None else landmarks
-    rig = build_rig(v, lm, definition or DEFAULT_DEFINITION, exclude=exclude, edges=ict.edges)
-    driver = FaceDriver(v, rig)
+    return FaceDriver(v, build_rig(v, lm, definition or DEFAULT_DEFINITION, exclude=exclude, edges=ict.edges))
+
+
+def channel_fields(ict: ICT, v: np.ndarray, definition=None, landmarks=None, driver=None) -> dict[str, np.ndarray]:
+    """FaceDrive's offsets (N, 3) with each curve at 1 alone, on the face ``v`` (``driver``: its
+    :func:`rigged`, where the caller has it already)."""
+    from facedrive_addon.core.curves import CURVES
+
+    driver = driver or rigged(ict, v, definition, landmarks)
     out = {}
     for k, name in enumerate(CURVES):
         c = np.zeros(len(CURVES))
@@ -115,18 +122,14 @@ SCAN_OF_KEY = {"jawOpen": ("jawOpen",), "eyeBlinkLeft": ("eyeBlink_L",), "eyeBli
 (both halves of a shape ICT splits)."""
 
 
-def baked_keys(ict: ICT, v: np.ndarray, definition=None) -> dict[str, tuple[float, float]]:
+def baked_keys(ict: ICT, v: np.ndarray, definition=None, driver=None) -> dict[str, tuple[float, float]]:
     """Each ARKit key that Bake ARKit Shape Keys makes on the face ``v`` rigged from its true landmarks
     (``core/bake.py``'s ``arkit_shapes``, as the operator bakes them) against ICT's scan of that shape:
-    {key: (cosine, ratio)} over the face area (issue 19's measure)."""
+    {key: (cosine, ratio)} over the face area (issue 19's measure). ``driver``: the face's
+    :func:`rigged`, where the caller has it already."""
     from facedrive_addon.core.bake import arkit_shapes
-    from facedrive_addon.core.drive import FaceDriver
-    from facedrive_addon.core.rigdef import DEFAULT_DEFINITION, build_rig
 
-    exclude = np.zeros(len(v), bool)
-    exclude[SKIN.stop:] = True
-    rig = build_rig(v, true_landmarks(ict, v), definition or DEFAULT_DEFINITION, exclude=exclude, edges=ict.edges)
-    shapes = arkit_shapes(FaceDriver(v, rig))
+    shapes = arkit_shapes(driver or rigged(ict, v, definition))
     return {k: compare(shapes[k].astype(np.float64), sum(ict.expressions[s] for s in scans))
             for k, scans in SCAN_OF_KEY.items()}
 

@@ -157,10 +157,9 @@ def test_a_key_the_user_already_drives_is_refused_by_name(bl, character, grid_cl
     assert not obj.facedrive.keys_driven and not len(obj.facedrive.key_map)
 
 
-SCAN_OF_KEY = {"jawOpen": ("jawOpen",), "eyeBlinkLeft": ("eyeBlink_L",), "eyeBlinkRight": ("eyeBlink_R",),
-               "mouthSmileLeft": ("mouthSmile_L",), "mouthSmileRight": ("mouthSmile_R",),
-               "browInnerUp": ("browInnerUp_L", "browInnerUp_R"), "browOuterUpLeft": ("browOuterUp_L",),
-               "browOuterUpRight": ("browOuterUp_R",)}
+sys.path.insert(0, str(REPO / "scripts"))
+from scan_match import SCAN_OF_KEY  # noqa: E402  (the baked keys → ICT's scans of those shapes)
+
 NOT_MET = {"browInnerUp": "issue 19 open: the inner brow raise is the medial frontalis alone, whose field reads a "
                           "cosine of 0.85 against the scan's browInnerUp (0.83 with rig version 5; version 6's fit "
                           "also weighs each part's match, and a sheet muscle's shape gets no nearer on the training "
