@@ -1,7 +1,8 @@
 """The calibrated scale's tables in facedrive_addon/core/curves.py, from ICT-FaceKit's light-stage scans
 (tests/core/test_full_range.py checks them against this): ``FULL_RANGE``, what each curve's measurement
 is, in eye distances, when a real face makes that curve's full expression; ``JAW_CORNERS``, how the jaw
-alone moves the mouth corners (what tells an open jaw from a smile); ``SCAN_EYE_OPEN``, the open lids'
+alone moves the mouth corners (what tells an open jaw from a smile); ``SMILE_CORNERS``, the way a
+smile moves them; ``SCAN_EYE_OPEN``, the open lids'
 distance; and ``FACE_DEPTH``, how far each
 point lies toward the camera on a real face (what tells a turned head from an expression).
 
@@ -15,7 +16,8 @@ the face (x across, y up), in the eye-corner frame (:func:`facedrive_addon.core.
 - eye_l / eye_r: the share of the lid middles' distance (P5–P7, P6–P8) that ``eyeBlink_L`` / ``eyeBlink_R``
   closes (a share, not a length: a blink shuts a small eye as it shuts a large one);
 - face: the displacements of P3, P4, P9, P10 in ``mouthSmile_L`` + ``mouthSmile_R``, one value per point;
-- brow: the displacements of P11 … P14 in ``browInnerUp_L/R`` + ``browOuterUp_L/R``, one per point.
+- brow: how far P11 … P14 rise in ``browInnerUp_L/R`` + ``browOuterUp_L/R``, one per point (the brow curve
+  measures the brows' rise: a frown lowers them, and is no raise).
 
 On the image plane the values are a little below the same motions in 3D (a smile's mouth corner moves
 0.175 eye distances in 3D, 0.14 on the image; jawOpen parts the lip middles by 0.42 in 3D, 0.367 on the
@@ -69,6 +71,17 @@ def jaw_corners(folder: Path) -> tuple[tuple[float, float], tuple[float, float]]
     return tuple(tuple(round(float(v), 3) for v in d[P.index_of(i)]) for i in ("P3", "P4"))
 
 
+def smile_corners(folder: Path) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``SMILE_CORNERS``: the mouth corners' (P3, P4) motion in both ``mouthSmile``s (x, y in the
+    eye-corner frame): the way the calibrated face curve measures them along (a pucker draws them in, a
+    stretch out and down; neither is a smile)."""
+    from facedrive_addon.core import points as P
+
+    ict = ICT(folder)
+    d = _image(ict, SMILE) - _image(ict)
+    return tuple(tuple(round(float(v), 3) for v in d[P.index_of(i)]) for i in ("P3", "P4"))
+
+
 def scan_eye_open(folder: Path) -> float:
     """``SCAN_EYE_OPEN``: the neutral face's lid opening (the lid middles' distance, both eyes' mean), in
     eye distances."""
@@ -98,12 +111,16 @@ def full_range(folder: Path) -> dict[str, tuple[float, ...]]:
         d = np.linalg.norm(image(expr) - rest, axis=1)
         return tuple(round(float(d[i]), 3) for i in ids)
 
+    def rises(expr, ids):
+        d = image(expr)[:, 1] - rest[:, 1]
+        return tuple(round(float(d[i]), 3) for i in ids)
+
     return {
         "mouth": (round(float(rest[P.index_of("P2"), 1] - image(("jawOpen",))[P.index_of("P2"), 1]), 3),),
         "eye_l": (closes(("eyeBlink_L",), P.EYE_L_PAIR),),
         "eye_r": (closes(("eyeBlink_R",), P.EYE_R_PAIR),),
         "face": moves(SMILE, P.FACE_POINTS),
-        "brow": moves(BROWS_UP, P.BROW_POINTS),
+        "brow": rises(BROWS_UP, P.BROW_POINTS),
     }
 
 
@@ -111,5 +128,6 @@ if __name__ == "__main__":
     folder = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared" / "data" / "ict_facekit"
     print("FULL_RANGE =", full_range(folder))
     print("JAW_CORNERS =", jaw_corners(folder))
+    print("SMILE_CORNERS =", smile_corners(folder))
     print("SCAN_EYE_OPEN =", scan_eye_open(folder))
     print("FACE_DEPTH =", face_depth(folder))

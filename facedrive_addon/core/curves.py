@@ -36,7 +36,7 @@ from .pose import FACE_DEPTH, face_depth, fit_pinhole, fit_pose, rotations  # no
 __all__ = [
     "CURVES", "CURVE_PROPS", "N_CURVES", "SCALES", "FULL_RANGE", "CurveParams", "GapReport", "CurveResult",
     "to_local", "bridge_gaps", "normalise", "frontal", "FrontPose", "front_pose", "frontal_pinhole", "pinhole_view",
-    "depths_from_turns", "TURN_DEPTH_PRIOR", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "SCAN_EYE_OPEN", "EYE_OPEN_MIN", "displacements", "raw_curves", "still_curves", "extra_curves",
+    "depths_from_turns", "TURN_DEPTH_PRIOR", "eye_frame", "openings", "FACE_DEPTH", "JAW_CORNERS", "SMILE_CORNERS", "SCAN_EYE_OPEN", "EYE_OPEN_MIN", "displacements", "raw_curves", "still_curves", "extra_curves",
     "compute_curves",
 ]
 
@@ -54,13 +54,13 @@ the full expression and a part of the face that hardly moves gives a curve near 
 paper's B / max B over the clip (SPEC §2), which takes every curve of every clip to 1."""
 
 FULL_RANGE = {"mouth": (0.393,), "eye_l": (0.876,), "eye_r": (0.876,), "face": (0.14, 0.14, 0.0, 0.0),
-              "brow": (0.11, 0.11, 0.071, 0.071)}
+              "brow": (0.107, 0.107, 0.071, 0.071)}
 """Each curve's measurement in a real face's full expression, in the eye-corner frame
 (:func:`eye_frame`): how far the lower lip comes down in ``jawOpen`` (the mouth curve is the jaw's), the
 share of each lid opening that ``eyeBlink_L/R`` closes (a share of the neutral frame's own opening: a
-blink shuts a small eye as it shuts a large one), and the displacements of
-the face curve's points (P3, P4, P9, P10) in both ``mouthSmile``s and of the brow curve's (P11 … P14) in
-the four brow raisers, on the image plane of a camera in front of the face. From ICT-FaceKit's light-stage scans (MIT): ``scripts/derive_full_range.py``
+blink shuts a small eye as it shuts a large one), the displacements of
+the face curve's points (P3, P4, P9, P10) in both ``mouthSmile``s, and how far the brow curve's (P11 … P14)
+rise in the four brow raisers, on the image plane of a camera in front of the face. From ICT-FaceKit's light-stage scans (MIT): ``scripts/derive_full_range.py``
 computes it; tests/core/test_full_range.py checks this table against it."""
 
 JAW_CORNERS = ((-0.032, -0.147), (0.032, -0.147))
@@ -68,6 +68,11 @@ JAW_CORNERS = ((-0.032, -0.147), (0.032, -0.147))
 mouth curve: ``jawOpen``'s, from the same scans (``scripts/derive_full_range.py``). An open jaw pulls the
 corners down as far as a full smile lifts them; the calibrated face curve measures the corners' motion
 that the jaw does not explain."""
+
+SMILE_CORNERS = ((0.079, 0.115), (-0.079, 0.115))
+"""How a full smile (both ``mouthSmile``s) moves the mouth corners P3 and P4 (x, y in the eye-corner frame),
+from the same scans (``scripts/derive_full_range.py``): the calibrated face curve measures the corners'
+motion along this way (a pucker or a stretch moves them otherwise)."""
 
 SCAN_EYE_OPEN = 0.093
 """The open lids' distance (P5–P7, P6–P8) of the scans' neutral face, in eye distances
@@ -588,16 +593,23 @@ def _raw_curves(points_px, params, extras: bool = False):
         # that bares the teeth parts them with the jaw closed).
         i2 = P.index_of("P2")
         jaw = np.maximum(q[params.neutral, i2, 1] - q[:, i2, 1], 0.0) / FULL_RANGE["mouth"][0]
+        # Each curve measures its own expression's motion, in its direction: the lids closing (eyes
+        # opened wider than at rest are no blink), the mouth corners going the way a smile takes them,
+        # the brows rising (a frown is no raise).
         A_e = openings(q)[:, 1:]
         full = np.maximum(A_e[params.neutral], EYE_OPEN_MIN) * np.array([FULL_RANGE["eye_l"][0], FULL_RANGE["eye_r"][0]])
-        lids = np.abs(A_e - A_e[params.neutral]) / full
+        lids = np.maximum(A_e[params.neutral] - A_e, 0.0) / full
         B = np.column_stack([jaw, lids])
         d_e = displacements(q, params.neutral)
         # The face curve is the smile: the mouth corners' motion less the share the jaw's opening
-        # explains (an open jaw drags the corners down by as much as a full smile lifts them).
+        # explains (an open jaw drags the corners down by as much as a full smile lifts them), along
+        # the way a smile moves them (a pucker draws them in, a stretch out and down: no smile).
         corners = [P.index_of("P3"), P.index_of("P4")]
         moved = q[:, corners] - q[params.neutral, corners] - jaw[:, None, None] * np.asarray(JAW_CORNERS)
-        d_e[:, corners] = np.linalg.norm(moved, axis=-1)
+        way = np.asarray(SMILE_CORNERS) / np.linalg.norm(SMILE_CORNERS, axis=1, keepdims=True)
+        d_e[:, corners] = np.maximum(np.einsum("fcx,cx->fc", moved, way), 0.0)
+        brows = list(P.BROW_POINTS)
+        d_e[:, brows] = np.maximum(q[:, brows, 1] - q[params.neutral, brows, 1], 0.0)
         full_face = float(np.array(FULL_RANGE["face"]) @ face_w)
         if not full_face > 0:
             raise ValueError("the face-curve weights leave out both mouth corners (alpha ≤ −1 or the like): "

@@ -93,6 +93,24 @@ def test_compute_curves_says_which_scale(fgnet):
         CurveParams(scale="MAX")
 
 
+OPPOSITES = {"eye_l": ("eyeWide_L", "eyeWide_R"), "eye_r": ("eyeWide_L", "eyeWide_R"),
+             "brow": ("browDown_L", "browDown_R"), "face": ("mouthPucker", "mouthFrown_L", "mouthFrown_R")}
+"""Each curve → scans that move its part of the face otherwise than its expression does: the lids opening
+wider, the brows coming down in a frown, the mouth corners drawn in or down."""
+
+
+@pytest.mark.parametrize("curve, scans", [(c, s) for c, ss in OPPOSITES.items() for s in ss])
+def test_a_part_of_the_face_moving_the_other_way_is_not_its_expression(ict, curve, scans):
+    """Eyes opened wide are no blink, a frown no raised brow, a pucker or a frown no smile: on the neutral
+    face and ten sampled faces, each such scan in full leaves its curve below 0.1 (the goal a curve stays
+    under where the face does not make its expression; measured as magnitudes, they read 0.4–0.5)."""
+    k = CURVES.index(curve)
+    for ident in [0.0] + other_faces(ict):
+        frames = np.stack([turned(ict, ident, 0, 0), turned(ict, ident + ict.expressions[scans], 0, 0)])
+        r = raw_curves(frames, CAL)[1]
+        assert r[k] < 0.1, (curve, scans, r.round(3))
+
+
 def test_the_mouth_curve_is_the_jaw_not_the_lips_parting(ict):
     """A broad smile that bares the teeth (both mouthSmile and both mouthUpperUp: the lips part by a fifth
     of a jaw's full opening) leaves the mouth curve near 0, and drives the face curve."""
@@ -131,13 +149,13 @@ def test_a_head_that_only_turns_moves_no_curve(ict, yaw, pitch):
     assert r.max() < 0.1, r.round(3)
 
 
-OPEN_TURNS = ("issue 18 open: a clip of one turned frame: what the neutral frame's shape does not tell of the "
-              "depths (0.04 eye distances at the mouth corners) still reads a 25° turn as up to 0.23 of a smile on "
-              "faces sampled from ICT's identities; one frame tells the depths too little to hold against the "
-              "shape's (a clip of turns tells them: test_a_clip_of_turns_moves_no_curve_on_other_faces)")
+OPEN_TURNS = ("issue 18 open: a clip of one frame nodded by −15°: what the neutral frame's shape does not tell "
+              "of the depths still reads the nod as up to 0.12 of a smile on faces sampled from ICT's identities "
+              "(the corners seen to rise along a smile's way); one frame tells the depths too little to hold "
+              "against the shape's (a clip of turns tells them: test_a_clip_of_turns_moves_no_curve_on_other_faces)")
 
 
-@pytest.mark.parametrize("yaw, pitch", [t if t == (0, 15) else pytest.param(*t, marks=pytest.mark.xfail(strict=True, reason=OPEN_TURNS))
+@pytest.mark.parametrize("yaw, pitch", [t if t != (0, -15) else pytest.param(*t, marks=pytest.mark.xfail(strict=True, reason=OPEN_TURNS))
                                         for t in TURNS])
 def test_other_faces_that_only_turn_move_no_curve(ict, yaw, pitch):
     """The same on ten faces sampled from ICT's identities, whose depths are not the neutral's."""

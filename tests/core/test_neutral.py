@@ -128,15 +128,20 @@ def test_one_frame_and_short_clips(ict):
 
 def test_on_held_out_footage_less_of_the_clip_reads_as_expression(shared_data):
     """The constants were chosen on the development frames 0–999; on the other recording (frames
-    2000–3999, four stretches of 500 frames) the picked neutral reads less of the clip as expression than
-    the first frame (the paper's neutral) does: the median calibrated curve over the stretch, averaged
-    over the five curves."""
+    2000–3999, four stretches of 500 frames) the face moves less away from the picked neutral than from
+    the first frame (the paper's neutral): the median over the stretch of the points' mean displacement
+    in the eye-corner frame. (Not the calibrated curves: each reads only its expression's way, so a
+    neutral with a little smile or half-shut eyes reads the frames without as no expression at all.)"""
+    from facedrive_addon.core.curves import displacements, eye_frame, to_local
+
     lm = np.load(shared_data / "fgnet_talking_face_dev2" / "fgnet_2000_3999_landmarks68_360x288.npy")
     pts = fgnet_to_points(lm)
     for lo in range(0, 2000, 500):
         p = pts[lo:lo + 500]
+        q = eye_frame(to_local(p))
 
         def typical(neutral):
-            return np.median(raw_curves(p, CurveParams(scale="CALIBRATED", noise_floor=0.0, neutral=neutral)), axis=0).mean()
+            k = pick_neutral(p).index if neutral is None else neutral
+            return np.median(displacements(q, k).mean(axis=1))
 
         assert typical(None) < typical(0), lo
