@@ -15,7 +15,8 @@ Per split and tracker: median and 95th-percentile NME (mean point error over the
 outer-eye-corner distance, per frame; a lost libmv marker at its last position, a lost FaceDrive point at
 its prediction), point-frames lost, the worst point's median error, drift (the last 100 frames' median
 NME over the first 100's), and the five curves from the track against the curves from the annotation
-(same fit, neutral frame 1): Pearson r. The tracker's path depends on sub-pixel detail, so one run is one
+(same fit): Pearson r, as the paper fits them (its scale, from frame 1) and as a new fit does by default
+(the calibrated scale, from the neutral frame each picks). The tracker's path depends on sub-pixel detail, so one run is one
 draw: ``--jitter`` extra FaceDrive runs start from the annotation moved by 0.3 px (Gaussian) per point,
 and their spread is printed.
 
@@ -125,11 +126,18 @@ GOALS = {"median": 0.030, "p95": 0.050, "lost": 0.02, "point": 0.05, "drift": 1.
 CURVE_NAMES = ("mouth", "eyeL", "eyeR", "face", "brow")
 
 
-def curve_r(pts, lost, gt68):
-    """The five curves from a track against the curves from the annotation (same fit, neutral frame 1): r."""
+SCALES = ("CLIP_MAX", "CALIBRATED")
+"""The curves are compared as the paper fits them (each curve over its clip's maximum, from the first
+frame) and as a new fit does by default, which is what a user's face is driven by: the calibrated scale
+(each curve over a real face's full expression, the head's pose taken out) from the neutral frame each
+set of points picks for itself."""
+
+
+def curve_r(pts, lost, gt68, scale="CLIP_MAX"):
+    """The five curves from a track against the curves from the annotation (same fit): r."""
     from facedrive_addon.core.curves import CurveParams, compute_curves
 
-    params = CurveParams(neutral=1)
+    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale)
     ours = compute_curves(np.where(lost[..., None], np.nan, pts), valid=~lost, params=params)
     theirs = compute_curves(fgnet_to_points(gt68), params=params)
     return [np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1] for k in range(5)]
@@ -141,10 +149,10 @@ def score(pts, lost, gt68, dt):
     gt = fgnet_to_points(gt68)
     per = np.median(np.linalg.norm(pts - gt, axis=2) / eye_distance(gt68)[:, None], axis=0)
     worst = int(np.argmax(per))
-    r = curve_r(pts, lost, gt68)
+    r = [curve_r(pts, lost, gt68, scale) for scale in SCALES]
     return [f"{np.median(e):.3f}", f"{np.percentile(e, 95):.3f}", f"{100 * lost.mean():.1f}%",
             f"{P.POINTS[worst].id} {per[worst]:.3f}", f"{np.median(e[-100:]) / np.median(e[:100]):.2f}",
-            " ".join(f"{x:.2f}" for x in r), f"{len(pts) / dt:.0f}"]
+            *(" ".join(f"{x:.2f}" for x in r_s) for r_s in r), f"{len(pts) / dt:.0f}"]
 
 
 def scaled_sequence(files, size, folder):
@@ -272,12 +280,13 @@ def main(argv=None):
             e_j = nme(p_j, lm)
             meds.append(np.median(e_j))
             drifts.append(np.median(e_j[-100:]) / np.median(e_j[:100]))
-            rs.append(curve_r(p_j, l_j, lm))
+            rs.append([curve_r(p_j, l_j, lm, scale) for scale in SCALES])
         lo, hi = np.min(rs, axis=0), np.max(rs, axis=0)
         spread.append(f"{split}: FaceDrive median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, "
-                      f"min {min(meds):.4f}, max {max(meds):.4f}; drift {min(drifts):.2f}–{max(drifts):.2f}; "
-                      "curves r, lowest–highest: "
-                      + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo, hi)))
+                      f"min {min(meds):.4f}, max {max(meds):.4f}; drift {min(drifts):.2f}–{max(drifts):.2f}"
+                      + "".join(f"; curves r ({scale.lower()}), lowest–highest: "
+                                + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo[j], hi[j]))
+                                for j, scale in enumerate(SCALES)))
         # As a user without markers runs it: started from the automatic placement on the first frame.
         placed = detect_points(next(iter(open_source(first).frames(0, 1, colour=True)))[1]).points
         p_a, l_a, t_a = ours(first, n, placed)
@@ -301,7 +310,7 @@ def main(argv=None):
     print("\nAccuracy, each tracker from the annotation on the split's first frame "
           f"(goals: {GOALS}; curves r ≥ 0.9 mouth/face/brow, ≥ 0.8 eyes)")
     table(table_rows, ["split", "tracker", "median NME", "p95", "lost", "worst point", "drift",
-                       "curves r (mouth eyeL eyeR face brow)", "fps"])
+                       "curves r, paper's scale (mouth eyeL eyeR face brow)", "curves r, calibrated", "fps"])
     for line in spread:
         print(line)
 

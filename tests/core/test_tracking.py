@@ -70,8 +70,10 @@ def test_frame0_annotation_is_inconsistent(fgnet):
     assert jump01 > 0.02 and typical < 0.006
 
 
-def _curve_r(res, lm, k):
-    params = CurveParams(neutral=1)
+def _curve_r(res, lm, k, scale="CLIP_MAX"):
+    """The paper's fit from frame 1, or a new fit's default: the calibrated scale from the neutral frame the
+    track and the annotation each pick."""
+    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale)
     ours = compute_curves(res.points_or_nan(), valid=~res.lost, params=params)
     theirs = compute_curves(fgnet_to_points(lm), params=params)
     return np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1]
@@ -91,6 +93,22 @@ def test_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet, k):
     _, res = fgnet_track
     _, lm = fgnet
     r = _curve_r(res, lm, k)
+    assert r >= CURVE_R_MIN[k], (CURVES[k], r)
+
+
+DEV_BROW_CALIBRATED = ("issue 15 open: r 0.48: over frames 100–500 the annotation's brows read 0.1–0.3 of a full "
+                       "raise above the neutral frame it picks (577), the track's near 0 above its own (608): "
+                       "the brow points' error (P14's median 0.076) is of the size of this clip's raises")
+
+
+@pytest.mark.parametrize("k", _open(reasons={4: DEV_BROW_CALIBRATED}), ids=CURVES)
+def test_calibrated_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet, k):
+    """The same as a new fit takes them by default, what a user's face is driven by: the calibrated scale,
+    each curve its own expression's motion over a real face's full one (the lids closing, the brows rising,
+    the mouth corners going a smile's way), from the neutral frame each picks."""
+    _, res = fgnet_track
+    _, lm = fgnet
+    r = _curve_r(res, lm, k, "CALIBRATED")
     assert r >= CURVE_R_MIN[k], (CURVES[k], r)
 
 
@@ -163,6 +181,27 @@ def test_held_out_curves_follow_the_annotation_curves(held_out, k):
     """The five curves on the held-out frames (``bench_tracking.py --jitter 3`` prints each start's)."""
     res, lm = held_out
     r = _curve_r(res, lm, k)
+    assert r >= CURVE_R_MIN[k], (CURVES[k], r)
+
+
+HELD_OUT_CALIBRATED = {
+    0: "issue 15 open: r 0.81: the calibrated mouth curve is the lower lip's drop, and the markup moves the lower lip "
+       "from the slit (frame 0) to its outer border (later), 0.03–0.05 eye distances, a tenth of a jaw's full "
+       "opening, where the track keeps frame 0's place on the lip (HELD_OUT_LIPS)",
+    1: "issue 15 open: r 0.44: the tracked lids close in blinks that the markup keeps open (frame 1257: 0.44 of a "
+       "blink, the markup's 0.08), and a tracked lower lid also slides down onto the fold below the eye when the "
+       "eyes open wider (frames 38–250, 0.03–0.05 eye distances) or jumps up onto the iris (frame 1324)",
+    2: "issue 15 open: r 0.47, as the left eye's",
+    4: "issue 15 open: r 0.56: the tracked brows rise less than the annotation's (0.47 of a full raise against 0.67 "
+       "at frame ~530) and stay near 0 from frame 1000 on, where the annotation's read 0.05–0.15",
+}
+
+
+@pytest.mark.parametrize("k", _open(reasons=HELD_OUT_CALIBRATED), ids=CURVES)
+def test_held_out_calibrated_curves_follow_the_annotation_curves(held_out, k):
+    """The held-out frames' curves as a new fit takes them by default (what a user's face is driven by)."""
+    res, lm = held_out
+    r = _curve_r(res, lm, k, "CALIBRATED")
     assert r >= CURVE_R_MIN[k], (CURVES[k], r)
 
 
