@@ -137,7 +137,7 @@ def curve_r(pts, lost, gt68, scale="CLIP_MAX"):
     """The five curves from a track against the curves from the annotation (same fit): r."""
     from facedrive_addon.core.curves import CurveParams, compute_curves
 
-    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale)
+    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale, neutral=None)
     ours = compute_curves(np.where(lost[..., None], np.nan, pts), valid=~lost, params=params)
     theirs = compute_curves(fgnet_to_points(gt68), params=params)
     return [np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1] for k in range(5)]

@@ -73,7 +73,7 @@ def test_frame0_annotation_is_inconsistent(fgnet):
 def _curve_r(res, lm, k, scale="CLIP_MAX"):
     """The paper's fit from frame 1, or a new fit's default: the calibrated scale from the neutral frame the
     track and the annotation each pick."""
-    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale)
+    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale, neutral=None)
     ours = compute_curves(res.points_or_nan(), valid=~res.lost, params=params)
     theirs = compute_curves(fgnet_to_points(lm), params=params)
     return np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1]
