@@ -96,9 +96,9 @@ def test_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet, k):
     assert r >= CURVE_R_MIN[k], (CURVES[k], r)
 
 
-DEV_BROW_CALIBRATED = ("issue 15 open: r 0.48: over frames 100–500 the annotation's brows read 0.1–0.3 of a full "
-                       "raise above the neutral frame it picks (577), the track's near 0 above its own (608): "
-                       "the brow points' error (P14's median 0.076) is of the size of this clip's raises")
+DEV_BROW_CALIBRATED = ("issue 15 open: r 0.48: in the head turn at frames 280–310 the tracked brows read 0.25 of a "
+                       "full raise where the annotation's read 0.05, and in the raises at frames 755 and 915 they "
+                       "read 0.1 where the annotation's read 0.3–0.4")
 
 
 @pytest.mark.parametrize("k", _open(reasons={4: DEV_BROW_CALIBRATED}), ids=CURVES)
@@ -192,8 +192,8 @@ HELD_OUT_CALIBRATED = {
        "blink, the markup's 0.08), and a tracked lower lid also slides down onto the fold below the eye when the "
        "eyes open wider (frames 38–250, 0.03–0.05 eye distances) or jumps up onto the iris (frame 1324)",
     2: "issue 15 open: r 0.47, as the left eye's",
-    4: "issue 15 open: r 0.56: the tracked brows rise less than the annotation's (0.47 of a full raise against 0.67 "
-       "at frame ~530) and stay near 0 from frame 1000 on, where the annotation's read 0.05–0.15",
+    4: "issue 15 open: r 0.56: over frames 0–500 the tracked brows sit 0.1–0.2 of a full raise above the neutral "
+       "frame the track picks (1427), where the annotation's stay near 0 above its own (1116)",
 }
 
 
