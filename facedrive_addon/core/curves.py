@@ -598,7 +598,9 @@ def _raw_curves(points_px, params, extras: bool = False):
         # the brows rising (a frown is no raise).
         A_e = openings(q)[:, 1:]
         full = np.maximum(A_e[params.neutral], EYE_OPEN_MIN) * np.array([FULL_RANGE["eye_l"][0], FULL_RANGE["eye_r"][0]])
-        lids = np.maximum(A_e[params.neutral] - A_e, 0.0) / full
+        # A shut eye shuts no further: a full blink is the most (on the scans' face it leaves the lid
+        # middles the lids' own thickness apart, which the blink of a face with smaller eyes may cross).
+        lids = np.minimum(np.maximum(A_e[params.neutral] - A_e, 0.0) / full, 1.0)
         B = np.column_stack([jaw, lids])
         d_e = displacements(q, params.neutral)
         # The face curve is the smile: the mouth corners' motion less the share the jaw's opening

@@ -24,9 +24,9 @@ FACES = {"neutral": None, "sampled": 3}
 R_MIN, RMSE_MAX = 0.9, 0.1
 CURVES = ("mouth", "eye_l", "eye_r", "face", "brow")
 NOT_MET = {"neutral": {
-    "face": "issue 15 open: when the jaw opens, the mouth corners are tracked where the lips meet, above the "
-            "corners of the lips' outline that the jaw drags down (2.7 of 10.4 px), so the corners' rise over "
-            "the jaw's share reads as a smile",
+    "face": "issue 15 open: r 0.973, RMSE 0.115: when the jaw opens, the mouth corners are tracked where the lips "
+            "meet, above the corners of the lips' outline that the jaw drags down (2.7 of 10.4 px), so the "
+            "corners' rise over the jaw's share reads as a smile",
 }}
 
 

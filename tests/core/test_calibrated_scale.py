@@ -62,16 +62,33 @@ EXPRESSIONS = SCAN_OF
 """Each curve → the scan shapes whose sum is its full expression (scripts/scan_match.py)."""
 
 
+def full_blink(ict, ident, offset, pair):
+    """The weight of ICT's blink that shuts this face's eye: the scans' blink is one offset field for every
+    face, and on eyes more open than the neutral's it leaves the lids apart (on sampled face 6, 0.036 eye
+    distances, nearly a third of its opening). Shut is as the neutral's full blink leaves its lids (the
+    lid middles the lids' own thickness apart): the weight that takes the lids' gap (along the open
+    eye's upper-to-lower direction) there, where it is wider at 1 (1 where the lids meet or cross)."""
+    def gap(face, w):
+        p = turned(ict, face + w * offset, 0, 0)[list(pair)]
+        rest = turned(ict, face, 0, 0)[list(pair)]
+        return float((p[1] - p[0]) @ (rest[1] - rest[0]) / np.linalg.norm(rest[1] - rest[0]))
+
+    g0, g1 = gap(ident, 0.0), gap(ident, 1.0)
+    shut = gap(0.0, 1.0)                      # the neutral face's own full blink (its offset is the scan's)
+    return max(1.0, (g0 - shut) / (g0 - g1))
+
+
 @pytest.mark.parametrize("curve", CURVES)
 def test_a_full_expression_of_other_faces_reads_near_one_and_moves_little_else(ict, curve):
     """Ten faces sampled from ICT's identities (other faces than the neutral the scale comes from) make each curve's full
     expression: that curve reads within 0.8 … 1.25, and a curve whose part of the face the expression
-    leaves alone stays below 0.3."""
+    leaves alone stays below 0.3. (A blink is the weight of the scan's blink that shuts the face's eye.)"""
     identities = other_faces(ict)
     k = CURVES.index(curve)
     offset = sum(ict.expressions[e] for e in EXPRESSIONS[curve])
     for ident in identities:
-        frames = np.stack([turned(ict, ident, 0, 0), turned(ict, ident + offset, 0, 0)])
+        w = full_blink(ict, ident, offset, (P.EYE_L_PAIR, P.EYE_R_PAIR)[k - 1]) if curve in ("eye_l", "eye_r") else 1.0
+        frames = np.stack([turned(ict, ident, 0, 0), turned(ict, ident + w * offset, 0, 0)])
         r = raw_curves(frames, CAL)[1]
         assert 0.8 <= r[k] <= 1.25, (curve, r.round(3))
         others = [j for j in range(5) if j != k]
