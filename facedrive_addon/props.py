@@ -91,7 +91,9 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
         name="Curve Scale", default="CALIBRATED",
         items=(("CALIBRATED", "Calibrated", "1 is a real face's full expression (jaw open, blink, broad smile, brows "
                 "raised, from ICT-FaceKit's scans), measured between the eye corners so that leaning, tilting "
-                "or moving the head is no expression; a part of the face that hardly moves stays near 0"),
+                "or moving the head is no expression; a part of the face that hardly moves stays near 0, and each "
+                "curve reads its own expression's way only (eyes opened wide are no blink, a frown no raised "
+                "brow, a pucker no smile)"),
                ("CLIP_MAX", "Clip Maximum", "The paper's: each curve divided by its own maximum over the clip, so "
                 "that every curve reaches 1")),
         description="How the measured motion becomes curves from 0 to 1")
