@@ -216,6 +216,9 @@ CHOSEN_ON = {
                    "0.97/0.91 with the better of the two; the sample's closed loop (eye RMSE 0.021/0.045 → "
                    "0.018/0.039); dev: the lid's own rows win 7 of 2000 searches there, the same figures from the "
                    "annotation's start, the left eye's curve 0.77–0.80 over four starts (0.80–0.81 before)",
+    "lids crossing": "the scans' eyeBlink (the lower lid rises a seventh as far as the upper comes down: the upper "
+                     "lid is put onto the lower, not both midway); dev, dev2 and the rendered face sampled with seed 5 "
+                     "(scripts/film_ict.py --face 5 --size 240 --samples 16) tie with the midway rule",
     "shape_miss": "ICT-FaceKit's scans: every point of every scan expression in full, on identities the shape "
                   "was not made from, sits nearer the fitted shape (tests/core/test_shape.py); dev: 0.001–0.066 "
                   "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
@@ -669,8 +672,8 @@ class FaceTracker:
         """The lips' middles and the lids found again on the image (mechanism 5 of the module's docstring):
         each one's strip of the neutral frame matched up and down the face in this frame, aligned by
         the head, within its reach from its rest place (an upper lid's own rows, its skin and margin, where
-        they match better than the whole strip: closing, the lid covers the eye below its margin); a lower
-        lid never above its upper lid."""
+        they match better than the whole strip: closing, the lid covers the eye below its margin); an upper
+        lid never below its lower lid."""
         cv2 = self._cv2
         A, t = self._head[:, :2], self._head[:, 2]
         Ainv = np.linalg.inv(A)
@@ -717,12 +720,14 @@ class FaceTracker:
             f.votes[i] = e_i
             f.conf[i] = max(f.conf[i], best)
             f.edge_found[i] = True
-        # A lower lid is never above its upper lid.
+        # A lower lid is never above its upper lid: where they cross, the upper lid has come down onto the
+        # lower (a blink is the upper lid's: in the scans' eyeBlink the lower lid rises a seventh as far),
+        # which stays where its own evidence put it.
         for up, low in self._lid_pairs:
             uu, ul = (f.est[[up, low]] - t) @ Ainv.T
             if ul[1] < uu[1]:
-                ul[1] = uu[1] = 0.5 * (ul[1] + uu[1])
-                f.est[up], f.est[low] = A @ uu + t, A @ ul + t
+                uu[1] = ul[1]
+                f.est[up] = A @ uu + t
 
     def _constrain(self, f: "_Frame") -> None:
         """Lost points where too few patches agree (put at the head's prediction), the lower lip on the
