@@ -190,7 +190,8 @@ HELD_OUT_CALIBRATED = {
        "opening, where the track keeps frame 0's place on the lip (HELD_OUT_LIPS)",
     1: "issue 15 open: r 0.44: the tracked lids close in blinks that the markup keeps open (frame 1257: 0.57 of a "
        "blink, the markup's 0.10), and a tracked lower lid also slides down onto the fold below the eye when the "
-       "eyes open wider (frames 38–250, 0.03–0.05 eye distances) or jumps up onto the iris with the eye open (frame 1324: 0.60 of a blink)",
+       "eyes open wider (frames 38–250, 0.03–0.05 eye distances) or jumps up onto the iris with the eye open "
+       "(frame 1324: 0.60 of a blink)",
     2: "issue 15 open: r 0.47, as the left eye's",
     4: "issue 15 open: r 0.56: over frames 0–500 the tracked brows sit 0.1–0.2 of a full raise above the neutral "
        "frame the track picks (1427), where the annotation's stay near 0 above its own (1116)",
