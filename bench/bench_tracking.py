@@ -44,7 +44,7 @@ from facedrive_addon.core.tracking import track_clip
 from facedrive_addon.core.video import open_source
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.fixtures.fgnet import eye_distance, fgnet_to_points, nme  # noqa: E402
+from tests.fixtures.fgnet import curves_r, eye_distance, fgnet_to_points, nme  # noqa: E402
 
 
 def plain_lk(files, init):
@@ -133,23 +133,13 @@ frame) and as a new fit does by default, which is what a user's face is driven b
 set of points picks for itself."""
 
 
-def curve_r(pts, lost, gt68, scale="CLIP_MAX"):
-    """The five curves from a track against the curves from the annotation (same fit): r."""
-    from facedrive_addon.core.curves import CurveParams, compute_curves
-
-    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale, neutral=None)
-    ours = compute_curves(np.where(lost[..., None], np.nan, pts), valid=~lost, params=params)
-    theirs = compute_curves(fgnet_to_points(gt68), params=params)
-    return [np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1] for k in range(5)]
-
-
 def score(pts, lost, gt68, dt):
     """The row of figures for one track of one split."""
     e = nme(pts, gt68)
     gt = fgnet_to_points(gt68)
     per = np.median(np.linalg.norm(pts - gt, axis=2) / eye_distance(gt68)[:, None], axis=0)
     worst = int(np.argmax(per))
-    r = [curve_r(pts, lost, gt68, scale) for scale in SCALES]
+    r = [curves_r(pts, lost, gt68, scale) for scale in SCALES]
     return [f"{np.median(e):.3f}", f"{np.percentile(e, 95):.3f}", f"{100 * lost.mean():.1f}%",
             f"{P.POINTS[worst].id} {per[worst]:.3f}", f"{np.median(e[-100:]) / np.median(e[:100]):.2f}",
             *(" ".join(f"{x:.2f}" for x in r_s) for r_s in r), f"{len(pts) / dt:.0f}"]
@@ -280,7 +270,7 @@ def main(argv=None):
             e_j = nme(p_j, lm)
             meds.append(np.median(e_j))
             drifts.append(np.median(e_j[-100:]) / np.median(e_j[:100]))
-            rs.append([curve_r(p_j, l_j, lm, scale) for scale in SCALES])
+            rs.append([curves_r(p_j, l_j, lm, scale) for scale in SCALES])
         lo, hi = np.min(rs, axis=0), np.max(rs, axis=0)
         spread.append(f"{split}: FaceDrive median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, "
                       f"min {min(meds):.4f}, max {max(meds):.4f}; drift {min(drifts):.2f}–{max(drifts):.2f}"

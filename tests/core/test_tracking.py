@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 
 from facedrive_addon.core import points as P
-from facedrive_addon.core.curves import CurveParams, compute_curves
+from facedrive_addon.core.curves import compute_curves
 from facedrive_addon.core.detect import NoFaceError, detect_points
 from facedrive_addon.core.tracking import TrackingCancelled, track_clip
 from facedrive_addon.core.video import open_source
-from tests.fixtures.fgnet import eye_distance, fgnet_to_points, nme
+from tests.fixtures.fgnet import curves_r, eye_distance, fgnet_to_points, nme
 
 MEDIAN_NME_MAX = 0.030     # the goals (issues 3 and 15); see the module docstring
 P95_NME_MAX = 0.050
@@ -71,12 +71,7 @@ def test_frame0_annotation_is_inconsistent(fgnet):
 
 
 def _curve_r(res, lm, k, scale="CLIP_MAX"):
-    """The paper's fit from frame 1, or a new fit's default: the calibrated scale from the neutral frame the
-    track and the annotation each pick."""
-    params = CurveParams(neutral=1) if scale == "CLIP_MAX" else CurveParams(scale=scale, neutral=None)
-    ours = compute_curves(res.points_or_nan(), valid=~res.lost, params=params)
-    theirs = compute_curves(fgnet_to_points(lm), params=params)
-    return np.corrcoef(ours.fitted[:, k], theirs.fitted[:, k])[0, 1]
+    return curves_r(res.points, res.lost, lm, scale)[k]
 
 
 def _open(*ks, reasons=None):
