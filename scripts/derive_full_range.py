@@ -60,26 +60,27 @@ def _image(ict: ICT, offsets=()) -> np.ndarray:
     return eye_frame(p[None])[0]
 
 
+def _corners(folder: Path, expressions) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The mouth corners' (P3, P4) motion in the named expressions together (x, y in the eye-corner frame)."""
+    from facedrive_addon.core import points as P
+
+    ict = ICT(folder)
+    d = _image(ict, expressions) - _image(ict)
+    return tuple(tuple(round(float(v), 3) for v in d[P.index_of(i)]) for i in ("P3", "P4"))
+
+
 def jaw_corners(folder: Path) -> tuple[tuple[float, float], tuple[float, float]]:
     """``JAW_CORNERS``: the mouth corners' (P3, P4) motion in ``jawOpen`` (x, y in the eye-corner frame),
     per unit of the mouth curve (which is 1 at ``jawOpen``). An open jaw pulls the corners down as far
     as a smile lifts them; the face curve takes this share out."""
-    from facedrive_addon.core import points as P
-
-    ict = ICT(folder)
-    d = _image(ict, ("jawOpen",)) - _image(ict)
-    return tuple(tuple(round(float(v), 3) for v in d[P.index_of(i)]) for i in ("P3", "P4"))
+    return _corners(folder, ("jawOpen",))
 
 
 def smile_corners(folder: Path) -> tuple[tuple[float, float], tuple[float, float]]:
     """``SMILE_CORNERS``: the mouth corners' (P3, P4) motion in both ``mouthSmile``s (x, y in the
     eye-corner frame): the way the calibrated face curve measures them along (a pucker draws them in, a
     stretch out and down; neither is a smile)."""
-    from facedrive_addon.core import points as P
-
-    ict = ICT(folder)
-    d = _image(ict, SMILE) - _image(ict)
-    return tuple(tuple(round(float(v), 3) for v in d[P.index_of(i)]) for i in ("P3", "P4"))
+    return _corners(folder, SMILE)
 
 
 def scan_eye_open(folder: Path) -> float:
