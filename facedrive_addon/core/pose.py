@@ -86,6 +86,10 @@ RIGID = (P.NOSE, P.index_of("P9"), P.index_of("P10"))
 MAX_TURN = np.radians(60.0)
 """A fitted rotation beyond this is a tracking slip, not a pose (the frame is left without one)."""
 
+MAX_SCALE = 10.0
+"""A frame whose face is fitted this many times larger or smaller than the neutral frame's is a tracking
+slip, not a pose (the frame is left without one)."""
+
 MAX_RESIDUAL = 0.02
 """Eye distances: where the fitted pose misses one of its three points by more, it is no pose."""
 
@@ -127,35 +131,61 @@ def fit_pose(y, neutral: int = 0, depth=None):
 
     def resid(q):
         R = rotations(q[:, :3])
-        proj = np.exp(q[:, 3])[:, None, None] * (X[rig] @ R.transpose(0, 2, 1))[:, :, :2] + q[:, None, 4:6]
+        # A scale beyond MAX_SCALE either way is no head: its residuals are not finite.
+        s = np.where(np.abs(q[:, 3]) <= np.log(MAX_SCALE), np.exp(np.clip(q[:, 3], -50, 50)), np.inf)
+        proj = s[:, None, None] * (X[rig] @ R.transpose(0, 2, 1))[:, :, :2] + q[:, None, 4:6]
         return (proj - y[:, rig]).reshape(n, -1)
 
     prm[:, 4:6] = y[:, P.NOSE] - X[P.NOSE, :2]
     prm = _gauss_newton(resid, prm)
-    ok = np.isfinite(prm).all(axis=1) & (np.abs(resid(prm)).max(axis=1) <= MAX_RESIDUAL) \
-        & (np.linalg.norm(prm[:, :3], axis=1) <= MAX_TURN)
+    ok = _explains(resid, prm)
     if not ok.all():
         i9, i10 = P.index_of("P9"), P.index_of("P10")
         off = ~ok
         prm[off] = 0.0
-        prm[off, 3] = np.log(np.linalg.norm(y[off, i9] - y[off, i10], axis=1))
+        size = np.linalg.norm(y[off, i9] - y[off, i10], axis=1)
+        prm[off, 3] = np.log(np.clip(size, 1.0 / MAX_SCALE, MAX_SCALE))
         prm[off, 4:6] = y[off, P.NOSE] - X[P.NOSE, :2]
     return X, prm[:, :3], prm[:, 3], prm[:, 4:6], ok
 
 
 def _gauss_newton(resid, prm, steps=12):
-    """Batched Gauss–Newton on ``prm`` (F, 6): ``resid(prm)`` (F, 6) residuals, numeric Jacobians."""
-    for _ in range(steps):
-        r0 = resid(prm)
-        J = np.empty((len(prm), r0.shape[1], prm.shape[1]))
-        for k in range(prm.shape[1]):
-            d = np.zeros(prm.shape[1])
-            d[k] = 1e-6
-            J[..., k] = (resid(prm + d) - r0) / 1e-6
-        H = J.transpose(0, 2, 1) @ J + 1e-9 * np.eye(prm.shape[1])
-        prm = prm - np.linalg.solve(H, (J.transpose(0, 2, 1) @ r0[..., None]))[..., 0]
-        prm[~np.isfinite(prm).all(axis=1)] = 0.0
+    """Batched Gauss–Newton on ``prm`` (F, 6): ``resid(prm)`` (F, 6) residuals, numeric Jacobians.
+
+    A frame whose fit runs away (points no head can make: its residuals not finite) is left as NaN; the
+    other frames go on."""
+    prm = np.array(prm, dtype=np.float64)
+    dead = ~np.isfinite(prm).all(axis=1)
+    prm[dead] = 0.0
+    with np.errstate(all="ignore"):
+        for _ in range(steps):
+            r0 = resid(prm)
+            J = np.empty((len(prm), r0.shape[1], prm.shape[1]))
+            for k in range(prm.shape[1]):
+                d = np.zeros(prm.shape[1])
+                d[k] = 1e-6
+                J[..., k] = (resid(prm + d) - r0) / 1e-6
+            H = J.transpose(0, 2, 1) @ J + 1e-9 * np.eye(prm.shape[1])
+            g = (J.transpose(0, 2, 1) @ r0[..., None])[..., 0]
+            dead |= ~(np.isfinite(H).all(axis=(1, 2)) & np.isfinite(g).all(axis=1))
+            live = np.flatnonzero(~dead)
+            try:
+                step = np.linalg.solve(H[live], g[live][..., None])[..., 0]
+            except np.linalg.LinAlgError:                   # a singular frame: the least-squares step
+                step = (np.linalg.pinv(H[live]) @ g[live][..., None])[..., 0]
+            prm[live] -= step
+            dead |= ~np.isfinite(prm).all(axis=1)
+            prm[dead] = 0.0
+    prm[dead] = np.nan
     return prm
+
+
+def _explains(resid, prm) -> np.ndarray:
+    """(F,) bool: the frames whose fitted pose ``prm`` (rotation vector first) explains the three points
+    within :data:`MAX_RESIDUAL` with a turn within :data:`MAX_TURN` (NaN: no pose was found)."""
+    found = np.isfinite(prm).all(axis=1)
+    r = resid(np.where(found[:, None], prm, 0.0))
+    return found & (np.abs(r).max(axis=1) <= MAX_RESIDUAL) & (np.linalg.norm(np.where(found[:, None], prm, 0.0)[:, :3], axis=1) <= MAX_TURN)
 
 
 def fit_pinhole(y, neutral: int, focal: float, depth=None):
@@ -206,8 +236,9 @@ def fit_pinhole(y, neutral: int, focal: float, depth=None):
     start[:, 3:5] = y[:, P.NOSE] * (far / focal)[:, None] - nose[:2]
     start[:, 5] = -far - nose[2]
     prm = _gauss_newton(resid, start.copy())
-    ok = np.isfinite(prm).all(axis=1) & (np.abs(resid(prm)).max(axis=1) <= MAX_RESIDUAL) \
-        & (np.linalg.norm(prm[:, :3], axis=1) <= MAX_TURN)
+    ok = _explains(resid, prm)
+    with np.errstate(invalid="ignore"):
+        ok &= np.abs(np.log(-(nose[2] + prm[:, 5]) / -nose[2])) <= np.log(MAX_SCALE)   # its distance from the camera
     prm[~ok] = start[~ok]
     return prm[:, :3], prm[:, 3:6], ok
 

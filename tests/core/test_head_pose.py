@@ -122,6 +122,27 @@ def test_bad_input():
         head_pose(np.ones((3, P.N_POINTS, 2)), focal_px=-1.0)
 
 
+@pytest.mark.filterwarnings("error")
+def test_frames_no_head_makes_get_no_pose_and_the_others_theirs(ict):  # noqa: F811
+    """A track that slipped wildly (the nose tip and eye corners all but on one spot, a frame blown up a
+    million times, an eye corner thrown across the image: what plain LK leaves after a while) gets no
+    pose in those frames, with or without the lens, and no error or warning; the curves are made."""
+    from facedrive_addon.core.curves import CurveParams, compute_curves
+
+    pts = np.stack([turned(ict, 0.0, yaw, 0.0) + 300.0 for yaw in (0, 10, 0, 0, 0, 20)])
+    wild = pts.copy()
+    wild[2, [P.NOSE, P.index_of("P9")]] = wild[2, P.index_of("P10")] + (1e-3, 0.0)
+    wild[3] *= 1e6
+    wild[4, P.index_of("P9")] += (5000.0, -4000.0)
+    for focal in (None, 2000.0):
+        kw = {} if focal is None else {"focal_px": focal, "centre": (300.0, 300.0)}
+        clean, got = head_pose(pts, **kw), head_pose(wild, **kw)
+        assert clean.ok.all() and list(got.ok) == [True, True, False, False, False, True]
+        np.testing.assert_allclose(got.degrees[[1, 5]], clean.degrees[[1, 5]], atol=1e-6)
+    res = compute_curves(wild, params=CurveParams(scale="CALIBRATED"))
+    assert np.isfinite(res.fitted).all()
+
+
 def test_the_depth_model_is_what_the_script_fits(shared_data):
     import json
     import sys
