@@ -1,6 +1,8 @@
 """How far the tracker's edge points (lower lip, lids) move up and down the face over ICT-FaceKit's 53
 expression scans, in eye distances: the reach of each point's edge search (``SCAN_REACH`` in
-facedrive_addon/core/tracking.py; tests/core/test_scan_reach.py checks the table against this).
+facedrive_addon/core/tracking.py); and how far the upper lip's middle moves across the mouth from its
+place between the mouth corners (``SCAN_ACROSS``). tests/core/test_scan_reach.py checks the tables
+against this.
 
     .venv/bin/python scripts/derive_scan_reach.py [ict_facekit folder]
 
@@ -38,6 +40,33 @@ def scan_reach(folder: Path) -> dict[str, tuple[float, float]]:
                   round(float(max(-dy[:, P.index_of(pid)].min(), 0.0)), 3)) for pid in SCAN_REACH}
 
 
+def scan_across(folder: Path) -> dict[str, float]:
+    """Lip point id → the largest move across the mouth from its place along the mouth corners' line
+    (as far along it as on the neutral, in eye distances), rounded to 0.001."""
+    from facedrive_addon.core import points as P
+    from facedrive_addon.core.tracking import SCAN_ACROSS
+
+    ict = ICT(folder)
+    v0 = ict.neutral
+    e = ict.eye_distance(v0)
+    right, left = P.index_of("P4"), P.index_of("P3")
+
+    def across(p, i):
+        ax = p[left, :2] - p[right, :2]
+        return (p[i, :2] - p[right, :2]) @ ax / (ax @ ax), float(np.linalg.norm(ax))
+
+    p0 = ict.points(v0)
+    out = {}
+    for pid in SCAN_ACROSS:
+        i = P.index_of(pid)
+        at0, _ = across(p0, i)
+        moves = [abs(at - at0) * w / e for at, w in (across(ict.points(v0 + off), i)
+                                                     for name, off in ict.expressions.items() if name not in NOT_A_FACE)]
+        out[pid] = round(float(max(moves)), 3)
+    return out
+
+
 if __name__ == "__main__":
     folder = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared" / "data" / "ict_facekit"
     print(scan_reach(folder))
+    print(scan_across(folder))

@@ -19,8 +19,9 @@ keeps points honest with four mechanisms, each cheap:
 4. **The face's own geometry.** The head's motion is followed as a similarity, or an affine map where a
    turn foreshortens the face (RANSAC on each frame's motion of helper features on the rigid parts of the
    face, composed over the clip); it carries the patch offsets, re-seeds failed patches and predicts lost
-   points. The lids keep their neutral place across the face (they move up and down it), and the
-   lower-lip point is held on the mouth's midline.
+   points. The lids keep their neutral place across the face (they move up and down it), and the lips'
+   middles are held about the mouth's midline between the corners, which a head turn shifts by the
+   face's depths (the lower lip on it, the upper within the scans' reach of it).
 5. **Edges measured again.** Flow does not follow what changes fastest: an opening mouth leaves the
    lower lip's patches behind, a blink drags the lower lid's onto the upper lid, where they stay, and
    the upper lip's patches on the skin above it slide up the philtrum over a long clip. So every frame
@@ -57,6 +58,7 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from . import points as P
+from .pose import face_depth
 from .shape import FaceShape
 from .video import read_ahead
 
@@ -205,6 +207,13 @@ CHOSEN_ON = {
                     "dev and 0.017 on the films; twice the largest (dev ties at every value from 0.025 up)",
     "away_lost": "dev (the face is always in view there); tests/core/test_face_away.py checks it on dev2",
     "SCAN_REACH": "ICT-FaceKit's 53 expression scans (scripts/derive_scan_reach.py), no footage",
+    "SCAN_ACROSS": "ICT-FaceKit's 53 expression scans (scripts/derive_scan_reach.py), no footage; the lower lip is "
+                   "held on the midline itself (dev from frame 1's annotation: P2's median 0.012 held there, 0.035 "
+                   "with 0.04 of room), and the midline's share of a head turn comes from the face's depths "
+                   "(P2 0.019 with the rest place's share alone, 0.012 with the turn's). On the rendered turning heads "
+                   "of bench/bench_turn.py, whose mouth corners are 0.08-0.10 off, the median NME reads 0.060, 0.051 "
+                   "and 0.047 against 0.055, 0.046 and 0.049 without the midline for the upper lip (each over three "
+                   "starts that spread by 0.01-0.03)",
     "_EDGE_SPECS": "dev (strip sizes; the lower lip's chin strip over a lip-edge strip); the upper lip's strip on "
                    "rendered ICT-FaceKit faces performing the known weights (the neutral and sampled face 3, "
                    "scripts/film_ict.py --size 360 --samples 16; P1's worst error 0.031/0.035 E without it, 0.004/"
@@ -404,8 +413,18 @@ class FaceTracker:
             self.n_helpers + i * self.n_patches + np.arange(self.n_patches) for i in rigid])
         j = ix("P4")
         ax = x0[ix("P3")] - x0[j]
-        # The lower lip, the right and left mouth corners, and how far along the corners' line it sits.
-        self._lower_lip = (ix("P2"), j, ix("P3"), float((x0[ix("P2")] - x0[j]) @ ax / (ax @ ax)))
+        # The lips' middles on the mouth's midline: how far along the corners' line each sits at rest, how
+        # much farther per turn of the head (the nose tip's share along the eye corners' line: a lip's middle
+        # lies nearer the camera than the corners, by this face's depths), and how far off it may go.
+        depth = face_depth(x0 * (1.0, -1.0))
+        eye = x0[ix("P9")] - x0[ix("P10")]
+        self._corners = (j, ix("P3"), ix("P10"), ix("P9"))
+        self._nose_along = float((x0[P.NOSE] - x0[ix("P10")]) @ eye / (eye @ eye))
+        ahead = lambda c: depth[ix(c)] - depth[[j, ix("P3")]].mean()            # noqa: E731
+        per_turn = e / np.linalg.norm(ax) / (depth[P.NOSE] - depth[[ix("P9"), ix("P10")]].mean())
+        self._lip_middles = [(ix("P1"), float((x0[ix("P1")] - x0[j]) @ ax / (ax @ ax)), ahead("P1") * per_turn,
+                              SCAN_ACROSS["P1"]),
+                             (ix("P2"), float((x0[ix("P2")] - x0[j]) @ ax / (ax @ ax)), ahead("P2") * per_turn, 0.0)]
 
         self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
         # How far re-anchoring may move each patch (helpers first, then the points' flocks).
@@ -736,11 +755,20 @@ class FaceTracker:
         lost = conf < self.settings.lost_below
         pred = self._apply(self._aligned)
         est[lost] = pred[lost]
-        # The lower lip stays on the mouth's midline (the lip's texture lets it slide sideways).
-        lip, right, left, along = self._lower_lip
+        # The lips' middles stay on the mouth's midline (the lips' texture lets them slide sideways): the
+        # lower lip on it, the upper lip within the scans' reach of it (SCAN_ACROSS; it has flow's place
+        # there), the midline as far along the corners' line as at rest, and as much farther as the head
+        # turns (the nose tip's share along the eye corners' line) and the lip lies nearer the camera.
+        right, left, eye_r, eye_l = self._corners
         if not (lost[right] or lost[left]):
-            ax = est[left] - est[right]
-            est[lip] += (along - (est[lip] - est[right]) @ ax / (ax @ ax)) * ax
+            ax, eye = est[left] - est[right], est[eye_l] - est[eye_r]
+            turn = 0.0 if lost[[eye_r, eye_l, P.NOSE]].any() else \
+                (est[P.NOSE] - est[eye_r]) @ eye / (eye @ eye) - self._nose_along
+            for lip, along, per_turn, reach in self._lip_middles:
+                mid = along + per_turn * turn
+                band = reach * np.linalg.norm(eye) / np.linalg.norm(ax)
+                at = (est[lip] - est[right]) @ ax / (ax @ ax)
+                est[lip] += (min(max(at, mid - band), mid + band) - at) * ax
         # The lids move up and down the face: in head-aligned coordinates they keep their neutral x.
         Ainv = np.linalg.inv(self._head[:, :2])
         vert = self._vert[~f.edge_found[self._vert]]
@@ -842,6 +870,11 @@ SCAN_REACH = {"P1": (0.068, 0.062), "P2": (0.104, 0.393), "P5": (0.035, 0.087), 
 """How far each edge point moves up and down the face, in eye distances, over the 53 expression scans of
 ICT-FaceKit (MIT; light-stage scans of real faces): the reach of its edge search.
 ``scripts/derive_scan_reach.py`` computes it; tests/core/test_scan_reach.py checks this table against it."""
+
+SCAN_ACROSS = {"P1": 0.07}
+"""How far the upper lip's middle moves across the mouth from its place between the corners (eye distances)
+over the same scans (``mouthLeft``/``Right``, which slide the lips across the teeth, the farthest): the
+room it keeps about the mouth's midline. ``scripts/derive_scan_reach.py`` computes it too."""
 
 EDGE_EYE_PX = 160.0
 """The canonical scale of the edge search (eye distance in pixels): every frame size runs the same search."""

@@ -119,14 +119,14 @@ _SMALL = ("issue 15 open: the motions that tell {what} apart from the smiles and
           "few pixels ({how}), and the tracker's mouth points are off by up to 0.02-0.04 eye distances (90th "
           "percentile) in this film; from the film's true points r {exact}. Tracked: r = {r}, RMSE {rmse}")
 EXTRA_NOT_MET = {c: _SMALL.format(what=what, how=how, exact=exact, r=r, rmse=e) for c, what, how, exact, r, e in (
-    ("stretch_l", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.977, 0.897, 0.048),
-    ("stretch_r", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.964, -0.031, 0.154),
-    ("pucker", "a pucker", "it moves each corner 0.052 eye distances in", 0.932, 0.872, 0.084),
+    ("stretch_l", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.977, 0.863, 0.056),
+    ("stretch_r", "a stretch", "it moves its corner 0.074 eye distances out and 0.034 down", 0.964, -0.031, 0.149),
+    ("pucker", "a pucker", "it moves each corner 0.052 eye distances in", 0.932, 0.876, 0.082),
     ("jaw_left", "the jaw's sideways motion", "it moves the lower lip 0.088 eye distances across, the corners 0.05",
-     0.946, 0.475, 0.112),
+     0.946, 0.576, 0.110),
     ("jaw_right", "the jaw's sideways motion", "it moves the lower lip 0.088 eye distances across, the corners 0.05",
-     0.888, 0.242, 0.186))}
-EXTRA_NOT_MET["mouth_right"] = ("issue 15 open: the lips' sideways motion to the right reads r 0.940, RMSE 0.101 "
+     0.888, 0.234, 0.194))}
+EXTRA_NOT_MET["mouth_right"] = ("issue 15 open: the lips' sideways motion to the right reads r 0.943, RMSE 0.100 "
                                 "through the tracker (0.999 from the film's true points), just above the bound")
 """Extra channels whose figures from the rendered film miss the goal, with the reason."""
 

@@ -124,13 +124,8 @@ def test_held_out_is_tracked_to_the_end_with_few_points_lost(held_out):
     assert not res.bad_frames and not res.face_away.any()
 
 
-HELD_OUT_DRIFT = ("issue 15 open: the last 100 frames (a laugh, the eyes nearly shut) over the first 100 reads "
-                  "1.24–1.60 from one start to another (bench/bench_tracking.py --jitter 3)")
-
-
-@pytest.mark.parametrize("figure", [pytest.param(f, marks=pytest.mark.xfail(
-                                        strict=True, reason=HELD_OUT_DRIFT if f == "drift" else OPEN_15))
-                                    if f in ("median", "worst point", "drift") else f
+@pytest.mark.parametrize("figure", [pytest.param(f, marks=pytest.mark.xfail(strict=True, reason=OPEN_15))
+                                    if f in ("median", "worst point") else f
                                     for f in ("median", "p95", "worst point", "drift")])
 def test_held_out_accuracy_meets_the_goals(held_out, figure):
     res, lm = held_out
@@ -143,22 +138,20 @@ def test_held_out_accuracy_meets_the_goals(held_out, figure):
 
 
 HELD_OUT_LIPS = {
-    "P1": "issue 15 open: from the annotation's start the upper lip's middle slides along the lip, 0.07–0.12 eye "
-          "distances sideways from frame 700 on (halves 0.038 and 0.075; 0.012–0.029 from three other starts: "
-          "flow carries it across the face, and its border's strip does not hold it there)",
-    "P2": "issue 15 open: the lower lip's halves read 0.049 and 0.060 from the annotation's start (up to 0.058 "
-          "and 0.074 from others): the markup has it on the slit in frame 0 and on the lower lip's outer border "
-          "later, 0.03–0.05 eye distances lower, where the track, carried by the chin below it, keeps frame "
-          "0's place on the lip",
+    "P2": "issue 15 open: the lower lip's halves read 0.042 and 0.056 from the annotation's start: the markup has "
+          "it on the slit in frame 0 and on the lower lip's outer border later, 0.03–0.05 eye distances lower, "
+          "where the track, carried by the chin below it, keeps frame 0's place on the lip",
 }
 
 
 @pytest.mark.parametrize("pid", [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=HELD_OUT_LIPS[p]))
-                                 for p in ("P1", "P2")])
+                                 if p in HELD_OUT_LIPS else p for p in ("P1", "P2")])
 def test_held_out_lips_stay_on_their_edges(held_out, pid):
-    """The lips' middles, looked for again on the image every frame, do not slide over the 2000 held-out
-    frames (the upper lip's patches on the philtrum did: 0.061 before its border was searched): each
-    one's median error within the goal for a point, in the first half and in the second."""
+    """The lips' middles, looked for again on the image every frame and held about the mouth's midline, do
+    not slide over the 2000 held-out frames (the upper lip's patches slid up the philtrum before its border
+    was searched, 0.061, and then along the lip, 0.07–0.12 sideways from frame 700 on, before it was held
+    within the scans' reach of the midline): each one's median error within the goal for a point, in the
+    first half and in the second."""
     res, lm = held_out
     i = P.index_of(pid)
     err = np.linalg.norm(res.points[:, i] - fgnet_to_points(lm)[:, i], axis=1) / eye_distance(lm)
@@ -166,7 +159,7 @@ def test_held_out_lips_stay_on_their_edges(held_out, pid):
     assert max(halves) <= POINT_MEDIAN_MAX, (pid, halves)
 
 
-HELD_OUT_MOUTH = ("issue 15 open: the held-out mouth curve reads r 0.86 from the annotation's start: the tracked "
+HELD_OUT_MOUTH = ("issue 15 open: the held-out mouth curve reads r 0.89 from the annotation's start: the tracked "
                   "lower lip alone, put in the annotation's points, brings it from 1.00 to 0.85 (HELD_OUT_LIPS "
                   "says why; bench/bench_tracking.py --jitter 3 prints the figure over four starts)")
 
@@ -180,16 +173,16 @@ def test_held_out_curves_follow_the_annotation_curves(held_out, k):
 
 
 HELD_OUT_CALIBRATED = {
-    0: "issue 15 open: r 0.81: the calibrated mouth curve is the lower lip's drop, and the markup moves the lower lip "
+    0: "issue 15 open: r 0.85: the calibrated mouth curve is the lower lip's drop, and the markup moves the lower lip "
        "from the slit (frame 0) to its outer border (later), 0.03–0.05 eye distances, a tenth of a jaw's full "
        "opening, where the track keeps frame 0's place on the lip (HELD_OUT_LIPS)",
-    1: "issue 15 open: r 0.44: the tracked lids close in blinks that the markup keeps open (frame 1257: 0.57 of a "
-       "blink, the markup's 0.10), and a tracked lower lid also slides down onto the fold below the eye when the "
-       "eyes open wider (frames 38–250, 0.03–0.05 eye distances) or jumps up onto the iris with the eye open "
-       "(frame 1324: 0.60 of a blink)",
-    2: "issue 15 open: r 0.47, as the left eye's",
-    4: "issue 15 open: r 0.56: over frames 0–500 the tracked brows sit 0.1–0.2 of a full raise above the neutral "
-       "frame the track picks (1427), where the annotation's stay near 0 above its own (1116)",
+    1: "issue 15 open: r 0.65: the tracked lids close in blinks that the markup keeps open (frame 764: 0.70 of a "
+       "blink, the markup's 0.16; frame 1605: 0.62 and 0.17), and in the laugh that ends the clip the tracked "
+       "left lid reads open where the markup's is half shut (frame 1999: 0 and 0.50)",
+    2: "issue 15 open: r 0.47: as the left eye's (frame 3: 0.72 of a blink, the markup's 0.15), and in the closing "
+       "laugh the tracked right lid reads shut (frame 1995: 0.90, the markup's 0.35)",
+    4: "issue 15 open: r 0.47: over frames 0–500 the tracked brows sit 0.14 of a full raise (median) above the "
+       "neutral frame the track picks (1427), where the annotation's stay at 0 above its own (1116)",
 }
 
 
