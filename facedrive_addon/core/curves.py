@@ -263,7 +263,8 @@ def bridge_gaps(points_px, valid=None) -> tuple[np.ndarray, GapReport]:
     points_px : (F, 15, 2) float
         Point positions; NaN where a point was lost.
     valid : (F, 15) bool, optional
-        False marks samples not to trust even if they are finite (a tracker's "lost" flag).
+        False marks samples not to trust even if they are finite (a tracker's "lost" flag). The eye
+        corners of a frame where they sit on one spot are not trusted either.
 
     Returns
     -------
@@ -283,6 +284,14 @@ def bridge_gaps(points_px, valid=None) -> tuple[np.ndarray, GapReport]:
         if v.shape != missing.shape:
             raise ValueError(f"valid must have shape {missing.shape}, got {v.shape}")
         missing |= ~v
+    # Eye corners on one spot (a marker dragged onto the other, a slip) give no eye-corner frame there:
+    # neither is trusted in that frame.
+    i9, i10 = P.index_of("P9"), P.index_of("P10")
+    both = ~(missing[:, i9] | missing[:, i10])
+    if both.any():
+        e = np.linalg.norm(a[:, i9] - a[:, i10], axis=1)
+        on_one_spot = both & (e <= 1e-6 * np.median(e[both]))
+        missing[on_one_spot, i9] = missing[on_one_spot, i10] = True
     t = np.arange(a.shape[0], dtype=np.float64)
     never = [P.POINTS[i] for i in range(P.N_POINTS) if missing[:, i].all()]
     if never:

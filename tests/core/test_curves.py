@@ -100,6 +100,22 @@ def test_gaps_are_bridged_and_reported():
     assert any("neutral frame" in w and "N" in w for w in res.warnings)
 
 
+def test_eye_corners_on_one_spot_are_bridged_not_the_fit_refused():
+    """A frame whose eye corners sit on one spot (a marker dragged onto the other in the Clip Editor, a
+    slip) has no eye-corner frame: its corners are bridged from the frames beside it and reported, and
+    the curves are made (before, the whole fit was refused)."""
+    pts = neutral_face(40)
+    pts[:, P.index_of("P2"), 1] += np.linspace(0, 20, 40)
+    pts[25, P.index_of("P9")] = pts[25, P.index_of("P10")]
+    res = compute_curves(pts, params=CurveParams(scale="CALIBRATED"))
+    assert np.isfinite(res.fitted).all()
+    assert res.gaps.per_point() == {"P9": (1, 1), "P10": (1, 1)}
+    assert any("P9" in w for w in res.warnings)
+    pts[:, P.index_of("P9")] = pts[:, P.index_of("P10")]
+    with pytest.raises(ValueError, match=r"P9 \(eye corner L\)"):
+        compute_curves(pts)
+
+
 def test_bad_input_names_the_problem():
     with pytest.raises(ValueError, match=r"\(F, 15, 2\)"):
         compute_curves(np.zeros((10, 14, 2)))
