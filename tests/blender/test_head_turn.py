@@ -20,7 +20,7 @@ def _truth(n=FRAMES):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 15 open: the tracker lets the points slide in the turns: the pose "
-                   "from the tracked points is 9.1° off (median), the curves reach 0.40-0.93 (one eye's stays 0); "
+                   "from the tracked points is 8.6° off (median; 12.5° worst), the curves reach 0.24-0.97; "
                    "from this clip's true points the pinhole pose is within 0.5° (bench/bench_turn.py measures the "
                    "same on ICT faces)")
 def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl, tmp_path):
