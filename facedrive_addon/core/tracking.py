@@ -31,8 +31,9 @@ keeps points honest with four mechanisms, each cheap:
    by a nearby rigid point, as far as the expression scans of real faces move that point
    (:data:`SCAN_REACH`). The search runs at one canonical scale whatever the frame size. A lid found
    there comes back after every blink. A closing upper lid covers the eye its strip holds below the
-   margin, so its rows above the margin are matched too and taken where they match better; where both
-   are poor flow carries the point, kept within its reach.
+   margin, so its rows above the margin are matched too; of the peaks of either strip that score near
+   the best, the one nearest flow's estimate is taken; where both are poor flow carries the point, kept
+   within its reach.
 6. **The shape of a real face.** Each frame the points are fitted (robustly) with the ways ICT-FaceKit's
    expression scans move them, seen turned and scaled (:mod:`.shape`); a lid, eye corner or brow that sits
    away from that shape has slid off its feature and is reported where the shape puts it. The flow
@@ -224,7 +225,12 @@ CHOSEN_ON = {
                    "strip alone, 0.87/0.91 with the lid's own rows where the whole strip matches nowhere, "
                    "0.97/0.91 with the better of the two; the sample's closed loop (eye RMSE 0.021/0.045 → "
                    "0.018/0.039); dev: the lid's own rows win 7 of 2000 searches there, the same figures from the "
-                   "annotation's start, the left eye's curve 0.77–0.80 over four starts (0.80–0.81 before)",
+                   "annotation's start, the left eye's curve 0.77–0.80 over four starts (0.80–0.81 before). Since, "
+                   "the two strips' peaks are one pool (those within edge_peak_margin of the best of either, the "
+                   "nearest to flow's estimate), not the better strip's best: seen on dev2 (held out; frames "
+                   "761–768, the lid's own rows matched the lower lid's margin at 0.71 where the whole strip "
+                   "matched the open lid beside flow's estimate at 0.65); dev and the films of seeds 3 and 5 and "
+                   "the neutral tie (calibrated eye r over four starts on dev 0.92–0.93/0.88–0.90)",
     "lids crossing": "the scans' eyeBlink (the lower lid rises a seventh as far as the upper comes down: the upper "
                      "lid is put onto the lower, not both midway); dev, dev2 and the rendered face sampled with seed 5 "
                      "(scripts/film_ict.py --face 5 --size 240 --samples 16) tie with the midway rule",
@@ -690,9 +696,8 @@ class FaceTracker:
     def _measure_edges(self, f: "_Frame") -> None:
         """The lips' middles and the lids found again on the image (mechanism 5 of the module's docstring):
         each one's strip of the neutral frame matched up and down the face in this frame, aligned by
-        the head, within its reach from its rest place (an upper lid's own rows, its skin and margin, where
-        they match better than the whole strip: closing, the lid covers the eye below its margin); an upper
-        lid never below its lower lid."""
+        the head, within its reach from its rest place (an upper lid's own rows, its skin and margin, too:
+        closing, the lid covers the eye below its margin); an upper lid never below its lower lid."""
         cv2 = self._cv2
         A, t = self._head[:, :2], self._head[:, 2]
         Ainv = np.linalg.inv(A)
@@ -712,22 +717,30 @@ class FaceTracker:
             M = np.hstack([A * sc, (A @ o + t)[:, None]])
             band = cv2.warpAffine(f.grey, M, (tmpl.shape[1] + 2 * side, tmpl.shape[0] + hi - lo),
                                   flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
-            # The whole strip, or an upper lid's own rows where they match better (the lid covers the eye).
-            S = best = None
+            # The whole strip, or an upper lid's own rows: of the peaks of either that score within
+            # edge_peak_margin of the best, the one nearest the estimate from flow (a short strip scores
+            # high by chance more often; closing, the lid covers the eye below its margin, where the whole
+            # strip matches nothing, or the crease above).
+            best, peaks = -np.inf, []
             for tm in tmpls:
                 S_t = cv2.matchTemplate(band, tm, cv2.TM_CCOEFF_NORMED)
                 jx_t = int(np.argmax(S_t.max(axis=0)))
+                peaks.append((S_t, jx_t))
                 b_t = float(S_t[:, jx_t].max())
-                if S is None or (np.isfinite(b_t) and not b_t <= best):     # NaN (a flat band) never wins
-                    S, jx, best = S_t, jx_t, b_t
-            s = S[:, jx]
-            if not np.isfinite(best) or best < self.settings.edge_min_score:
+                if np.isfinite(b_t):                                       # NaN (a flat band) never wins
+                    best = max(best, b_t)
+            if best < self.settings.edge_min_score:
                 continue
-            peak = s >= best - self.settings.edge_peak_margin
-            peak[1:] &= s[1:] >= s[:-1]
-            peak[:-1] &= s[:-1] >= s[1:]
-            peaks = np.flatnonzero(peak)
-            k = int(peaks[np.argmin(np.abs(lo + peaks - u[1]))])     # the peak nearest the rest place
+            near = []                   # (distance from the estimate, −score, row, which strip)
+            for j, (S_t, jx_t) in enumerate(peaks):
+                s_t = S_t[:, jx_t]
+                pk = s_t >= best - self.settings.edge_peak_margin
+                pk[1:] &= s_t[1:] >= s_t[:-1]
+                pk[:-1] &= s_t[:-1] >= s_t[1:]
+                near += [(abs(lo + q - u[1]), -float(s_t[q]), int(q), j) for q in np.flatnonzero(pk)]
+            _, _, k, j = min(near)
+            S, jx = peaks[j]
+            s = S[:, jx]
             dy = _parabola(s, k)
             if abs(lo + k + dy - u[1]) > jump:          # another feature that looks like the lip's strip
                 continue
@@ -835,7 +848,7 @@ class _EdgeSpec:
     ``ref``: the rigid point whose motion carries the rest place (a nod moves the eyes and the mouth
     against the similarity that helpers all over the face set); ``side``: how far it is also looked for
     across the face; ``closes_onto``: the lower lid an upper lid closes down onto in a blink;
-    ``closed_bottom``: the strip's rows down to this are matched too, and taken where they match better
+    ``closed_bottom``: the strip's rows down to this are matched too, their peaks beside the whole strip's
     (an upper lid's skin and margin: closing, it covers the iris and sclera below its margin, which the
     whole strip holds, and the open lid's strip then matches nothing, or the crease above);
     ``keep_across``: the strip is matched where flow puts the point across the face (and the point stays

@@ -176,11 +176,11 @@ HELD_OUT_CALIBRATED = {
     0: "issue 15 open: r 0.85: the calibrated mouth curve is the lower lip's drop, and the markup moves the lower lip "
        "from the slit (frame 0) to its outer border (later), 0.03–0.05 eye distances, a tenth of a jaw's full "
        "opening, where the track keeps frame 0's place on the lip (HELD_OUT_LIPS)",
-    1: "issue 15 open: r 0.65: the tracked lids close in blinks that the markup keeps open (frame 764: 0.70 of a "
-       "blink, the markup's 0.16; frame 1605: 0.62 and 0.17), and in the laugh that ends the clip the tracked "
-       "left lid reads open where the markup's is half shut (frame 1999: 0 and 0.50)",
+    1: "issue 15 open: r 0.69: the tracked lids close in blinks that the markup keeps open (frame 16: 0.55 of a "
+       "blink, the markup's 0.15; frame 1010: 0.55 and 0.25) and in the squint of a laugh (frame 1605: 0.62 and "
+       "0.17)",
     2: "issue 15 open: r 0.47: as the left eye's (frame 3: 0.72 of a blink, the markup's 0.15), and in the closing "
-       "laugh the tracked right lid reads shut (frame 1995: 0.90, the markup's 0.35)",
+       "laugh the tracked right lid reads shut (frame 1995: 0.92, the markup's 0.35)",
     4: "issue 15 open: r 0.47: over frames 0–500 the tracked brows sit 0.14 of a full raise (median) above the "
        "neutral frame the track picks (1427), where the annotation's stay at 0 above its own (1116)",
 }
