@@ -738,6 +738,8 @@ class FaceTracker:
                 pk[1:] &= s_t[1:] >= s_t[:-1]
                 pk[:-1] &= s_t[:-1] >= s_t[1:]
                 near += [(abs(lo + q - u[1]), -float(s_t[q]), int(q), j) for q in np.flatnonzero(pk)]
+            if not near:                # the best row beside a flat (NaN) one: no peak to take
+                continue
             _, _, k, j = min(near)
             S, jx = peaks[j]
             s = S[:, jx]
