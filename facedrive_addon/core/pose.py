@@ -132,7 +132,8 @@ def fit_pose(y, neutral: int = 0, depth=None):
     def resid(q):
         R = rotations(q[:, :3])
         # A scale beyond MAX_SCALE either way is no head: its residuals are not finite.
-        s = np.where(np.abs(q[:, 3]) <= np.log(MAX_SCALE), np.exp(np.clip(q[:, 3], -50, 50)), np.inf)
+        top = np.log(MAX_SCALE)
+        s = np.where(np.abs(q[:, 3]) <= top, np.exp(np.clip(q[:, 3], -top, top)), np.inf)
         proj = s[:, None, None] * (X[rig] @ R.transpose(0, 2, 1))[:, :, :2] + q[:, None, 4:6]
         return (proj - y[:, rig]).reshape(n, -1)
 
@@ -184,8 +185,8 @@ def _explains(resid, prm) -> np.ndarray:
     """(F,) bool: the frames whose fitted pose ``prm`` (rotation vector first) explains the three points
     within :data:`MAX_RESIDUAL` with a turn within :data:`MAX_TURN` (NaN: no pose was found)."""
     found = np.isfinite(prm).all(axis=1)
-    r = resid(np.where(found[:, None], prm, 0.0))
-    return found & (np.abs(r).max(axis=1) <= MAX_RESIDUAL) & (np.linalg.norm(np.where(found[:, None], prm, 0.0)[:, :3], axis=1) <= MAX_TURN)
+    q = np.where(found[:, None], prm, 0.0)
+    return found & (np.abs(resid(q)).max(axis=1) <= MAX_RESIDUAL) & (np.linalg.norm(q[:, :3], axis=1) <= MAX_TURN)
 
 
 def fit_pinhole(y, neutral: int, focal: float, depth=None):

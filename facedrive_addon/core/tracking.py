@@ -424,13 +424,12 @@ class FaceTracker:
         # lies nearer the camera than the corners, by this face's depths), and how far off it may go.
         depth = face_depth(x0 * (1.0, -1.0))
         eye = x0[ix("P9")] - x0[ix("P10")]
-        self._corners = (j, ix("P3"), ix("P10"), ix("P9"))
+        self._midline_points = (j, ix("P3"), ix("P10"), ix("P9"))
         self._nose_along = float((x0[P.NOSE] - x0[ix("P10")]) @ eye / (eye @ eye))
-        ahead = lambda c: depth[ix(c)] - depth[[j, ix("P3")]].mean()            # noqa: E731
         per_turn = e / np.linalg.norm(ax) / (depth[P.NOSE] - depth[[ix("P9"), ix("P10")]].mean())
-        self._lip_middles = [(ix("P1"), float((x0[ix("P1")] - x0[j]) @ ax / (ax @ ax)), ahead("P1") * per_turn,
-                              SCAN_ACROSS["P1"]),
-                             (ix("P2"), float((x0[ix("P2")] - x0[j]) @ ax / (ax @ ax)), ahead("P2") * per_turn, 0.0)]
+        self._lip_middles = [(i, float((x0[i] - x0[j]) @ ax / (ax @ ax)),
+                              (depth[i] - depth[[j, ix("P3")]].mean()) * per_turn, reach)
+                             for i, reach in ((ix("P1"), SCAN_ACROSS["P1"]), (ix("P2"), 0.0))]
 
         self._vert = np.array([ix(c) for c in ("P5", "P6", "P7", "P8")])
         # How far re-anchoring may move each patch (helpers first, then the points' flocks).
@@ -774,7 +773,7 @@ class FaceTracker:
         # lower lip on it, the upper lip within the scans' reach of it (SCAN_ACROSS; it has flow's place
         # there), the midline as far along the corners' line as at rest, and as much farther as the head
         # turns (the nose tip's share along the eye corners' line) and the lip lies nearer the camera.
-        right, left, eye_r, eye_l = self._corners
+        right, left, eye_r, eye_l = self._midline_points
         if not (lost[right] or lost[left]):
             ax, eye = est[left] - est[right], est[eye_l] - est[eye_r]
             turn = 0.0 if lost[[eye_r, eye_l, P.NOSE]].any() else \
