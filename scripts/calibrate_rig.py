@@ -61,9 +61,10 @@ class Knob:
 
 
 def _muscle_knobs(name, *fields):
-    bounds = {"zone_angle_deg": (8.0, 70.0), "r_start": (0.3, 1.5), "r_finish": (0.6, 2.5), "half_width": (0.05, 0.6),
-              "depth": (0.05, 0.6), "origin.offset.0": (-0.6, 0.6), "origin.offset.1": (-0.8, 1.0),
-              "origin.depth": (0.0, 0.3), "insertion.offset.0": (-0.3, 0.3), "insertion.offset.1": (-0.4, 0.3)}
+    bounds = {"zone_angle_deg": (8.0, 70.0), "r_start": (0.3, 1.5), "r_finish": (0.6, 2.5), "half_width": (0.05, 0.8),
+              "depth": (0.05, 0.8), "origin.offset.0": (-0.6, 0.6), "origin.offset.1": (-0.8, 1.0),
+              "origin.depth": (0.0, 0.3), "insertion.offset.0": (-0.3, 0.3), "insertion.offset.1": (-0.6, 0.3),
+              "insertion.depth": (0.0, 0.3)}
     return [Knob(f"{name}.{f}", *bounds[f]) for f in fields]
 
 
@@ -73,7 +74,8 @@ PLACE = ("origin.offset.0", "origin.offset.1", "origin.depth")
 
 CHANNELS = {
     "brow": ("brow", _muscle_knobs("frontalis", *SHEET, *PLACE, "insertion.offset.1")
-             + _muscle_knobs("frontalis_medial", *SHEET, "origin.offset.1", "insertion.offset.1")),
+             + _muscle_knobs("frontalis_medial", *SHEET, *PLACE, "insertion.offset.0", "insertion.offset.1",
+                             "insertion.depth")),
     "face": ("face", _muscle_knobs("zygomatic_major", *SHAPE, *PLACE)
              + _muscle_knobs("risorius", *SHAPE)
              + _muscle_knobs("levator_labii_superioris", *SHAPE, *PLACE)),
@@ -233,8 +235,11 @@ browOuterUpLeft/Right each side's frontalis, browInnerUp the medial one), and th
 the expression. Version 6 on, the brow's shapes are fitted to these too, not only to the whole raise:
 fitted to the whole alone, the medial frontalis took some of the outer raise, and its own field, baked as
 browInnerUp, matched that scan less than issue 19 asks."""
-PART_WEIGHT = 0.5
-"""The brow's objective: the whole raise's mean cosine, plus this times the parts' mean cosine."""
+PART_WEIGHT = 1.0
+"""The brow's objective: the whole raise's mean cosine, plus this times the parts' mean cosine (a baked
+part is a key of its own, held to the same goal as the whole). Version 7's fit at 0.5 (version 6's) read,
+on the training faces, whole 0.945, medial 0.895, outer 0.941; at 1.0 whole 0.947, medial 0.899, outer
+0.946 (the coordinate search and the simplex end elsewhere)."""
 
 
 def part_cosines(ict, faces, definition, curve, columns=None) -> dict[str, float]:

@@ -144,7 +144,8 @@ ARKIT_BAKE = {
 }
 """The ARKit shapes a rig's channels make: the curve (index into l1 … l5) at 1, and which of its muscles:
 None all of them; ``"L"`` / ``"R"`` that side's (``.L`` / ``.R``) with the muscles of both sides at half
-gain, so that the two sides' shapes make the whole channel's; else that muscle alone."""
+gain, so that the two sides' shapes make the whole channel's; else that muscle alone (both its sides, for
+one defined on each: the medial frontalis from rig version 7 on)."""
 
 
 def arkit_shapes(driver: FaceDriver, gains=None) -> dict:
@@ -164,7 +165,8 @@ def arkit_shapes(driver: FaceDriver, gains=None) -> dict:
             keep = np.array([1.0 if n.endswith("." + which) else 0.0 if n.endswith((".L", ".R")) else 0.5
                              for n in names])
         else:
-            keep = np.array([1.0 if n == which else 0.0 for n in names])
+            keep = np.array([1.0 if n == which or (n.endswith((".L", ".R")) and n[:-2] == which) else 0.0
+                             for n in names])
         c = np.zeros(5)
         c[curve] = 1.0
         if rig.jaw is None or rig.jaw.mode in ("AMPLITUDE", "OPENING"):

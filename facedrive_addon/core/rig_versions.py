@@ -11,20 +11,22 @@ slide toward the nose (a real blink's lower lid slides medially more than it ris
 the skin above the slit down beside the mouth corners. Version 5: :data:`.rigdef.FIFTH_DEFINITION`,
 version 4's fit with the jaw's weights made smooth where split lips' surfaces join (inside the mouth,
 at the corners), which version 4 folded, and split lips told by the skin's own vertices (version 4 took
-teeth lying against fused lips for a seam). Version 6: :data:`.rigdef.DEFAULT_DEFINITION`, those joins
+teeth lying against fused lips for a seam). Version 6: :data:`.rigdef.SIXTH_DEFINITION`, those joins
 smoothed by the biharmonic equation (no kink in the weight's slope where the smoothing ends, at which
 version 5 bent the lower lip), the jaw fitted again through its whole weights, and the brows fitted
-also to each part's own scan (the inner raise to browInnerUp, the outer to browOuterUp). Never edit a
-shipped version: add one.
+also to each part's own scan (the inner raise to browInnerUp, the outer to browOuterUp). Version 7:
+:data:`.rigdef.DEFAULT_DEFINITION`, the inner brow raise made by a medial frontalis on each side, above
+the inner brow (version 6's one sheet on the midline raised the nose's bridge with the brows), and the
+brows fitted again. Never edit a shipped version: add one.
 """
 from __future__ import annotations
 
 from .rigdef import (DEFAULT_DEFINITION, FIFTH_DEFINITION, FIRST_DEFINITION, FOURTH_DEFINITION, SECOND_DEFINITION,
-                     THIRD_DEFINITION, RigDefinition)
+                     SIXTH_DEFINITION, THIRD_DEFINITION, RigDefinition)
 
 __all__ = ["RIG_VERSION", "FIRST_DEFINITION", "definition_of"]
 
-RIG_VERSION = 6
+RIG_VERSION = 7
 """The version new rigs get."""
 
 
@@ -41,6 +43,8 @@ def definition_of(version: int) -> RigDefinition:
     if version == 5:
         return FIFTH_DEFINITION
     if version == 6:
+        return SIXTH_DEFINITION
+    if version == 7:
         return DEFAULT_DEFINITION
     raise ValueError(f"rig version {version} is not one this FaceDrive knows (1 … {RIG_VERSION}): the file was "
                      "rigged by a newer FaceDrive; update the add-on, or Set Up Rig again")

@@ -35,7 +35,7 @@ from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
-           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "FOURTH_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
+           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "FOURTH_DEFINITION", "SIXTH_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
            "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "part_members", "mirror_id"]
 
 
@@ -333,13 +333,33 @@ smoothed, and where Laplace's smoothing met the lower lip's outer surface the sk
 FIFTH_DEFINITION = apply_fit(FIFTH_BASE, _load_fit(FIT_FILE_V5))
 """Rig version 5, as it shipped: :data:`FIFTH_BASE` with :data:`FIT_FILE_V5`."""
 
-CURRENT_BASE = replace(FIFTH_BASE, jaw=replace(FIFTH_BASE.jaw, join_order=2, fused_join_reach=JOIN_REACH))
-"""What the newest version adds beside the fit: version 5's, with the joins smoothed by the biharmonic
-equation (:attr:`JawDef.join_order` 2: no kink in the weight's slope where the smoothing ends), on fused
-lips within version 5's reach of the corners (:attr:`JawDef.fused_join_reach`: the fit, made on split
-lips, takes a wider one, which smoothed away the blend across a fused slit that parts it), and the
-jaw fitted through the whole of its weights (:func:`jaw_field`, the joins' smoothing included, which
-version 5's fit did not see). The definition the calibration fits."""
+SIXTH_BASE = replace(FIFTH_BASE, jaw=replace(FIFTH_BASE.jaw, join_order=2, fused_join_reach=JOIN_REACH))
+"""What version 6 added beside its fit: version 5's, with the joins smoothed by the biharmonic equation
+(:attr:`JawDef.join_order` 2: no kink in the weight's slope where the smoothing ends), on fused lips
+within version 5's reach of the corners (:attr:`JawDef.fused_join_reach`: the fit, made on split lips,
+takes a wider one, which smoothed away the blend across a fused slit that parts it), and the jaw fitted
+through the whole of its weights (:func:`jaw_field`, the joins' smoothing included, which version 5's
+fit did not see)."""
+FIT_FILE_V6 = Path(__file__).with_name("rig_fit_v6.json")
+"""The fit of rig version 6, kept as it shipped (its medial frontalis, one sheet on the midline reaching
+down to the nose, raised the nose's bridge with the brows)."""
+SIXTH_DEFINITION = apply_fit(SIXTH_BASE, _load_fit(FIT_FILE_V6))
+"""Rig version 6, as it shipped: :data:`SIXTH_BASE` with :data:`FIT_FILE_V6`."""
+
+A = Anchor
+CURRENT_BASE = replace(SIXTH_BASE, muscles=tuple(
+    # The inner brow raise: the medial frontalis of each side, a sheet whose fibres run up from the inner
+    # brow, between the brow's middle and the face's, as in browInnerUp, which lifts both inner brows and
+    # the forehead above them and hardly the nose (version 6's one sheet on the midline reached down the
+    # nose's bridge). Its shape and place as the search on the part's own scan left them (identities
+    # 0-4); the calibration fits them on from here (FIT_FILE).
+    replace(m, bilateral=True, origin=A(("P11",), (-0.269, 0.261, 0.0), depth=0.008),
+            insertion=A(("P11",), (-0.211, -0.399, 0.0), depth=0.002), half_width=0.625, r_start=0.422,
+            r_finish=0.917, depth=0.633) if m.name == "frontalis_medial" else m
+    for m in SIXTH_BASE.muscles))
+"""What the newest version adds beside the fit: version 6's, with the medial frontalis one sheet per side
+(above). The definition the calibration fits."""
+del A
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 

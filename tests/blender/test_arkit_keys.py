@@ -161,10 +161,10 @@ def test_a_key_the_user_already_drives_is_refused_by_name(bl, character, grid_cl
 sys.path.insert(0, str(REPO / "scripts"))
 from scan_match import SCAN_OF_KEY  # noqa: E402  (the baked keys → ICT's scans of those shapes)
 
-NOT_MET = {"browInnerUp": "issue 19 open: the inner brow raise is the medial frontalis alone, whose field reads a "
-                          "cosine of 0.85 against the scan's browInnerUp (0.83 with rig version 5; version 6's fit "
-                          "also weighs each part's match, and a sheet muscle's shape gets no nearer on the training "
-                          "faces: 0.854 there)"}
+NOT_MET = {"browInnerUp": "issue 19 open: the inner brow raise is each side's medial frontalis, whose fields read a "
+                          "cosine of 0.899 against the scan's browInnerUp on this face (rig version 7; version 6's one "
+                          "sheet on the midline read 0.85, raising the nose's bridge; a sheet's shape gets to 0.90 on "
+                          "the training faces fitted to that part alone, a linear muscle's to 0.84)"}
 
 
 @pytest.fixture(scope="module")

@@ -96,8 +96,17 @@ REFERENCE_5 = {  # the same figures for version 5 (the joins' harmonic smoothing
 }
 
 
+REFERENCE_6 = {  # the same figures for version 6 (the joins' biharmonic smoothing, the brows' parts), by the rig of commit 6bd74d7
+    (1, 0, 0, 0, 0): (47.0248893, 1.05984473, -23.2359588),
+    (0, 1, 0, 0, 0): (0.135315831, 0.000517138487, -0.0631560189),
+    (0, 0, 0, 1, 0): (15.4177308, 0.0909597483, 6.41696927),
+    (0, 0, 0, 0, 1): (4.1117206, 0.0231431703, 3.11848791),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (20.1837167, 0.0901626043, -0.139881241),
+}
+
+
 @pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3), (4, REFERENCE_4),
-                                                (5, REFERENCE_5)])
+                                                (5, REFERENCE_5), (6, REFERENCE_6)])
 def test_fitted_versions_deform_as_they_did(small_head, version, reference):
     h, exclude = small_head
     rig = build_rig(h.vertices, h.landmarks, definition_of(version), exclude=exclude, edges=h.edges())
@@ -111,5 +120,5 @@ def test_fitted_versions_deform_as_they_did(small_head, version, reference):
 def test_the_newest_version_is_the_default_definition():
     assert definition_of(RIG_VERSION) is DEFAULT_DEFINITION and definition_of(1) is FIRST_DEFINITION
     assert all(definition_of(v) != DEFAULT_DEFINITION for v in range(1, RIG_VERSION))
-    with pytest.raises(ValueError, match="rig version 7 is not one this FaceDrive knows"):
-        definition_of(7)
+    with pytest.raises(ValueError, match=f"rig version {RIG_VERSION + 1} is not one this FaceDrive knows"):
+        definition_of(RIG_VERSION + 1)

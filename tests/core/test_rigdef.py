@@ -21,9 +21,9 @@ def test_rig_is_complete(sample_head):
     head, rig = sample_head
     names = set(rig.muscle_names)
     for m in ("zygomatic_major", "risorius", "levator_labii_superioris", "quadratus_labii_superioris",
-              "depressor_anguli_oris", "masseter", "orbicularis_oculi", "frontalis", "corrugator"):
+              "depressor_anguli_oris", "masseter", "orbicularis_oculi", "frontalis", "frontalis_medial", "corrugator"):
         assert {m + ".L", m + ".R"} <= names
-    assert {"orbicularis_oris", "depressor_labii_inferioris", "frontalis_medial"} <= names
+    assert {"orbicularis_oris", "depressor_labii_inferioris"} <= names
     assert rig.jaw is not None and len(rig.eyelids) == 2
     assert regions(head.vertices, head.landmarks, edges=head.edges()).separate_lips
 

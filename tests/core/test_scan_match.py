@@ -58,7 +58,6 @@ NOT_MET_SAMPLED = {
              "each face's own eye",
     "eye_r": "issue 16 open: on sampled faces the lids reach a cosine of 0.90 median (0.83 worst) and ratios of "
              "0.73–1.20 (see eye_l)",
-    "brow": "issue 16 open: on sampled faces the brow raisers reach a cosine of 0.93 median, 0.88 worst",
     "mouth": "issue 16 open: on sampled face 13 the open jaw moves the face 0.78 times as much as the scan's jawOpen "
              "(0.80 with rig version 5; the jaw joint's wider fade of version 6 moves less of the skin over the "
              "jaw's angle); ICT's jawOpen is one offset field for every face, the rig turns each face's own jaw",
