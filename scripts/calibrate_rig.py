@@ -237,9 +237,8 @@ fitted to the whole alone, the medial frontalis took some of the outer raise, an
 browInnerUp, matched that scan less than issue 19 asks."""
 PART_WEIGHT = 1.0
 """The brow's objective: the whole raise's mean cosine, plus this times the parts' mean cosine (a baked
-part is a key of its own, held to the same goal as the whole). Version 7's fit at 0.5 (version 6's) read,
-on the training faces, whole 0.945, medial 0.895, outer 0.941; at 1.0 whole 0.947, medial 0.899, outer
-0.946 (the coordinate search and the simplex end elsewhere)."""
+part is a key of its own, held to the same goal as the whole; version 6 weighed them half). The fit's
+report in the fit file gives the training figures it reached."""
 
 
 def part_cosines(ict, faces, definition, curve, columns=None) -> dict[str, float]:
