@@ -18,10 +18,10 @@ import numpy as np
 from . import clip_io, fcurves, handler, head_motion, keydrive, owned, rig_io
 from .core import points as P
 from .core.curves import CURVE_PROPS, CurveParams, compute_curves
-from .core.detect import NoFaceError, check_upright, detect_points
+from .core.detect import NoFaceError, TurnedFaceError, check_upright, detect_points
 from .core.fitting import FitSettings
 from .core.landmarks import LANDMARK_IDS
-from .core.tracking import TrackResult, TrackerSettings, track_frames, work_reduction
+from .core.tracking import StartSearch, TrackResult, TrackerSettings, track_frames, work_reduction
 from .core.video import open_source, read_ahead
 from .errors import FaceDriveError
 from .guard import all_or_nothing
@@ -113,6 +113,19 @@ class TrackJob:
         self.hints = clip_io.hints(clip, 1, last_clip_frame)
         init = self.hints.get(self.start, np.full((P.N_POINTS, 2), np.nan)).copy()
         self.init_notes = []
+        self.auto_points = []
+        self.no_face = None                 # (frames with no face before the start, what the first one showed)
+        self._search = None
+        self._gen = None
+        self.total = self.stop - self.start
+        self.index = np.empty(self.total, int)
+        self.points = np.empty((self.total, P.N_POINTS, 2))
+        self.conf = np.zeros((self.total, P.N_POINTS))
+        self.lost = np.ones((self.total, P.N_POINTS), bool)
+        self.away = np.zeros(self.total, bool)
+        self.bad = []
+        self.done = 0
+        self._first = 0                     # where the track starts in these arrays
         missing = ~np.isfinite(init).all(axis=1)
         first = self.source.frame_bgr(self.start)
         if first is None:
@@ -122,13 +135,25 @@ class TrackJob:
             try:
                 det = detect_points(first, mirrored=self.mirrored, frame_label=f"the first frame of '{clip.name}'",
                                     known=init)
-            except NoFaceError as exc:
+            except TurnedFaceError as exc:
                 raise StepError(str(exc)) from None
+            except NoFaceError as exc:
+                if not missing.all():       # markers placed there: that is where the user starts
+                    raise StepError(str(exc)) from None
+                # A clip that opens on no face (black, a fade-in, a title card): the face is looked for
+                # in the frames after it (advance), and tracked from the first that shows it.
+                self.no_face = (0, "is blank" if "blank" in str(exc) else "shows none")
+                self._search = StartSearch(self.source.frames(self.start + 1, self.stop, colour=True), self.hints,
+                                           self.mirrored)
+                return
             init[missing] = det.points[missing]
             self.init_notes = det.notes
             self.auto_points = [P.POINTS[i].id for i in np.where(missing)[0]]
-        else:
-            self.auto_points = []
+        self._begin(self.start, init)
+
+    def _begin(self, start: int, init) -> None:
+        """Start tracking at clip frame index ``start`` from the points ``init`` there."""
+        clip = self.clip
         problem = check_upright(init, self.mirrored)
         if problem:
             where = "placed automatically" if self.auto_points else "on the first frame"
@@ -137,20 +162,42 @@ class TrackJob:
         self.init = init
         eye = float(np.linalg.norm(init[P.index_of("P9")] - init[P.index_of("P10")]))
         self.reduction = work_reduction(eye, self.settings)
-        self.total = self.stop - self.start
+        self._first = self.done = start - self.start
         # The next frames decode in a background thread while this one is tracked (see close()).
-        self._gen = track_frames(read_ahead(self.source.frames(self.start, self.stop, reduce=self.reduction)),
+        self._gen = track_frames(read_ahead(self.source.frames(start, self.stop, reduce=self.reduction)),
                                  init, 1.0 / self.reduction, self.hints, self.settings, self.mirrored)
-        self.index = np.empty(self.total, int)
-        self.points = np.empty((self.total, P.N_POINTS, 2))
-        self.conf = np.zeros((self.total, P.N_POINTS))
-        self.lost = np.ones((self.total, P.N_POINTS), bool)
-        self.away = np.zeros(self.total, bool)
-        self.bad = []
-        self.done = 0
+
+    def _look(self, n: int) -> int:
+        """Look for the face in up to ``n`` more frames of a clip that opens on none; how many frames it
+        read, once tracking can start (it has: :meth:`_begin`), else None."""
+        search = self._search
+        before = search.looked
+        for _ in range(n):
+            if search.step():
+                break
+        self.done = search.looked
+        if not search.done:
+            return None
+        search.close()
+        self._search = None
+        if search.found is None:
+            raise StepError(f"no face in any of the {self.stop - self.start} frames of '{self.clip.name}' (its first "
+                            f"{self.no_face[1]}): FaceDrive needs a frontal face looking at the camera; place the "
+                            "points by hand in the Clip Editor (tracks P1 … P14, N) on a frame that shows it")
+        i, init, notes, auto = search.found
+        self.no_face = (i - self.start, self.no_face[1])
+        self.init_notes, self.auto_points = notes, auto
+        self._begin(i, init)
+        return search.looked - before
 
     def advance(self, n: int = 1 << 30) -> bool:
-        """Track up to ``n`` more frames; True when the clip is finished."""
+        """Track up to ``n`` more frames (or look for the face in them, where the clip opens on none); True
+        when the clip is finished."""
+        if self._search is not None:
+            used = self._look(n)
+            if used is None:
+                return False
+            n = max(n - used, 1)
         for _ in range(n):
             try:
                 i, ft = next(self._gen)
@@ -174,12 +221,15 @@ class TrackJob:
 
     def close(self) -> None:
         """Stop reading the clip (finished, failed or cancelled); the tracked frames stay."""
-        self._gen.close()
+        if self._search is not None:
+            self._search.close()
+        if self._gen is not None:
+            self._gen.close()
 
     def result(self) -> TrackResult:
-        k = self.done
-        return TrackResult(self.index[:k], self.points[:k], self.conf[:k], self.lost[:k], self.bad, self.reduction,
-                           face_away=self.away[:k].copy())
+        a, k = self._first, self.done
+        return TrackResult(self.index[a:k], self.points[a:k], self.conf[a:k], self.lost[a:k], self.bad,
+                           getattr(self, "reduction", 1), face_away=self.away[a:k].copy())
 
     def check(self, max_lost: float) -> list[str]:
         """Refuse a track that means nothing (named reason); returns warnings for a poor one."""
@@ -189,12 +239,16 @@ class TrackJob:
             raise StepError(f"only {len(res.frames)} frame(s) of '{name}' could be tracked")
         share = res.lost_share
         dark = f" (the clip is very dark: its first frame's mean grey is {self.first_grey:.0f} of 255)" \
-            if self.first_grey < 40 else ""
+            if self.first_grey < 40 and not self._first else ""
         if share > max_lost:
             raise StepError(f"the face was lost in {100 * share:.0f}% of point-frames of '{name}'{dark}, more than "
                             f"Max Lost ({100 * max_lost:.0f}%): nothing was written; correct markers in the Clip "
                             "Editor, or raise Max Lost to accept the track")
         warnings = []
+        if self._first:
+            warnings.append(f"no face on the first {self._first} frame(s) of '{name}': tracked from "
+                            f"{self.source.frame_name(self.start + self._first)}, where the face is first seen (and "
+                            "the picture's brightness holds); the frames before it have no markers")
         if share > WARN_LOST:
             warnings.append(f"{100 * share:.0f}% of point-frames lost{dark}: check the tracks in the Clip Editor")
         if res.face_away.any():
@@ -212,7 +266,8 @@ class TrackJob:
             hand = [p.id for p in P.POINTS if p.id not in self.auto_points]
             which = ("all 15 points" if not hand else f"all but {', '.join(hand)}" if len(hand) < len(self.auto_points)
                      else ', '.join(self.auto_points))
-            msg += f"; placed automatically on the first frame: {which}"
+            where = "the first frame" if not self._first else self.source.frame_name(self.start + self._first)
+            msg += f"; placed automatically on {where}: {which}"
             if self.init_notes:
                 msg += " (" + "; ".join(self.init_notes) + ")"
         return msg

@@ -27,7 +27,7 @@ import numpy as np
 from . import points as P
 from .face_points import FacePoints
 
-__all__ = ["Detection", "NoFaceError", "detect_points", "check_upright", "TEMPLATE"]
+__all__ = ["Detection", "NoFaceError", "TurnedFaceError", "detect_points", "check_upright", "TEMPLATE"]
 
 TEMPLATE_WEIGHT = 0.1
 """The weight of a point the template placed (against 1 for one image evidence placed) in the fit of a
@@ -61,6 +61,10 @@ as a face on its side or upside down (a rotated video)."""
 
 class NoFaceError(ValueError):
     """No face was found where one was looked for."""
+
+
+class TurnedFaceError(NoFaceError):
+    """The face is there but turned on its side (a video that needs rotating): no frame of it will do."""
 
 
 # Template: point id → (x, y) in units of D; x positive toward the *subject's left* (mirrored below
@@ -213,7 +217,7 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
     if found is None or not (found[1] and found[2]):
         turned = _turned(eq)
         if turned:
-            raise NoFaceError(f"the face in {frame_label} is {turned}: FaceDrive tracks an upright face; rotate "
+            raise TurnedFaceError(f"the face in {frame_label} is {turned}: FaceDrive tracks an upright face; rotate "
                               "the video first (e.g. re-encode it rotated, or rotate the images)")
     if found is None:
         raise NoFaceError(f"no face found in {frame_label}: FaceDrive needs a frontal face looking at the "

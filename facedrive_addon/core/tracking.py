@@ -64,7 +64,7 @@ from .shape import FaceShape
 from .video import read_ahead
 
 __all__ = ["TrackerSettings", "FaceTracker", "FrameTrack", "TrackResult", "track_clip", "track_frames",
-           "work_reduction", "TrackingCancelled"]
+           "work_reduction", "TrackingCancelled", "StartSearch"]
 
 
 class TrackingCancelled(Exception):
@@ -1038,6 +1038,114 @@ def _find_again(img, mirrored: bool):
     except NoFaceError:
         return None
     return None if check_upright(det.points, mirrored) else det.points
+
+
+SEARCH_EVERY = 5
+"""A clip that opens on no face is looked at for one on every this many frames (0.2 s at 25 fps; a face
+detection costs far more than reading a frame, and a clip with no face at all is read to its end before
+it is refused), and on every frame with markers."""
+
+SETTLED = 0.02
+"""A frame's exposure has settled where its mean grey differs from the last frame's by less than this share.
+The tracker matches every frame against its first frame's appearance, so a start on a frame of a fade-in
+would hold a face darker than the rest of the clip, which then matches nowhere (the README says what that
+did to a fade-in from black)."""
+
+SETTLE_FRAMES = 50
+"""Frames a start waits at most for the exposure to settle (then it starts where it is)."""
+
+
+class StartSearch:
+    """The first frame of a clip where tracking can start, for a clip whose first frame shows no face
+    (black, a fade-in, a title card, a person not yet in view): one with the user's markers on all fifteen
+    points, or one that shows the face, once the picture's exposure holds (:data:`SETTLED`; the points
+    without a marker there placed by the detector given those with one).
+
+    Works one frame per :meth:`step`, so that a caller can show progress and stop it.
+
+    Parameters
+    ----------
+    frames : iterable of (int, (H, W, 3) uint8 BGR or None)
+        The frames after the first, full size (:meth:`.video.VideoSource.frames` with ``colour=True``).
+    hints : dict int → (15, 2), optional
+        Hand-placed positions (full-size pixels, NaN where none).
+    mirrored : bool
+
+    Attributes
+    ----------
+    found : (index, points (15, 2), notes list of str, auto list of point ids) or None
+        Where tracking starts, the points there, what the detector said, the points it placed.
+    looked : int
+        Frames read so far.
+    done : bool
+        The search is over (``found`` is None: the clip ended with no face).
+    """
+
+    def __init__(self, frames, hints=None, mirrored: bool = False):
+        self._it = iter(frames)
+        self._hints = hints or {}
+        self._mirrored = mirrored
+        self._seen = None            # (index, points, notes, auto) of the first frame that showed the face
+        self._grey = None            # the last frame's mean grey
+        self.found = None
+        self.looked = 0
+        self.done = False
+
+    def _try(self, i, img):
+        from .detect import NoFaceError, check_upright, detect_points
+
+        known = self._hints.get(i)
+        if known is not None and np.isfinite(known).all():
+            return i, np.array(known, dtype=np.float64), [], []
+        if img is None:
+            return None
+        try:
+            det = detect_points(img, mirrored=self._mirrored, known=known)
+        except NoFaceError:
+            return None
+        if check_upright(det.points, self._mirrored):
+            return None
+        auto = ~np.isfinite(known).all(axis=1) if known is not None else np.ones(P.N_POINTS, bool)
+        return i, det.points, det.notes, [P.POINTS[k].id for k in np.flatnonzero(auto)]
+
+    def step(self) -> bool:
+        """Look at the next frame; True when the search is over (:attr:`found` set, or the clip ended)."""
+        if self.done:
+            return True
+        try:
+            i, img = next(self._it)
+        except StopIteration:
+            self.found, self.done = self._seen, True         # still settling at the end: start where it was seen
+            return True
+        self.looked += 1
+        grey = None if img is None else float(img.mean())
+        if i in self._hints and np.isfinite(self._hints[i]).all():
+            self.found, self.done = self._try(i, img), True   # the user's markers: start there
+            return True
+        last = self._grey
+        settled = grey is not None and last is not None and abs(grey - last) <= SETTLED * max(last, 1.0)
+        self._grey = grey
+        if self._seen is None:
+            if (self.looked - 1) % SEARCH_EVERY and i not in self._hints:
+                return False
+            self._seen = self._try(i, img)
+            if self._seen is None or not settled:
+                return False
+            self.found = self._seen
+        elif settled or i - self._seen[0] >= SETTLE_FRAMES:
+            self.found = self._try(i, img)
+            if self.found is None:       # the face went again while the exposure moved: look on
+                self._seen = None
+                return False
+        else:
+            return False
+        self.done = True
+        return True
+
+    def close(self) -> None:
+        close = getattr(self._it, "close", None)
+        if close is not None:
+            close()
 
 
 def _track(it, init_points, scale, hints, settings, mirrored=False):

@@ -322,8 +322,9 @@ def one_frame(ctx):
 
 
 @refusal("A video of noise, no face", "Track & Drive",
-         "No face found in the first frame of 'grey.avi': FaceDrive needs a frontal face looking at the camera; "
-         "place the points by hand in the Clip Editor (tracks P1 … P14, N)")
+         "No face in any of the 10 frames of 'grey.avi' (its first shows none): FaceDrive needs a frontal face "
+         "looking at the camera; place the points by hand in the Clip Editor (tracks P1 … P14, N) on a frame that "
+         "shows it")
 def no_face(ctx):
     ctx.head()
     rng = np.random.default_rng(0)
@@ -331,7 +332,10 @@ def no_face(ctx):
                                                               for _ in range(10)]))
 
 
-@refusal("A black video", "Track & Drive", "No face in the first frame of 'black.avi': the image is blank")
+@refusal("A black video", "Track & Drive",
+         "No face in any of the 10 frames of 'black.avi' (its first is blank): FaceDrive needs a frontal face "
+         "looking at the camera; place the points by hand in the Clip Editor (tracks P1 … P14, N) on a frame that "
+         "shows it")
 def black_video(ctx):
     ctx.head()
     return ctx.track_and_drive(clip_path=ctx.avi("black.avi", [np.zeros((240, 320, 3), np.uint8)] * 10))
@@ -879,6 +883,26 @@ def test_a_face_that_leaves_and_returns(bl, head, tmp_path, shared_data):
     assert all(n9.markers.find_frame(f, exact=True).mute for f in range(27, 38))       # the face is away
     assert not any(n9.markers.find_frame(f, exact=True).mute for f in range(60, 76))   # and back
     assert "a face in" in head.facedrive.details and "out of view on" in head.facedrive.details
+
+
+@kept("A clip that opens on black and fades in (or on a title card, or before the person is in view)",
+      "Track & Drive tracks from the first frame that shows the face once the picture's brightness holds, and "
+      "says so; the frames before it get no markers", "—")
+def test_a_clip_that_fades_in(bl, head, tmp_path, shared_data):
+    ctx = Ctx(bl, tmp_path, shared_data)
+    frames = ctx.grid_frames(75)
+    black = [np.zeros_like(frames[0])] * 5
+    fade = [(f * ((k + 1) / 9)).astype(np.uint8) for k, f in enumerate(frames[:8])]
+    assert bl.ops.facedrive.track_and_drive(clip_path=ctx.avi("fade.avi", black + fade + frames[8:])) == {"FINISHED"}
+    scene = bl.context.scene
+    clip = scene.active_clip
+    start = 15                      # clip frame 15 (GRID frame 9): the first as bright as the one before it
+    for t in clip.tracking.tracks:
+        assert t.markers[0].frame == start and t.markers[0].is_keyed and len(t.markers) == 80 - start + 1
+    assert "no face on the first 14 frame(s) of 'fade.avi': tracked from frame 15 of fade.avi" in head.facedrive.details
+    assert scene.frame_start == start and scene.frame_end == 80
+    scene.frame_set(40)
+    assert head.facedrive.driving and head["fd_mouth"] > 0.0
 
 
 @kept("A muscle gain of 1e9 typed in a script", "held at the top of the range (10)", "—")

@@ -419,3 +419,61 @@ def test_init_points_are_checked(fgnet):
     bad[3] = np.nan
     with pytest.raises(ValueError, match="no position for P4"):
         track_clip(src, bad)
+
+
+# ---- a clip that opens on no face ------------------------------------------------------------------
+
+def _fade_in(frames, black=5, fade=8, n=40):
+    """``(index, BGR)`` of a clip that opens on ``black`` black frames, fades FGNet frames 0… in over
+    ``fade`` more, and then plays them as they are (frame ``black + k`` shows FGNet frame ``k``)."""
+    import cv2
+
+    for i in range(black + n):
+        k = i - black
+        if k < 0:
+            yield i, np.zeros((576, 720, 3), np.uint8)
+            continue
+        img = cv2.imread(str(frames[k]))
+        yield i, img if k >= fade else (img * ((k + 1) / (fade + 1))).astype(np.uint8)
+
+
+def test_a_clip_that_fades_in_from_black_starts_where_the_face_is_seen(fgnet):
+    """Black, then a fade-in: the search passes over the black frames and the fade (a start on a faded
+    frame holds a darker face than the clip's: tracked from there, 99% of the point-frames were lost) and
+    starts on the first frame whose picture holds, with the points placed there as on any first frame."""
+    from facedrive_addon.core.tracking import StartSearch
+
+    frames, lm = fgnet
+    search = StartSearch((x for x in _fade_in(frames) if x[0] > 0))
+    while not search.step():
+        pass
+    i, points, _, auto = search.found
+    k = i - 5                                              # the FGNet frame it shows
+    assert k == 9                                          # the first frame as bright as the one before it
+    gt, e = fgnet_to_points(lm)[k], eye_distance(lm)[k]
+    assert np.median(np.linalg.norm(points - gt, axis=1)) / e <= AUTO_START_MAX
+    assert len(auto) == 15 and search.looked == i
+
+
+def test_the_users_markers_on_a_later_frame_are_where_the_search_starts(fgnet):
+    """A full set of hand-placed markers on a frame before any face is found: the start, as they are."""
+    from facedrive_addon.core.tracking import StartSearch
+
+    frames, lm = fgnet
+    mine = fgnet_to_points(lm)[2] + 1.0
+    search = StartSearch((x for x in _fade_in(frames) if x[0] > 0), hints={3: np.full((15, 2), np.nan), 7: mine})
+    while not search.step():
+        pass
+    i, points, notes, auto = search.found
+    assert i == 7 and np.array_equal(points, mine) and auto == [] and notes == []
+
+
+def test_a_clip_with_no_face_ends_the_search_with_none():
+    from facedrive_addon.core.tracking import StartSearch
+
+    rng = np.random.default_rng(0)
+    search = StartSearch((i, rng.integers(90, 110, (240, 320, 3), dtype=np.uint8)) for i in range(1, 12))
+    steps = 0
+    while not search.step():
+        steps += 1
+    assert search.found is None and search.done and search.looked == 11 and steps == 11
