@@ -106,9 +106,16 @@ class TrackJob:
         self.start = int(clip.frame_offset)
         self.stop = self.start + n
         try:
-            clip_io.clip_size(clip)
+            w, h = clip_io.clip_size(clip)
         except ValueError as exc:
             raise StepError(str(exc)) from None
+        info = self.source.info
+        if (info.width, info.height) != (w, h):
+            # The markers are written in Blender's pixels: a file decoded here at another size (or turned)
+            # would put every one of them in the wrong place.
+            raise StepError(f"the clip '{clip.name}' is {w}×{h} in Blender, but its file decodes at "
+                            f"{info.width}×{info.height} here: re-encode it (or save its frames as images) so that "
+                            "both read the same picture")
         last_clip_frame = clip_io.clip_frame_of_index(clip, self.stop - 1)
         self.hints = clip_io.hints(clip, 1, last_clip_frame)
         init = self.hints.get(self.start, np.full((P.N_POINTS, 2), np.nan)).copy()

@@ -14,6 +14,10 @@ Frame k (0-based) is the image Blender shows for that frame of a MovieClip opene
   from the first one, which is what Blender shows on a variable-frame-rate file too (several frames
   then show the same image).
 
+Pixels are the ones Blender shows, too: a movie's rotation metadata is applied (a phone's portrait video
+is stored sideways with a flag to turn it, which Blender follows), an image's EXIF orientation is not
+(Blender shows the image as it is stored); OpenCV on its own does the opposite of both.
+
 Frames are decoded lazily and handed out as 8-bit grey images; nothing is kept, so memory does not
 grow with the clip's length. A frame that fails to decode in the middle of a clip is reported as
 ``None`` (the caller flags it and goes on), never as an exception.
@@ -118,6 +122,8 @@ class VideoSource:
                          4: cv2.IMREAD_REDUCED_GRAYSCALE_4, 8: cv2.IMREAD_REDUCED_GRAYSCALE_8}[reduce]
             colour_flag = {1: cv2.IMREAD_COLOR, 2: cv2.IMREAD_REDUCED_COLOR_2,
                            4: cv2.IMREAD_REDUCED_COLOR_4, 8: cv2.IMREAD_REDUCED_COLOR_8}[reduce]
+            grey_flag |= cv2.IMREAD_IGNORE_ORIENTATION              # as Blender shows it (module docstring)
+            colour_flag |= cv2.IMREAD_IGNORE_ORIENTATION
             for i in range(start, stop):
                 img = cv2.imread(self._files[i], colour_flag if colour else grey_flag)
                 if img is not None and img.dtype != np.uint8:     # 16-bit PNG, EXR
@@ -144,7 +150,7 @@ class VideoSource:
 
         fps = self.info.fps if self.info.fps > 0 else 25.0
         tol_ms = 1e-3 * 1000.0 / fps                     # float noise in the timestamps, not a frame
-        cap = cv2.VideoCapture(self.info.path)
+        cap = _capture(self.info.path)
         try:
             shown = None                 # the image on screen at the current time, and its timestamp
             shown_ms = None
@@ -267,7 +273,7 @@ def open_source(path: str | os.PathLike, fps: float | None = None) -> VideoSourc
     else:
         if not os.path.isfile(path):
             raise FileNotFoundError(f"no movie file at {path!r}")
-        cap = cv2.VideoCapture(path)
+        cap = _capture(path)
         try:
             ok, img = cap.read() if cap.isOpened() else (False, None)
             if not ok:
@@ -286,6 +292,17 @@ def open_source(path: str | os.PathLike, fps: float | None = None) -> VideoSourc
         raise ValueError(f"{path!r} holds {info.n_frames} frame(s); tracking needs at least 2 "
                          "(the neutral frame and one more)")
     return src
+
+
+def _capture(path):
+    """An OpenCV capture of the movie at ``path`` that turns its frames as the movie's rotation metadata
+    says, as Blender does (OpenCV's FFmpeg backend leaves them as stored unless told)."""
+    import cv2
+
+    cap = cv2.VideoCapture(path)
+    if cap.isOpened():
+        cap.set(cv2.CAP_PROP_ORIENTATION_AUTO, 1)
+    return cap
 
 
 class _Failed:

@@ -905,6 +905,40 @@ def test_a_clip_that_fades_in(bl, head, tmp_path, shared_data):
     assert head.facedrive.driving and head["fd_mouth"] > 0.0
 
 
+@kept("A phone's portrait video (stored sideways, with the flag that turns it upright)",
+      "tracked as Blender shows it, upright: the markers sit on the face in the Clip Editor", "—")
+def test_a_phone_portrait_video(bl, head, tmp_path, shared_data):
+    import cv2
+
+    from tests.blender.test_frames_in_step import turned_by_flag
+    from tests.fixtures.fgnet import fgnet_to_points
+
+    av = pytest.importorskip("av")
+    ctx = Ctx(bl, tmp_path, shared_data)
+    path = tmp_path / "phone.mp4"
+    out = av.open(str(path), "w")
+    st = out.add_stream("libx264", rate=25, options={"qp": "0"})       # lossless: the frames as FGNet's
+    st.width, st.height, st.pix_fmt = 576, 720, "yuv444p"
+    for k in range(30):
+        stored = np.ascontiguousarray(np.rot90(cv2.imread(str(ctx.fgnet / f"franck_{k:05d}.jpg")), 1)[:, :, ::-1])
+        for packet in st.encode(av.VideoFrame.from_ndarray(stored, format="rgb24").reformat(format="yuv444p")):
+            out.mux(packet)
+    for packet in st.encode():
+        out.mux(packet)
+    out.close()
+    turned_by_flag(path)
+    assert bl.ops.facedrive.track_and_drive(clip_path=str(path)) == {"FINISHED"}
+    clip = bl.context.scene.active_clip
+    assert tuple(clip.size) == (720, 576)
+    from facedrive.facedrive_addon import workflow
+
+    pts, _, _ = workflow.points_from_clip(clip)
+    truth = fgnet_to_points(np.load(shared_data / "fgnet_talking_face_dev" / "landmarks68_frames0000-0999.npy"))
+    e = np.linalg.norm(truth[:30, 8] - truth[:30, 9], axis=1)
+    err = np.median(np.linalg.norm(pts - truth[:30], axis=2), axis=1) / e
+    assert err[0] <= 0.05 and np.median(err) <= 0.05, err.round(3)      # issue 15's automatic start
+
+
 @kept("A muscle gain of 1e9 typed in a script", "held at the top of the range (10)", "—")
 def test_a_huge_gain_is_held(bl, head, grid_clip):
     assert bl.ops.facedrive.track_and_drive(clip_path=str(grid_clip)) == {"FINISHED"}

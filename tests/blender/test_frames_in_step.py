@@ -135,3 +135,63 @@ def test_an_mp4_with_an_offset(bl, tmp_path):
     clip = bl.data.movieclips.load(str(path))
     set_offset(clip, 7)
     assert_in_step(bl, clip, [1, 2, 30, 53], tmp_path)
+
+
+def turned_by_flag(path) -> None:
+    """Give an MP4 the display matrix of a phone held upright: "turn the stored picture 90° to show it"
+    (the track header's matrix; FFmpeg, Blender and players read it as the stream's rotation)."""
+    import struct
+
+    data = bytearray(path.read_bytes())
+    at = data.find(b"tkhd")
+    version = data[at + 4]
+    times = 3 * 4 if version == 0 else 2 * 8 + 4                 # creation, modification, track id
+    duration = 4 if version == 0 else 8
+    matrix = at + 4 + 4 + times + 4 + duration + 8 + 2 + 2 + 2 + 2
+    data[matrix:matrix + 36] = struct.pack(">9I", 0, 0x00010000, 0, 0xFFFF0000, 0, 0, 0, 0, 0x40000000)
+    path.write_bytes(bytes(data))
+
+
+def with_exif_orientation(path, orientation: int = 6) -> None:
+    """Put an EXIF block that says "turn this image to show it" (``orientation`` 6: 90° clockwise) into
+    a JPEG, right after its start marker, as a phone's camera writes it."""
+    import struct
+
+    tiff = b"MM\x00\x2a" + struct.pack(">I", 8) + struct.pack(">H", 1) + \
+        struct.pack(">HHIHH", 0x0112, 3, 1, orientation, 0) + struct.pack(">I", 0)
+    app1 = b"Exif\x00\x00" + tiff
+    data = path.read_bytes()
+    path.write_bytes(data[:2] + b"\xff\xe1" + struct.pack(">H", len(app1) + 2) + app1 + data[2:])
+
+
+def test_a_phone_movie_stored_sideways_with_a_rotation_flag(bl, tmp_path):
+    """A phone films a portrait video as a landscape stream with a flag to turn it: Blender shows it
+    turned, and so must the frames FaceDrive tracks (before, they were the stored sideways picture, and
+    Track & Drive refused an upright face as "turned 90°")."""
+    import cv2
+
+    path = tmp_path / "portrait.mp4"
+    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 25, (64, 96))
+    for i in range(30):
+        w.write(np.ascontiguousarray(np.rot90(numbered(i), 1)))      # stored a quarter turn back
+    w.release()
+    turned_by_flag(path)
+    clip = bl.data.movieclips.load(str(path))
+    assert tuple(clip.size) == (96, 64)                               # Blender follows the flag
+    assert_in_step(bl, clip, [1, 2, 17, 30], tmp_path)
+
+
+def test_an_image_sequence_with_an_exif_orientation(bl, tmp_path):
+    """Blender shows an image as it is stored, whatever its EXIF orientation says; OpenCV turns it unless
+    told not to. FaceDrive reads it as Blender shows it (before, its markers went where the turned
+    picture had the face)."""
+    import cv2
+
+    for i in range(1, 13):
+        p = tmp_path / f"f_{i:04d}.jpg"
+        cv2.imwrite(str(p), numbered(i), [cv2.IMWRITE_JPEG_QUALITY, 95])
+        with_exif_orientation(p)
+    assert cv2.imread(str(tmp_path / "f_0001.jpg")).shape[:2] == (96, 64)   # the EXIF is there: OpenCV turns it
+    clip = bl.data.movieclips.load(str(tmp_path / "f_0001.jpg"))
+    assert tuple(clip.size) == (96, 64)
+    assert_in_step(bl, clip, [1, 5, 12], tmp_path)
