@@ -121,8 +121,9 @@ class TrackJob:
         init = self.hints.get(self.start, np.full((P.N_POINTS, 2), np.nan)).copy()
         self.init_notes = []
         self.auto_points = []
-        self.no_face = None                 # (frames with no face before the start, what the first one showed)
+        self._first_shows = None            # a clip that opens on no face: what its first frame shows
         self._search = None
+        self.reduction = 1
         self._gen = None
         self.total = self.stop - self.start
         self.index = np.empty(self.total, int)
@@ -149,7 +150,7 @@ class TrackJob:
                     raise StepError(str(exc)) from None
                 # A clip that opens on no face (black, a fade-in, a title card): the face is looked for
                 # in the frames after it (advance), and tracked from the first that shows it.
-                self.no_face = (0, "is blank" if "blank" in str(exc) else "shows none")
+                self._first_shows = "is blank" if "blank" in str(exc) else "shows none"
                 self._search = StartSearch(self.source.frames(self.start + 1, self.stop, colour=True), self.hints,
                                            self.mirrored)
                 return
@@ -189,10 +190,9 @@ class TrackJob:
         self._search = None
         if search.found is None:
             raise StepError(f"no face in any of the {self.stop - self.start} frames of '{self.clip.name}' (its first "
-                            f"{self.no_face[1]}): FaceDrive needs a frontal face looking at the camera; place the "
+                            f"{self._first_shows}): FaceDrive needs a frontal face looking at the camera; place the "
                             "points by hand in the Clip Editor (tracks P1 … P14, N) on a frame that shows it")
         i, init, notes, auto = search.found
-        self.no_face = (i - self.start, self.no_face[1])
         self.init_notes, self.auto_points = notes, auto
         self._begin(i, init)
         return search.looked - before
@@ -236,7 +236,7 @@ class TrackJob:
     def result(self) -> TrackResult:
         a, k = self._first, self.done
         return TrackResult(self.index[a:k], self.points[a:k], self.conf[a:k], self.lost[a:k], self.bad,
-                           getattr(self, "reduction", 1), face_away=self.away[a:k].copy())
+                           self.reduction, face_away=self.away[a:k].copy())
 
     def check(self, max_lost: float) -> list[str]:
         """Refuse a track that means nothing (named reason); returns warnings for a poor one."""
