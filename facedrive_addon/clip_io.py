@@ -30,6 +30,24 @@ def clip_size(clip) -> tuple[int, int]:
     return int(w), int(h)
 
 
+def turns_movies() -> bool:
+    """Whether this Blender shows a movie turned as its rotation metadata says (a phone's portrait video):
+    4.4 and later do, 4.2 and 4.3 show the stored picture (tried on the bpy modules 4.2.23, 4.4.0, 4.5.18
+    and 5.0.1 and on Blender 4.3.2). FaceDrive reads the frames the same way (:func:`.core.video.open_source`)."""
+    import bpy
+
+    return bpy.app.version >= (4, 4, 0)
+
+def source_of(clip):
+    """The clip's footage opened for streaming (:func:`.core.video.open_source`) as this Blender shows it:
+    at its frame rate, turned as Blender turns it. Raises what ``open_source`` raises."""
+    from .core.video import open_source
+
+    shown = tuple(int(v) for v in clip.size[:])             # 0 × 0: Blender cannot show it
+    return open_source(clip_file(clip), fps=float(clip.fps) if clip.fps > 0 else None,
+                       size=shown if min(shown) > 0 else None, turned=turns_movies())
+
+
 BLENDER_LENS = (24.0, 35.0)
 """A movie clip's camera as Blender loads every clip: 24 mm on a 35 mm sensor, whatever filmed it."""
 

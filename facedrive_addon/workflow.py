@@ -22,7 +22,7 @@ from .core.detect import NoFaceError, TurnedFaceError, check_upright, detect_poi
 from .core.fitting import FitSettings
 from .core.landmarks import LANDMARK_IDS
 from .core.tracking import StartSearch, TrackResult, TrackerSettings, track_frames, work_reduction
-from .core.video import open_source, read_ahead
+from .core.video import read_ahead
 from .errors import FaceDriveError
 from .guard import all_or_nothing
 
@@ -95,9 +95,8 @@ class TrackJob:
                             "written here; make it local first")
         if clip.filepath.startswith("//"):
             resolve_path(clip.filepath)
-        path = clip_io.clip_file(clip)
         try:
-            self.source = open_source(path, fps=float(clip.fps) if clip.fps > 0 else None)
+            self.source = clip_io.source_of(clip)
         except (FileNotFoundError, ValueError) as exc:
             raise StepError(f"the clip '{clip.name}' cannot be tracked: {exc}") from None
         n = min(self.source.info.n_frames - int(clip.frame_offset), int(clip.frame_duration))

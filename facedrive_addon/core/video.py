@@ -14,9 +14,12 @@ Frame k (0-based) is the image Blender shows for that frame of a MovieClip opene
   from the first one, which is what Blender shows on a variable-frame-rate file too (several frames
   then show the same image).
 
-Pixels are the ones Blender shows, too: a movie's rotation metadata is applied (a phone's portrait video
-is stored sideways with a flag to turn it, which Blender follows), an image's EXIF orientation is not
-(Blender shows the image as it is stored); OpenCV on its own does the opposite of both.
+Pixels are the ones Blender shows, too. An image's EXIF orientation is not applied (Blender 4.2 to 5.0
+shows an image as it is stored; OpenCV alone would turn it). A movie's rotation metadata (a phone's
+portrait video is stored sideways with a flag to turn it) is applied or not as the caller says
+(:func:`open_source`'s ``turned``: Blender turns such movies from 4.4 on, and 4.2 and 4.3 show them as
+stored), and where the caller also gives the size Blender shows, a reading of the other size is turned
+the other way.
 
 Frames are decoded lazily and handed out as 8-bit grey images; nothing is kept, so memory does not
 grow with the clip's length. A frame that fails to decode in the middle of a clip is reported as
@@ -58,6 +61,8 @@ class ClipInfo:
         ``"movie"`` or ``"sequence"``.
     first_number : int
         For a sequence, the number in the name of frame 0's file (0 for movies).
+    turned : bool
+        For a movie, its frames are turned as its rotation metadata says (see the module docstring).
     """
 
     path: str
@@ -67,6 +72,7 @@ class ClipInfo:
     fps: float
     kind: str
     first_number: int = 0
+    turned: bool = True
 
 
 class VideoSource:
@@ -150,7 +156,7 @@ class VideoSource:
 
         fps = self.info.fps if self.info.fps > 0 else 25.0
         tol_ms = 1e-3 * 1000.0 / fps                     # float noise in the timestamps, not a frame
-        cap = _capture(self.info.path)
+        cap = _capture(self.info.path, self.info.turned)
         try:
             shown = None                 # the image on screen at the current time, and its timestamp
             shown_ms = None
@@ -243,11 +249,16 @@ def _sequence_files(path: str) -> tuple[list[str], int] | None:
     return [f for _, f in found], (found[0][0] if found else 0)
 
 
-def open_source(path: str | os.PathLike, fps: float | None = None) -> VideoSource:
+def open_source(path: str | os.PathLike, fps: float | None = None, size: tuple[int, int] | None = None,
+                turned: bool = True) -> VideoSource:
     """Open a movie file or an image sequence for streaming.
 
     ``fps`` (a movie's frame rate as the caller counts frames, e.g. Blender's ``MovieClip.fps``)
-    overrides the rate the container reports; it sets which image each frame shows.
+    overrides the rate the container reports; it sets which image each frame shows. ``turned``: a
+    movie's frames are turned as its rotation metadata says (as Blender shows them from 4.4 on), or
+    read as stored. ``size`` (width, height: the size Blender shows the clip at, ``MovieClip.size``):
+    where the frames read so are not that size and read the other way they are, they are read the
+    other way (a quarter turn tells; a half turn does not, and ``turned`` decides).
 
     Raises
     ------
@@ -273,11 +284,16 @@ def open_source(path: str | os.PathLike, fps: float | None = None) -> VideoSourc
     else:
         if not os.path.isfile(path):
             raise FileNotFoundError(f"no movie file at {path!r}")
-        cap = _capture(path)
+        cap = _capture(path, turned)
         try:
             ok, img = cap.read() if cap.isOpened() else (False, None)
             if not ok:
                 raise ValueError(f"cannot read the movie {path!r}: OpenCV/FFmpeg cannot decode it")
+            if size is not None and tuple(size) == (img.shape[0], img.shape[1]) != (img.shape[1], img.shape[0]):
+                cap.release()                              # a quarter turn the caller shows the other way
+                turned = not turned
+                cap = _capture(path, turned)
+                ok, img = cap.read()
             n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
             fps = float(fps) if fps and fps > 0 else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
             if n <= 0:                                     # some containers do not say: count
@@ -286,7 +302,7 @@ def open_source(path: str | os.PathLike, fps: float | None = None) -> VideoSourc
                     n += 1
         finally:
             cap.release()
-        info = ClipInfo(path, int(img.shape[1]), int(img.shape[0]), n, fps, "movie")
+        info = ClipInfo(path, int(img.shape[1]), int(img.shape[0]), n, fps, "movie", turned=turned)
         src = VideoSource(info, None)
     if info.n_frames < 2:
         raise ValueError(f"{path!r} holds {info.n_frames} frame(s); tracking needs at least 2 "
@@ -294,14 +310,15 @@ def open_source(path: str | os.PathLike, fps: float | None = None) -> VideoSourc
     return src
 
 
-def _capture(path):
+def _capture(path, turned: bool = True):
     """An OpenCV capture of the movie at ``path`` that turns its frames as the movie's rotation metadata
-    says, as Blender does (OpenCV's FFmpeg backend leaves them as stored unless told)."""
+    says (``turned``: as Blender 5.0 does; OpenCV's FFmpeg backend leaves them as stored unless told), or
+    leaves them as stored."""
     import cv2
 
     cap = cv2.VideoCapture(path)
     if cap.isOpened():
-        cap.set(cv2.CAP_PROP_ORIENTATION_AUTO, 1)
+        cap.set(cv2.CAP_PROP_ORIENTATION_AUTO, 1 if turned else 0)
     return cap
 
 

@@ -910,7 +910,7 @@ def test_a_clip_that_fades_in(bl, head, tmp_path, shared_data):
 def test_a_phone_portrait_video(bl, head, tmp_path, shared_data):
     import cv2
 
-    from tests.blender.test_frames_in_step import turned_by_flag
+    from tests.fixtures.footage import turned_by_flag
     from tests.fixtures.fgnet import fgnet_to_points
 
     av = pytest.importorskip("av")

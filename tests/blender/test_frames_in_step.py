@@ -13,6 +13,8 @@ import fractions
 import numpy as np
 import pytest
 
+from tests.fixtures.footage import flagged_movie, with_exif_orientation
+
 
 def numbered(i: int, w: int = 96, h: int = 64) -> np.ndarray:
     """A BGR image that tells its number by its grey level and its text."""
@@ -58,9 +60,8 @@ def blender_shows(bl, clip, clip_frames, tmp_path) -> list[np.ndarray]:
 def facedrive_reads(clip, clip_frames) -> list[np.ndarray]:
     """Grey images FaceDrive's tracking job reads for these clip frames."""
     from facedrive.facedrive_addon import clip_io
-    from facedrive.facedrive_addon.core.video import open_source
 
-    src = open_source(clip_io.clip_file(clip), fps=float(clip.fps) if clip.fps > 0 else None)
+    src = clip_io.source_of(clip)
     want = {clip_io.index_of_clip_frame(clip, k): k for k in clip_frames}
     got = {}
     for i, img in src.frames(min(want), max(want) + 1):
@@ -137,33 +138,6 @@ def test_an_mp4_with_an_offset(bl, tmp_path):
     assert_in_step(bl, clip, [1, 2, 30, 53], tmp_path)
 
 
-def turned_by_flag(path) -> None:
-    """Give an MP4 the display matrix of a phone held upright: "turn the stored picture 90° to show it"
-    (the track header's matrix; FFmpeg, Blender and players read it as the stream's rotation)."""
-    import struct
-
-    data = bytearray(path.read_bytes())
-    at = data.find(b"tkhd")
-    version = data[at + 4]
-    times = 3 * 4 if version == 0 else 2 * 8 + 4                 # creation, modification, track id
-    duration = 4 if version == 0 else 8
-    matrix = at + 4 + 4 + times + 4 + duration + 8 + 2 + 2 + 2 + 2
-    data[matrix:matrix + 36] = struct.pack(">9I", 0, 0x00010000, 0, 0xFFFF0000, 0, 0, 0, 0, 0x40000000)
-    path.write_bytes(bytes(data))
-
-
-def with_exif_orientation(path, orientation: int = 6) -> None:
-    """Put an EXIF block that says "turn this image to show it" (``orientation`` 6: 90° clockwise) into
-    a JPEG, right after its start marker, as a phone's camera writes it."""
-    import struct
-
-    tiff = b"MM\x00\x2a" + struct.pack(">I", 8) + struct.pack(">H", 1) + \
-        struct.pack(">HHIHH", 0x0112, 3, 1, orientation, 0) + struct.pack(">I", 0)
-    app1 = b"Exif\x00\x00" + tiff
-    data = path.read_bytes()
-    path.write_bytes(data[:2] + b"\xff\xe1" + struct.pack(">H", len(app1) + 2) + app1 + data[2:])
-
-
 def test_a_phone_movie_stored_sideways_with_a_rotation_flag(bl, tmp_path):
     """A phone films a portrait video as a landscape stream with a flag to turn it: Blender shows it
     turned, and so must the frames FaceDrive tracks (before, they were the stored sideways picture, and
@@ -171,11 +145,7 @@ def test_a_phone_movie_stored_sideways_with_a_rotation_flag(bl, tmp_path):
     import cv2
 
     path = tmp_path / "portrait.mp4"
-    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 25, (64, 96))
-    for i in range(30):
-        w.write(np.ascontiguousarray(np.rot90(numbered(i), 1)))      # stored a quarter turn back
-    w.release()
-    turned_by_flag(path)
+    flagged_movie(path, [numbered(i) for i in range(30)])
     clip = bl.data.movieclips.load(str(path))
     assert tuple(clip.size) == (96, 64)                               # Blender follows the flag
     assert_in_step(bl, clip, [1, 2, 17, 30], tmp_path)

@@ -32,6 +32,22 @@ report["scipy"] = scipy.__version__
 import numpy as np2
 
 report["numpy_after"] = np2.__version__
+# A phone's portrait video (stored sideways, flagged to be turned): FaceDrive reads the picture this
+# Blender shows (4.4 on turns it, 4.2 and 4.3 do not).
+import importlib
+import os
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir))
+from tests.fixtures.footage import flagged_movie  # noqa: E402
+
+movie = Path(tempfile.mkdtemp()) / "portrait.mp4"
+flagged_movie(movie, [np2.full((64, 96, 3), 40 + 5 * k, np2.uint8) for k in range(6)])
+clip = bpy.data.movieclips.load(str(movie))
+clip_io = importlib.import_module("bl_ext.user_default.facedrive.facedrive_addon.clip_io")
+info = clip_io.source_of(clip).info
+report["portrait_shown"], report["portrait_read"] = list(clip.size), [info.width, info.height]
 repo_index = next(i for i, r in enumerate(bpy.context.preferences.extensions.repos) if r.module == "user_default")
 bpy.ops.extensions.package_uninstall(repo_index=repo_index, pkg_id="facedrive")
 report["after_uninstall"] = "bl_ext.user_default.facedrive" in bpy.context.preferences.addons

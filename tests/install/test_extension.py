@@ -44,12 +44,14 @@ def check(report):
     assert report["numpy_after"] == report["numpy_before"], report
     assert not report["after_uninstall"] and not report["op_after_uninstall"], report
     assert report["reinstalled"], report
+    assert report["portrait_read"] == report["portrait_shown"], report     # the picture Blender shows
 
 
 def test_install_into_bpy_5(linux_zip, tmp_path):
     report = install_and_run(sys.executable, linux_zip, tmp_path)
     check(report)
     assert report["blender"].startswith("5.0") and report["numpy_before"] == "1.26.4"
+    assert report["portrait_shown"] == [96, 64]                      # 5.0 turns it (4.4 on do)
 
 
 def test_install_into_bpy_4_2_lts(linux_zip, tmp_path):
@@ -63,3 +65,4 @@ def test_install_into_bpy_4_2_lts(linux_zip, tmp_path):
     report = install_and_run(py, linux_zip, tmp_path)
     check(report)
     assert report["blender"].startswith("4.2") and report["numpy_before"] == "1.26.4"
+    assert report["portrait_shown"] == [64, 96]                      # 4.2 shows it as stored

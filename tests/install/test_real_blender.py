@@ -43,6 +43,7 @@ def test_install_and_batch_in_blender_4_3(real_blender, linux_zip):
     assert report["enabled"] and report["result"] == ["FINISHED"] and report["driving"]
     assert report["numpy_after"] == report["numpy_before"]
     assert not report["after_uninstall"] and report["reinstalled"]
+    assert report["portrait_read"] == report["portrait_shown"] == [64, 96], report   # 4.3 shows it as stored
     # The batch command as the README gives it, after installing; then a failing one.
     install = (f"rm -rf /tmp/fdb; export BLENDER_USER_RESOURCES=/tmp/fdb; blender -b --python-expr "
                f"\"import bpy; bpy.ops.extensions.package_install_files(filepath='/project/{rel}', "
