@@ -27,7 +27,7 @@ import numpy as np
 from . import points as P
 from .face_points import FacePoints
 
-__all__ = ["Detection", "NoFaceError", "TurnedFaceError", "detect_points", "check_upright", "TEMPLATE"]
+__all__ = ["Detection", "NoFaceError", "TurnedFaceError", "detect_points", "check_upright", "has_face", "TEMPLATE"]
 
 TEMPLATE_WEIGHT = 0.1
 """The weight of a point the template placed (against 1 for one image evidence placed) in the fit of a
@@ -158,6 +158,28 @@ def _face_and_eyes(eq):
         if left_img and right_img:
             break
     return (x, y, w, h), left_img, right_img
+
+
+LOOK_SIDE_PX = 480
+""":func:`has_face` looks at the image reduced so that its shorter side is at most this (the face cascades
+look for faces of a tenth of that side and more: 48 px)."""
+
+
+def has_face(image: np.ndarray) -> bool:
+    """Whether a frontal face shows in the image (BGR or grey uint8): the face cascades of
+    :func:`detect_points` alone, on the image reduced to :data:`LOOK_SIDE_PX`, for looking through many
+    frames for the first that shows one (a frame with no face costs :func:`detect_points` its turned
+    views too)."""
+    import cv2
+
+    img = np.asarray(image)
+    grey = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    if float(grey.std()) < 2.0:
+        return False
+    k = LOOK_SIDE_PX / min(grey.shape)
+    if k < 1.0:
+        grey = cv2.resize(grey, None, fx=k, fy=k, interpolation=cv2.INTER_AREA)
+    return _face_and_eyes(cv2.equalizeHist(grey)) is not None
 
 
 def _turned(eq) -> str:

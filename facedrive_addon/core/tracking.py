@@ -1092,12 +1092,12 @@ class StartSearch:
         self.done = False
 
     def _try(self, i, img):
-        from .detect import NoFaceError, check_upright, detect_points
+        from .detect import NoFaceError, check_upright, detect_points, has_face
 
         known = self._hints.get(i)
         if known is not None and np.isfinite(known).all():
             return i, np.array(known, dtype=np.float64), [], []
-        if img is None:
+        if img is None or (known is None and not has_face(img)):
             return None
         try:
             det = detect_points(img, mirrored=self._mirrored, known=known)

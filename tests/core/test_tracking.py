@@ -477,3 +477,17 @@ def test_a_clip_with_no_face_ends_the_search_with_none():
     while not search.step():
         steps += 1
     assert search.found is None and search.done and search.looked == 11 and steps == 11
+
+
+def test_the_search_looks_for_a_face_with_the_face_cascades_alone(fgnet):
+    """has_face, what the search asks of each frame it looks at: the face on every 100th FGNet frame, none
+    on noise or on black (without detect_points' turned views, which a frame with no face costs)."""
+    import cv2
+
+    from facedrive_addon.core.detect import has_face
+
+    frames, _ = fgnet
+    assert all(has_face(cv2.imread(str(f))) for f in frames[::100])
+    rng = np.random.default_rng(1)
+    assert not has_face(rng.integers(90, 110, (576, 720, 3), dtype=np.uint8))
+    assert not has_face(np.zeros((576, 720, 3), np.uint8))
