@@ -673,7 +673,10 @@ class TrackAndDriveJob:
             details.append(apply_rig(obj, rig) if rig is not None else keydrive.apply(obj, self.keys))
             details.append(apply_curves(obj, curves, scene, clip.name, rig.driver if rig is not None else None, motion))
             scene.active_clip = clip
-            apply_scene(scene, obj, int(scene_frames[0]), int(scene_frames[-1]), self.fps)
+            # The clip's range, also where it opens on no face (the curves hold their first value there).
+            opens = clip_io.clip_frame_of_index(clip, self.track.start)
+            first = clip_io.scene_frame_of_clip_frame(clip, np.array([opens]))[0]
+            apply_scene(scene, obj, int(first), int(scene_frames[-1]), self.fps)
             if self.fps_note:
                 details.append(self.fps_note)
             scene.frame_set(int(scene_frames[0]))

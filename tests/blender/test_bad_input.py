@@ -900,9 +900,14 @@ def test_a_clip_that_fades_in(bl, head, tmp_path, shared_data):
     for t in clip.tracking.tracks:
         assert t.markers[0].frame == start and t.markers[0].is_keyed and len(t.markers) == 80 - start + 1
     assert "no face on the first 14 frame(s) of 'fade.avi': tracked from frame 15 of fade.avi" in head.facedrive.details
-    assert scene.frame_start == start and scene.frame_end == 80
+    assert scene.frame_start == 1 and scene.frame_end == 80                  # the clip's range, as always
     scene.frame_set(40)
     assert head.facedrive.driving and head["fd_mouth"] > 0.0
+    held = []
+    for f in (1, 8, start):
+        scene.frame_set(f)
+        held.append(head["fd_mouth"])
+    assert held[0] == held[1] == held[2]                                    # the first value, before it
 
 
 @kept("A phone's portrait video (stored sideways, with the flag that turns it upright)",
