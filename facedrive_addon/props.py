@@ -267,9 +267,12 @@ def register():
     bpy.types.Object.facedrive = PointerProperty(type=FaceDriveObjectSettings)
     # Share of the running job done, for the panel's progress bar (−1: none running; never saved).
     bpy.types.WindowManager.facedrive_progress = FloatProperty(default=-1.0, options={"SKIP_SAVE"})
+    # … and what it is doing where that is not tracking ("looking for the face"; "" otherwise).
+    bpy.types.WindowManager.facedrive_doing = StringProperty(default="", options={"SKIP_SAVE"})
 
 
 def unregister():
+    del bpy.types.WindowManager.facedrive_doing
     del bpy.types.WindowManager.facedrive_progress
     del bpy.types.Object.facedrive
     del bpy.types.Scene.facedrive

@@ -196,6 +196,11 @@ class TrackJob:
         self._begin(i, init)
         return search.looked - before
 
+    @property
+    def doing(self) -> str | None:
+        """What the job is doing, for the status bar, where it is not tracking (None)."""
+        return "looking for the face" if self._search is not None else None
+
     def advance(self, n: int = 1 << 30) -> bool:
         """Track up to ``n`` more frames (or look for the face in them, where the clip opens on none); True
         when the clip is finished."""
@@ -647,6 +652,10 @@ class TrackAndDriveJob:
     @property
     def done(self):
         return self.track.done
+
+    @property
+    def doing(self):
+        return self.track.doing
 
     def advance(self, n=1 << 30):
         return self.track.advance(n)

@@ -68,8 +68,10 @@ class ModalJobMixin:
 
     def _status(self, context, text=None):
         if context.workspace is not None:
+            doing = getattr(self._job, "doing", None)                       # e.g. "looking for the face"
+            label = f"{self._label} ({doing})" if doing else self._label
             context.workspace.status_text_set(text if text is not None else
-                                              f"{self._label}: frame {self._job.done} of {self._job.total}"
+                                              f"{label}: frame {self._job.done} of {self._job.total}"
                                               " — Esc to cancel")
 
     def _end(self, context):
@@ -83,6 +85,7 @@ class ModalJobMixin:
                 self._timer = None
             wm.progress_end()
             wm.facedrive_progress = -1.0
+            wm.facedrive_doing = ""
             if context.workspace is not None:
                 context.workspace.status_text_set(None)
             for area in context.screen.areas if context.screen is not None else ():
@@ -104,6 +107,7 @@ class ModalJobMixin:
             wm = context.window_manager
             wm.progress_update(self._job.done)
             wm.facedrive_progress = self._job.done / max(self._job.total, 1)
+            wm.facedrive_doing = getattr(self._job, "doing", None) or ""
             self._status(context)
             for area in context.screen.areas if context.screen is not None else ():
                 if area.type in {"VIEW_3D", "CLIP_EDITOR"}:

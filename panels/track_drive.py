@@ -96,7 +96,9 @@ def draw_panel(layout, context):
 
     progress = context.window_manager.facedrive_progress
     if progress >= 0.0 and hasattr(layout, "progress"):                 # UILayout.progress: Blender 4.0+
-        layout.progress(factor=progress, type="BAR", text=f"Tracking {100 * progress:.0f}% — Esc to cancel")
+        doing = context.window_manager.facedrive_doing or "tracking"          # or "looking for the face"
+        layout.progress(factor=progress, type="BAR",
+                        text=f"{doing[:1].upper() + doing[1:]} {100 * progress:.0f}% — Esc to cancel")
     else:
         row = layout.row()
         row.scale_y = 1.6
