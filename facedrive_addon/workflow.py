@@ -143,7 +143,7 @@ class TrackJob:
                 det = detect_points(first, mirrored=self.mirrored, frame_label=f"the first frame of '{clip.name}'",
                                     known=init)
             except TurnedFaceError as exc:
-                raise StepError(str(exc)) from None
+                raise StepError(self._shown_as_stored() or str(exc)) from None
             except NoFaceError as exc:
                 if not missing.all():       # markers placed there: that is where the user starts
                     raise StepError(str(exc)) from None
@@ -157,6 +157,19 @@ class TrackJob:
             self.init_notes = det.notes
             self.auto_points = [P.POINTS[i].id for i in np.where(missing)[0]]
         self._begin(self.start, init)
+
+    def _shown_as_stored(self) -> str:
+        """Why a movie flagged to be turned (a phone's portrait video) shows no upright face in a Blender
+        that shows it as stored (4.2, 4.3), or "" where that is not so."""
+        info = self.source.info
+        if not info.rotation or info.turned:
+            return ""
+        import bpy
+
+        version = ".".join(str(v) for v in bpy.app.version[:2])
+        return (f"'{self.clip.name}' is stored turned, with a flag that turns it {info.rotation}° to show it (a phone's "
+                f"portrait video): Blender {version} shows it as stored (4.4 and later turn it), and FaceDrive "
+                "tracks the picture Blender shows; re-encode it upright, or open it in Blender 4.4 or later")
 
     def _begin(self, start: int, init) -> None:
         """Start tracking at clip frame index ``start`` from the points ``init`` there."""
@@ -188,6 +201,9 @@ class TrackJob:
         search.close()
         self._search = None
         if search.found is None:
+            stored = self._shown_as_stored()
+            if stored:
+                raise StepError(stored)
             raise StepError(f"no face in any of the {self.stop - self.start} frames of '{self.clip.name}' (its first "
                             f"{self._first_shows}): FaceDrive needs a frontal face looking at the camera; place the "
                             "points by hand in the Clip Editor (tracks P1 … P14, N) on a frame that shows it")

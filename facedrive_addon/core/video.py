@@ -63,6 +63,9 @@ class ClipInfo:
         For a sequence, the number in the name of frame 0's file (0 for movies).
     turned : bool
         For a movie, its frames are turned as its rotation metadata says (see the module docstring).
+    rotation : int
+        For a movie, the quarter turns its rotation metadata asks for, in degrees (0: none; a phone's
+        portrait video: 90 or 270).
     """
 
     path: str
@@ -73,6 +76,7 @@ class ClipInfo:
     kind: str
     first_number: int = 0
     turned: bool = True
+    rotation: int = 0
 
 
 class VideoSource:
@@ -295,6 +299,7 @@ def open_source(path: str | os.PathLike, fps: float | None = None, size: tuple[i
                 cap = _capture(path, turned)
                 ok, img = cap.read()
             n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+            rotation = int(round(float(cap.get(cv2.CAP_PROP_ORIENTATION_META) or 0.0))) % 360
             fps = float(fps) if fps and fps > 0 else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
             if n <= 0:                                     # some containers do not say: count
                 n = 1
@@ -302,7 +307,7 @@ def open_source(path: str | os.PathLike, fps: float | None = None, size: tuple[i
                     n += 1
         finally:
             cap.release()
-        info = ClipInfo(path, int(img.shape[1]), int(img.shape[0]), n, fps, "movie", turned=turned)
+        info = ClipInfo(path, int(img.shape[1]), int(img.shape[0]), n, fps, "movie", turned=turned, rotation=rotation)
         src = VideoSource(info, None)
     if info.n_frames < 2:
         raise ValueError(f"{path!r} holds {info.n_frames} frame(s); tracking needs at least 2 "

@@ -48,6 +48,21 @@ clip = bpy.data.movieclips.load(str(movie))
 clip_io = importlib.import_module("bl_ext.user_default.facedrive.facedrive_addon.clip_io")
 info = clip_io.source_of(clip).info
 report["portrait_shown"], report["portrait_read"] = list(clip.size), [info.width, info.height]
+# The sample's own clip so (a square picture: the size cannot tell, the version does): tracked upright where
+# this Blender shows it upright, refused with the reason where it shows it on its side.
+import cv2  # noqa: E402
+
+cap, sample_frames = cv2.VideoCapture(os.path.join(os.path.dirname(scene_path), "sample_clip.mp4")), []
+while len(sample_frames) < 30:
+    ok, img = cap.read()
+    if not ok:
+        break
+    sample_frames.append(img)
+flagged_movie(movie.with_name("sample_portrait.mp4"), sample_frames)
+try:
+    report["portrait_track"] = sorted(bpy.ops.facedrive.track_and_drive(clip_path=str(movie.with_name("sample_portrait.mp4"))))
+except RuntimeError as exc:
+    report["portrait_track"] = str(exc)
 repo_index = next(i for i, r in enumerate(bpy.context.preferences.extensions.repos) if r.module == "user_default")
 bpy.ops.extensions.package_uninstall(repo_index=repo_index, pkg_id="facedrive")
 report["after_uninstall"] = "bl_ext.user_default.facedrive" in bpy.context.preferences.addons

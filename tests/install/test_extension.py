@@ -52,6 +52,7 @@ def test_install_into_bpy_5(linux_zip, tmp_path):
     check(report)
     assert report["blender"].startswith("5.0") and report["numpy_before"] == "1.26.4"
     assert report["portrait_shown"] == [96, 64]                      # 5.0 turns it (4.4 on do)
+    assert report["portrait_track"] == ["FINISHED"], report
 
 
 def test_install_into_bpy_4_2_lts(linux_zip, tmp_path):
@@ -66,3 +67,4 @@ def test_install_into_bpy_4_2_lts(linux_zip, tmp_path):
     check(report)
     assert report["blender"].startswith("4.2") and report["numpy_before"] == "1.26.4"
     assert report["portrait_shown"] == [64, 96]                      # 4.2 shows it as stored
+    assert "a phone's portrait video): Blender 4.2 shows it as stored" in report["portrait_track"], report

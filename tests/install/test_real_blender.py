@@ -44,6 +44,7 @@ def test_install_and_batch_in_blender_4_3(real_blender, linux_zip):
     assert report["numpy_after"] == report["numpy_before"]
     assert not report["after_uninstall"] and report["reinstalled"]
     assert report["portrait_read"] == report["portrait_shown"] == [64, 96], report   # 4.3 shows it as stored
+    assert "a phone's portrait video): Blender 4.3 shows it as stored" in report["portrait_track"], report
     # The batch command as the README gives it, after installing; then a failing one.
     install = (f"rm -rf /tmp/fdb; export BLENDER_USER_RESOURCES=/tmp/fdb; blender -b --python-expr "
                f"\"import bpy; bpy.ops.extensions.package_install_files(filepath='/project/{rel}', "
