@@ -38,6 +38,7 @@ def turns_movies() -> bool:
 
     return bpy.app.version >= (4, 4, 0)
 
+
 def source_of(clip):
     """The clip's footage opened for streaming (:func:`.core.video.open_source`) as this Blender shows it:
     at its frame rate, turned as Blender turns it. Raises what ``open_source`` raises."""

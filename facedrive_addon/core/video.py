@@ -298,6 +298,8 @@ def open_source(path: str | os.PathLike, fps: float | None = None, size: tuple[i
                 turned = not turned
                 cap = _capture(path, turned)
                 ok, img = cap.read()
+                if not ok:
+                    raise ValueError(f"cannot read the movie {path!r}: OpenCV/FFmpeg cannot decode it")
             n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
             rotation = int(round(float(cap.get(cv2.CAP_PROP_ORIENTATION_META) or 0.0))) % 360
             fps = float(fps) if fps and fps > 0 else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
@@ -317,8 +319,8 @@ def open_source(path: str | os.PathLike, fps: float | None = None, size: tuple[i
 
 def _capture(path, turned: bool = True):
     """An OpenCV capture of the movie at ``path`` that turns its frames as the movie's rotation metadata
-    says (``turned``: as Blender 5.0 does; OpenCV's FFmpeg backend leaves them as stored unless told), or
-    leaves them as stored."""
+    says (``turned``: as Blender 4.4 and later do; OpenCV's FFmpeg backend leaves them as stored unless
+    told), or leaves them as stored."""
     import cv2
 
     cap = cv2.VideoCapture(path)
