@@ -915,23 +915,13 @@ def test_a_clip_that_fades_in(bl, head, tmp_path, shared_data):
 def test_a_phone_portrait_video(bl, head, tmp_path, shared_data):
     import cv2
 
-    from tests.fixtures.footage import turned_by_flag
     from tests.fixtures.fgnet import fgnet_to_points
+    from tests.fixtures.footage import flagged_movie
 
-    av = pytest.importorskip("av")
+    pytest.importorskip("av")
     ctx = Ctx(bl, tmp_path, shared_data)
-    path = tmp_path / "phone.mp4"
-    out = av.open(str(path), "w")
-    st = out.add_stream("libx264", rate=25, options={"qp": "0"})       # lossless: the frames as FGNet's
-    st.width, st.height, st.pix_fmt = 576, 720, "yuv444p"
-    for k in range(30):
-        stored = np.ascontiguousarray(np.rot90(cv2.imread(str(ctx.fgnet / f"franck_{k:05d}.jpg")), 1)[:, :, ::-1])
-        for packet in st.encode(av.VideoFrame.from_ndarray(stored, format="rgb24").reformat(format="yuv444p")):
-            out.mux(packet)
-    for packet in st.encode():
-        out.mux(packet)
-    out.close()
-    turned_by_flag(path)
+    path = tmp_path / "phone.mp4"                       # lossless: the frames as FGNet's, for the annotation
+    flagged_movie(path, [cv2.imread(str(ctx.fgnet / f"franck_{k:05d}.jpg")) for k in range(30)], lossless=True)
     assert bl.ops.facedrive.track_and_drive(clip_path=str(path)) == {"FINISHED"}
     clip = bl.context.scene.active_clip
     assert tuple(clip.size) == (720, 576)

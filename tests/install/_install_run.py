@@ -50,8 +50,6 @@ info = clip_io.source_of(clip).info
 report["portrait_shown"], report["portrait_read"] = list(clip.size), [info.width, info.height]
 # The sample's own clip so (a square picture: the size cannot tell, the version does): tracked upright where
 # this Blender shows it upright, refused with the reason where it shows it on its side.
-import cv2  # noqa: E402
-
 cap, sample_frames = cv2.VideoCapture(os.path.join(os.path.dirname(scene_path), "sample_clip.mp4")), []
 while len(sample_frames) < 30:
     ok, img = cap.read()
