@@ -15,18 +15,21 @@ teeth lying against fused lips for a seam). Version 6: :data:`.rigdef.SIXTH_DEFI
 smoothed by the biharmonic equation (no kink in the weight's slope where the smoothing ends, at which
 version 5 bent the lower lip), the jaw fitted again through its whole weights, and the brows fitted
 also to each part's own scan (the inner raise to browInnerUp, the outer to browOuterUp). Version 7:
-:data:`.rigdef.DEFAULT_DEFINITION`, the inner brow raise made by a medial frontalis on each side, above
+:data:`.rigdef.SEVENTH_DEFINITION`, the inner brow raise made by a medial frontalis on each side, above
 the inner brow (version 6's one sheet on the midline raised the nose's bridge with the brows), and the
-brows fitted again. Never edit a shipped version: add one.
+brows fitted again. Version 8: :data:`.rigdef.DEFAULT_DEFINITION`, version 7's fit with the lips' seam
+told apart by reach along the surface (:attr:`.rigdef.JawDef.seam_sides`): where a scan-based head's lip
+edges curl round each other, version 7 took the upper lip's edge for the lower's and the opening jaw drew
+the upper lip down. Never edit a shipped version: add one.
 """
 from __future__ import annotations
 
 from .rigdef import (DEFAULT_DEFINITION, FIFTH_DEFINITION, FIRST_DEFINITION, FOURTH_DEFINITION, SECOND_DEFINITION,
-                     SIXTH_DEFINITION, THIRD_DEFINITION, RigDefinition)
+                     SEVENTH_DEFINITION, SIXTH_DEFINITION, THIRD_DEFINITION, RigDefinition)
 
 __all__ = ["RIG_VERSION", "FIRST_DEFINITION", "definition_of"]
 
-RIG_VERSION = 7
+RIG_VERSION = 8
 """The version new rigs get."""
 
 
@@ -45,6 +48,8 @@ def definition_of(version: int) -> RigDefinition:
     if version == 6:
         return SIXTH_DEFINITION
     if version == 7:
+        return SEVENTH_DEFINITION
+    if version == 8:
         return DEFAULT_DEFINITION
     raise ValueError(f"rig version {version} is not one this FaceDrive knows (1 … {RIG_VERSION}): the file was "
                      "rigged by a newer FaceDrive; update the add-on, or Set Up Rig again")

@@ -35,7 +35,7 @@ from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
-           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "FOURTH_DEFINITION", "SIXTH_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
+           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "FOURTH_DEFINITION", "SIXTH_DEFINITION", "SEVENTH_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
            "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "part_members", "mirror_id"]
 
 
@@ -147,6 +147,12 @@ class JawDef:
     # Version 5 on: split lips are told by pairs of the skin's own vertices (the largest part), not by a
     # tooth or gum lying against a lip (which made fused lips read as split).
     skin_seams_only: bool = False
+    # Which member of a seam pair (two vertices a hair apart, one on each lip) is the upper lip's:
+    # "height", the one whose neighbours lie higher (versions 1–7; a vertex paired on both sides went to
+    # the lower lip, and where a scan-based head's lip edges curl round each other the upper lip's edge
+    # read as the lower's, so the opening jaw's weight reached it); "reach" (version 8 on), the one nearer
+    # along the surface to the upper lip's outer skin than to the lower's (:func:`_seam_sides`).
+    seam_sides: str = "height"
 
 
 @dataclass(frozen=True)
@@ -347,7 +353,7 @@ SIXTH_DEFINITION = apply_fit(SIXTH_BASE, _load_fit(FIT_FILE_V6))
 """Rig version 6, as it shipped: :data:`SIXTH_BASE` with :data:`FIT_FILE_V6`."""
 
 A = Anchor
-CURRENT_BASE = replace(SIXTH_BASE, muscles=tuple(
+SEVENTH_BASE = replace(SIXTH_BASE, muscles=tuple(
     # The inner brow raise: the medial frontalis of each side, a sheet whose fibres run up from the inner
     # brow, between the brow's middle and the face's, as in browInnerUp, which lifts both inner brows and
     # the forehead above them and hardly the nose (version 6's one sheet on the midline reached down the
@@ -357,9 +363,18 @@ CURRENT_BASE = replace(SIXTH_BASE, muscles=tuple(
             insertion=A(("P11",), (-0.211, -0.399, 0.0), depth=0.002), half_width=0.625, r_start=0.422,
             r_finish=0.917, depth=0.633) if m.name == "frontalis_medial" else m
     for m in SIXTH_BASE.muscles))
-"""What the newest version adds beside the fit: version 6's, with the medial frontalis one sheet per side
-(above). The definition the calibration fits."""
+"""What version 7 added beside its fit: version 6's, with the medial frontalis one sheet per side (above)."""
 del A
+FIT_FILE_V7 = Path(__file__).with_name("rig_fit_v7.json")
+"""The fit of rig version 7, kept as it shipped (its seam sides told by height: on a scan-based head the
+upper lip's edge moved 0.11 of the chin's motion with the opening jaw, the scan's own 0.06)."""
+SEVENTH_DEFINITION = apply_fit(SEVENTH_BASE, _load_fit(FIT_FILE_V7))
+"""Rig version 7, as it shipped: :data:`SEVENTH_BASE` with :data:`FIT_FILE_V7`."""
+
+CURRENT_BASE = replace(SEVENTH_BASE, jaw=replace(SEVENTH_BASE.jaw, seam_sides="reach"))
+"""What the newest version adds beside the fit: version 7's, with the lips' seam told by reach along the
+surface (:attr:`JawDef.seam_sides`). The definition the calibration fits; version 8 applies version 7's
+fit unchanged (the README gives what that does to the jaw's figures on the training faces)."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
@@ -457,6 +472,53 @@ def _reach_from(p, edges, sets, limit):
     return dijkstra(big, directed=False, indices=list(range(n, n + len(sets))), limit=limit)[:, :n]
 
 
+SEAM_SIDE_BAND = (0.06, 0.12)
+"""E above (below) the slit: the band of the upper (lower) lip's outer skin, in front of the mouth corners'
+depth and inside the corners, from which a seam vertex's reach along the surface is measured
+(:func:`_seam_sides`): beyond the band of heights where the two lips' edges lie on each other (the seam is
+looked for within 0.08 of the slit) and within the lip's own height."""
+SEAM_SIDE_LIMIT = 0.6
+"""E: how far along the surface that reach is followed (further counts as this far)."""
+
+
+def _seam_sides(p, edges, f, q, rel, beyond, eyeball, a, b, rule: str, unit: float):
+    """The seam pairs' (``a``, ``b``: vertex indices) upper and lower members, by :attr:`JawDef.seam_sides`.
+
+    "height": the member whose neighbours lie higher (face v) is the upper one. "reach": the member nearer
+    along the mesh to the upper lip's outer skin (:data:`SEAM_SIDE_BAND`) than to the lower lip's, against
+    the other member (by height where both are alike, as where neither lip's skin is within
+    :data:`SEAM_SIDE_LIMIT`, or where the mesh has no skin in either band); a vertex in pairs on both sides
+    goes by its own reach. A lip's edge is joined to its
+    own lip's front by a short path and to the other lip's only round the corners or through the mouth,
+    where heights tell little: the edges of a scan-based head's lips curl round each other, and a lip's
+    edge can lie below its partner with its neighbours lower too."""
+    if rule not in ("height", "reach"):
+        raise ValueError(f"seam sides must be told by 'height' or 'reach', got {rule!r}")
+    v = f[:, 1]
+    total, count = np.zeros(len(v)), np.zeros(len(v))
+    np.add.at(total, edges[:, 0], v[edges[:, 1]])
+    np.add.at(total, edges[:, 1], v[edges[:, 0]])
+    np.add.at(count, edges.ravel(), 1.0)
+    nb = total / np.maximum(count, 1.0)
+    a_up = nb[a] >= nb[b]
+    if rule == "height":
+        return np.where(a_up, a, b), np.where(a_up, b, a)
+    lo, hi = SEAM_SIDE_BAND
+    front = (f[:, 2] > q["P3"][2]) & (beyond < -0.05) & ~eyeball
+    seeds = [np.flatnonzero(front & (rel > lo) & (rel < hi)), np.flatnonzero(front & (rel < -lo) & (rel > -hi))]
+    if not all(len(x) for x in seeds):
+        return np.where(a_up, a, b), np.where(a_up, b, a)
+    du, dl = _reach_from(p, edges, seeds, SEAM_SIDE_LIMIT * unit)
+    up = np.minimum(dl, SEAM_SIDE_LIMIT * unit) - np.minimum(du, SEAM_SIDE_LIMIT * unit)   # > 0: nearer the upper lip
+    a_up = np.where(up[a] != up[b], up[a] > up[b], a_up)      # out of reach of both alike: by height
+    upper, lower = np.where(a_up, a, b), np.where(a_up, b, a)
+    both = np.intersect1d(upper, lower)
+    if both.size:
+        upper = np.setdiff1d(upper, both[up[both] < 0])
+        lower = np.setdiff1d(lower, both[up[both] >= 0])
+    return upper, lower
+
+
 def _nearer_edge(p, edges, upper, lower, limit):
     """+1 / −1 for vertices nearer (along mesh edges, within ``limit``) to the ``upper`` / ``lower``
     vertex sets, 0 where neither is within reach."""
@@ -528,13 +590,8 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
             if len(pairs) >= 3:
                 separate = True
                 a, b = zone[pairs[:, 0]], zone[pairs[:, 1]]
-                total, count = np.zeros(len(v)), np.zeros(len(v))
-                np.add.at(total, e[:, 0], v[e[:, 1]])
-                np.add.at(total, e[:, 1], v[e[:, 0]])
-                np.add.at(count, e.ravel(), 1.0)
-                nb = total / np.maximum(count, 1.0)
-                upper = np.where(nb[a] >= nb[b], a, b)
-                lower = np.where(nb[a] >= nb[b], b, a)
+                upper, lower = _seam_sides(p, e, f, q, rel, beyond, eyeball, a, b, definition.jaw.seam_sides,
+                                           frame.unit)
                 pu = np.concatenate([u[upper], [q["P3"][0], q["P4"][0]]])
                 pv = np.concatenate([v[upper], [q["P3"][1], q["P4"][1]]])
                 coef = np.polyfit(pu, pv, 2)

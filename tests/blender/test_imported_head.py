@@ -212,12 +212,10 @@ def test_the_jaw_parts_lips_that_lie_on_each_other(lip_edges):
     assert lower > 0.5 * drop                                            # the lower lip goes with the jaw
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: the joins of rig versions 6 and 7 smoothed over a reach "
-                   "of 0.30 eye distances carry a little of the lower lip's weight onto the upper lip's inner edge, which "
-                   "moves 0.11 of the chin's motion (version 5: 0.07; the scan's own jawOpen: 0.06); fitted with a "
-                   "cost on it, the reach came out near 0.1 and the face seen bent by up to 37.5° on a held-out "
-                   "identity, where this one bends none above 30°")
 def test_the_upper_lip_stays_as_the_jaw_opens(lip_edges):
+    """The upper lip's inner edge moves less than a tenth of the chin's motion (the scan's own jawOpen:
+    0.06). Rig version 7 told the seam's sides by their neighbours' height, and where ICT's lip edges curl
+    round each other it took the upper lip's edge for the lower's: the edge moved 0.11 of the chin."""
     upper, lower, drop, eye = lip_edges
     assert upper < 0.1 * drop                                            # the upper lip stays
 

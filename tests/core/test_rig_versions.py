@@ -105,8 +105,17 @@ REFERENCE_6 = {  # the same figures for version 6 (the joins' biharmonic smoothi
 }
 
 
+REFERENCE_7 = {  # the same figures for version 7 (the medial frontalis on each side), by the rig of commit 1d92a9a
+    (1, 0, 0, 0, 0): (47.0248893, 1.05984473, -23.2359588),
+    (0, 1, 0, 0, 0): (0.135315831, 0.000517138487, -0.0631560189),
+    (0, 0, 0, 1, 0): (15.4177308, 0.0909597483, 6.41696927),
+    (0, 0, 0, 0, 1): (3.519318, 0.0229883415, 2.67333802),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (19.9493794, 0.0899693104, -0.317941195),
+}
+
+
 @pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3), (4, REFERENCE_4),
-                                                (5, REFERENCE_5), (6, REFERENCE_6)])
+                                                (5, REFERENCE_5), (6, REFERENCE_6), (7, REFERENCE_7)])
 def test_fitted_versions_deform_as_they_did(small_head, version, reference):
     h, exclude = small_head
     rig = build_rig(h.vertices, h.landmarks, definition_of(version), exclude=exclude, edges=h.edges())
