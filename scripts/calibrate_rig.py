@@ -323,7 +323,7 @@ def _jaw_weights(ict, face, definition, inside=None):
     reg = face.regions
     return rigdef.jaw_field(face.vertices, np.asarray(ict.edges, np.int64).reshape(-1, 2), reg.face, face.q, reg.slit,
                             reg.beyond, reg.eyeball, reg.half_mouth, reg.separate_lips, definition.jaw, face.unit,
-                            inside=inside)
+                            inside=inside, seam=reg.seam)
 
 
 def _fast_jaw_offsets(ict, face, definition):

@@ -18,9 +18,11 @@ also to each part's own scan (the inner raise to browInnerUp, the outer to browO
 :data:`.rigdef.SEVENTH_DEFINITION`, the inner brow raise made by a medial frontalis on each side, above
 the inner brow (version 6's one sheet on the midline raised the nose's bridge with the brows), and the
 brows fitted again. Version 8: :data:`.rigdef.DEFAULT_DEFINITION`, version 7's fit with the lips' seam
-told apart by reach along the surface (:attr:`.rigdef.JawDef.seam_sides`): where a scan-based head's lip
-edges curl round each other, version 7 took the upper lip's edge for the lower's and the opening jaw drew
-the upper lip down. Never edit a shipped version: add one.
+told apart by reach along the surface (:attr:`.rigdef.JawDef.seam_sides`) and its middle kept at each lip's
+own weight where the joins are smoothed (:attr:`.rigdef.JawDef.seam_hold`): where a scan-based head's lip
+edges curl round each other, version 7 took the upper lip's edge for the lower's, and where they join close
+behind the edges it smoothed the lower lip's weight onto the upper; either way the opening jaw drew the
+upper lip down. Never edit a shipped version: add one.
 """
 from __future__ import annotations
 

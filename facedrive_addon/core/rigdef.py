@@ -153,6 +153,11 @@ class JawDef:
     # read as the lower's, so the opening jaw's weight reached it); "reach" (version 8 on), the one nearer
     # along the surface to the upper lip's outer skin than to the lower's (:func:`_seam_sides`).
     seam_sides: str = "height"
+    # Version 8 on: the seam's vertices in the lips' middle (inside where the corners' weight begins to
+    # fade, ``corner_reach``), where the lips only lie on each other, keep their own lip's weight when the
+    # joins are smoothed: that smoothing is for the sheet that joins them inside the mouth and at the
+    # corners, and on a head whose lips join close behind their edges it drew the upper lip's edge down.
+    seam_hold: bool = False
 
 
 @dataclass(frozen=True)
@@ -371,9 +376,10 @@ upper lip's edge moved 0.11 of the chin's motion with the opening jaw, the scan'
 SEVENTH_DEFINITION = apply_fit(SEVENTH_BASE, _load_fit(FIT_FILE_V7))
 """Rig version 7, as it shipped: :data:`SEVENTH_BASE` with :data:`FIT_FILE_V7`."""
 
-CURRENT_BASE = replace(SEVENTH_BASE, jaw=replace(SEVENTH_BASE.jaw, seam_sides="reach"))
+CURRENT_BASE = replace(SEVENTH_BASE, jaw=replace(SEVENTH_BASE.jaw, seam_sides="reach", seam_hold=True))
 """What the newest version adds beside the fit: version 7's, with the lips' seam told by reach along the
-surface (:attr:`JawDef.seam_sides`). The definition the calibration fits; version 8 applies version 7's
+surface (:attr:`JawDef.seam_sides`) and its middle held at each lip's own weight where the joins are
+smoothed (:attr:`JawDef.seam_hold`). The definition the calibration fits; version 8 applies version 7's
 fit unchanged (the README gives what that does to the jaw's figures on the training faces)."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
 """The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
@@ -405,6 +411,8 @@ class Regions:
         the jaw weights are made of (:func:`jaw_weights`).
     half_mouth : float
         Half the mouth's width (E).
+    seam : (K,) int or None
+        Split lips' seam vertices, both lips' (None for fused lips), for :func:`jaw_field`.
     """
 
     face: np.ndarray
@@ -418,6 +426,7 @@ class Regions:
     slit: np.ndarray | None = None
     beyond: np.ndarray | None = None
     half_mouth: float = 0.0
+    seam: np.ndarray | None = None
 
 
 def _slit(q: dict, u: np.ndarray) -> np.ndarray:
@@ -569,6 +578,7 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
     beyond = np.abs(u - mouth_u) - half_mouth          # > 0 outside the mouth corners
     rel = v - slit
     separate = False
+    seam = None
     e = None if edges is None else np.asarray(edges, dtype=np.int64).reshape(-1, 2)
     if e is not None:
         # Separate lips show as unconnected vertex pairs along the slit (coincident where the mouth is a
@@ -592,6 +602,7 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                 a, b = zone[pairs[:, 0]], zone[pairs[:, 1]]
                 upper, lower = _seam_sides(p, e, f, q, rel, beyond, eyeball, a, b, definition.jaw.seam_sides,
                                            frame.unit)
+                seam = np.unique(np.concatenate([upper, lower]))
                 pu = np.concatenate([u[upper], [q["P3"][0], q["P4"][0]]])
                 pv = np.concatenate([v[upper], [q["P3"][1], q["P4"][1]]])
                 coef = np.polyfit(pu, pv, 2)
@@ -602,7 +613,8 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
                 side = _nearer_edge(p, e, upper, lower, limit=0.12 * frame.unit)
                 near = (np.abs(rel) < 0.04) & (beyond < 0.02) & (side != 0)
                 rel = np.where(near, side * (np.abs(rel) + 0.003), rel)
-    jaw_w = jaw_field(p, e, f, q, rel, beyond, eyeball, half_mouth, separate, definition.jaw, frame.unit)
+    jaw_w = jaw_field(p, e, f, q, rel, beyond, eyeball, half_mouth, separate, definition.jaw, frame.unit,
+                      seam=seam)
     pivot_w = q["JAW"][2]
     near_mouth = (np.abs(u - mouth_u) < 1.35 * half_mouth) & (v > q["P2"][1] - 0.45) & (v < q["N"][1]) \
         & (w > pivot_w)
@@ -612,15 +624,17 @@ def regions(rest, landmarks: dict, definition: RigDefinition = DEFAULT_DEFINITIO
     lids = lid_weights(f, q, radii, eyeball, frame, definition.lids)
     return Regions(face=f, jaw=jaw_w.astype(np.float32), upper_lip=upper_lip, lower_lip=lower_lip,
                    eyeball=eyeball, lids=lids, separate_lips=separate, radii=radii, slit=rel, beyond=beyond,
-                   half_mouth=float(half_mouth))
+                   half_mouth=float(half_mouth), seam=seam)
 
 
 def jaw_field(p, edges, f, q: dict, rel, beyond, eyeball, half_mouth: float, separate: bool, J: JawDef,
-              unit: float, inside=None) -> np.ndarray:
+              unit: float, inside=None, seam=None) -> np.ndarray:
     """The jaw's per-vertex weights (N,) float64 as the rig gives them: :func:`jaw_weights`, made smooth
     where split lips' surfaces join (:func:`smooth_across_joins`), the parts inside the mouth by side
     (:func:`mouth_parts`; ``inside``: that function's answer, where the caller has it already), none on
-    the eyeballs. ``p``: the vertices (object units, ``unit`` to one E); ``edges`` None: by height alone.
+    the eyeballs. ``p``: the vertices (object units, ``unit`` to one E); ``edges`` None: by height alone;
+    ``seam``: split lips' seam vertices (:attr:`Regions.seam`; those in the lips' middle keep their own
+    weight where :attr:`JawDef.seam_hold`).
     The calibration (``scripts/calibrate_rig.py``) fits the jaw through this function."""
     jaw_w = jaw_weights(f, q, rel, beyond, half_mouth, separate, J)
     if edges is not None and J.join_reach > 0:
@@ -628,8 +642,12 @@ def jaw_field(p, edges, f, q: dict, rel, beyond, eyeball, half_mouth: float, sep
         # the weight's blend across the lips is what parts them: there only the corners' joins count.
         mouth = _mouth_zone(beyond, rel, eyeball)
         reach = J.join_reach if separate or J.fused_join_reach is None else J.fused_join_reach
+        held = None
+        if J.seam_hold and seam is not None:
+            held = seam[beyond[seam] < -J.corner_reach * half_mouth]
         jaw_w = smooth_across_joins(p, edges, jaw_w, rel > 0, reach * unit,
-                                    where=mouth if separate else mouth & (beyond > -0.05), order=J.join_order)
+                                    where=mouth if separate else mouth & (beyond > -0.05), order=J.join_order,
+                                    keep=held)
     if edges is not None and J.loose_parts:
         if inside is None:
             inside = mouth_parts(f, edges, q, half_mouth, J.tilted_teeth)
@@ -638,7 +656,7 @@ def jaw_field(p, edges, f, q: dict, rel, beyond, eyeball, half_mouth: float, sep
     return jaw_w
 
 
-def smooth_across_joins(p, edges, weights, upper, reach: float, where=None, order: int = 1) -> np.ndarray:
+def smooth_across_joins(p, edges, weights, upper, reach: float, where=None, order: int = 1, keep=None) -> np.ndarray:
     """Jaw weights ``weights`` (N,) made harmonic near where split lips' surfaces are one sheet.
 
     Split lips lie on each other in front, but a mesh joins them somewhere: inside the mouth (a
@@ -652,7 +670,8 @@ def smooth_across_joins(p, edges, weights, upper, reach: float, where=None, orde
     Nothing changes where the sides meet only across the split (no edge), nor on a part that has no
     such edge or lies wholly within reach of one. ``where`` (N,) bool, optional: only edges between two
     of these vertices count (the mouth: elsewhere the slit's height runs across the cheeks and the back
-    of the head, where nothing joins two lips).
+    of the head, where nothing joins two lips). ``keep`` (indices), optional: vertices left at their own
+    weight, which then hold the solution around them as the zone's edge does.
 
     ``order`` 2 solves the biharmonic equation instead (the graph Laplacian applied twice, through the
     inverse degrees), held by the two rings of weights around the zone: the weight then also leaves the
@@ -673,6 +692,8 @@ def smooth_across_joins(p, edges, weights, upper, reach: float, where=None, orde
         return w
     n = len(p)
     zone = np.isfinite(_reach_from(p, edges, [seeds], reach)[0])
+    if keep is not None:
+        zone[keep] = False                  # these keep their own weight, and hold the zone's around them
     k = 1.0 / (np.linalg.norm(p[a] - p[b], axis=1) + 1e-12)
     W = coo_matrix((np.concatenate([k, k]), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)).tocsr()
     _, part = connected_components(W, directed=False)

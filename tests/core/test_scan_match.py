@@ -58,8 +58,8 @@ NOT_MET_SAMPLED = {
              "each face's own eye",
     "eye_r": "issue 16 open: on sampled faces the lids reach a cosine of 0.90 median (0.83 worst) and ratios of "
              "0.73–1.20 (see eye_l)",
-    "mouth": "issue 16 open: on sampled face 13 the open jaw moves the face 0.77 times as much as the scan's jawOpen "
-             "(0.78 with rig version 7, 0.80 with version 5; the jaw joint's wider fade of version 6 moves less of the skin over the "
+    "mouth": "issue 16 open: on sampled face 13 the open jaw moves the face 0.783 times as much as the scan's "
+             "jawOpen (0.779 with rig version 7, 0.80 with version 5; the jaw joint's wider fade of version 6 moves less of the skin over the "
              "jaw's angle); ICT's jawOpen is one offset field for every face, the rig turns each face's own jaw",
 }
 """The same on the sampled faces (bench/bench_scan_match.py prints them)."""
@@ -202,7 +202,7 @@ def test_the_open_jaw_bends_no_edge_of_the_face_that_is_seen_more_than_30_degree
 
 @pytest.mark.xfail(strict=True, reason="issue 16 open: on sampled faces 6 and 9 the open jaw bends the face seen by "
                    "32.6° and 31.2° at the mouth corners, whose crease is 45–55° at rest (median of the 20 faces "
-                   "24.0°; rig version 7: 30.9° and 31.2°, the upper lip drawn down a little with the jaw; version "
+                   "24.8°; rig version 7: 30.9° and 31.2°, the upper lip drawn down a little with the jaw; version "
                    "5: 36.7°, worst 61°); bench/bench_scan_match.py")
 def test_the_open_jaw_bends_no_edge_of_faces_nobody_scanned_more_than_30_degrees(sampled_seen_folds):
     bends = {face: round(ours[1], 1) for face, (ours, _) in sampled_seen_folds.items()}
@@ -233,9 +233,10 @@ def test_the_upper_lip_stays_as_the_jaw_opens_on_every_held_out_identity(shared_
     assert max(shares.values()) < 0.1, shares
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 open: on sampled face 14 the upper lip's inner edge moves 0.13 of "
-                   "the chin's motion (the other 19 at most 0.09; rig version 7 moved it up to 0.19, median 0.10)")
 def test_the_upper_lip_stays_as_the_jaw_opens_on_faces_nobody_scanned(shared_data):
+    """The same on the sampled faces (rig version 7: up to 0.19, median 0.10). On sampled face 14 the lips
+    join close behind their edges, and the joins' smoothing drew the upper lip's edge down by 0.13 of the
+    chin until the seam's middle kept each lip's own weight (JawDef.seam_hold)."""
     from ict import ICT
 
     ict = ICT(shared_data / "ict_facekit")
