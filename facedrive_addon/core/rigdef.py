@@ -481,11 +481,13 @@ def _reach_from(p, edges, sets, limit):
     return dijkstra(big, directed=False, indices=list(range(n, n + len(sets))), limit=limit)[:, :n]
 
 
-SEAM_SIDE_BAND = (0.06, 0.12)
-"""E above (below) the slit: the band of the upper (lower) lip's outer skin, in front of the mouth corners'
+SEAM_SIDE_BAND = (0.08, 0.16)
+"""E above (below) the slit: the band of the upper (lower) side's skin, in front of the mouth corners'
 depth and inside the corners, from which a seam vertex's reach along the surface is measured
-(:func:`_seam_sides`): beyond the band of heights where the two lips' edges lie on each other (the seam is
-looked for within 0.08 of the slit) and within the lip's own height."""
+(:func:`_seam_sides`): just beyond the heights within which the seam is looked for (0.08, the mouth zone
+of :func:`regions`), so that no seam vertex is a seed. Not tuned: bands from 0.06–0.12 to 0.10–0.20 tell
+the same sides on every ICT face measured; from 0.04 the seeds reached seam vertices of the other lip
+near the corners, and one sampled face's lips came out swapped there."""
 SEAM_SIDE_LIMIT = 0.6
 """E: how far along the surface that reach is followed (further counts as this far)."""
 
