@@ -71,6 +71,17 @@ def has_rig(obj) -> bool:
     return obj is not None and obj.type == "MESH" and LANDMARKS_PROP in obj.keys()
 
 
+def rig_version_note(obj) -> str:
+    """The rig's definition version as the panel shows it, and the newest that Set Up Rig would move it to
+    (a scene rigged by an earlier release keeps deforming by its own version until then)."""
+    from .core.rig_versions import RIG_VERSION
+
+    version = int(obj.facedrive.rig_version)
+    if version >= RIG_VERSION:
+        return f"version {version}"
+    return f"version {version} (Set Up Rig: version {RIG_VERSION})"
+
+
 def landmarks_of(obj) -> dict:
     """The stored landmarks ``{id: (3,) float64}``; :class:`RigError` (one sentence) if they are not
     a dictionary of 3D positions."""

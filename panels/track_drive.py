@@ -87,7 +87,7 @@ def draw_panel(layout, context):
         _state(box, "Shape keys", obj.facedrive.keys_driven, f"{n} driven" if n else "")
     else:
         rigged = face_ok and rig_io.has_rig(obj)
-        _state(box, "Rig", rigged)
+        _state(box, "Rig", rigged, rig_io.rig_version_note(obj) if rigged else "")
     driving = face_ok and obj.facedrive.driving
     if not by_keys:
         _state(box, "Driving", driving)

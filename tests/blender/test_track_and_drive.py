@@ -564,8 +564,10 @@ def test_an_older_rig_keeps_deforming_as_it_did_until_set_up_again(bl, head):
     old = rig_io.driver_for(head)
     assert "frontalis_inner.L" in old.rig.muscle_names and "frontalis_inner.L" not in names_new
     assert head.facedrive.jaw_alpha == pytest.approx(math.radians(10.0))
+    assert rig_io.rig_version_note(head) == f"version 1 (Set Up Rig: version {RIG_VERSION})"   # as the panel says
     workflow.setup_rig(head)
     assert head.facedrive.rig_version == RIG_VERSION and rig_io.driver_for(head).rig.muscle_names == names_new
+    assert rig_io.rig_version_note(head) == f"version {RIG_VERSION}"
 
 
 def test_a_jaw_vertex_group_follows_the_jaw(bl, head):
