@@ -12,9 +12,9 @@ fair test of other faces). Goal: cosine ≥ 0.90 and ratio within 0.8–1.25 on 
 After each table, the open jaw's folds on the same faces (``scripts/scan_match.py``'s ``folds``): how many
 of the face's triangles turn over and the 99th percentile of the bend between neighbours, against the
 scan's own jawOpen on that face. Goal: no more triangles turned than the scan turns, the bend within 30°.
-Then how far the open jaw moves the upper lip's inner edge against the chin (goal: below 0.1 on every
-face; the scan's own jawOpen moves it about 0.06). Then the ARKit keys Bake ARKit Shape Keys makes on those faces against the scans of those shapes (issue 19:
-cosine ≥ 0.90).
+Then how far the open jaw moves the upper lip's inner edge against the chin (``scan_match.upper_lip_share``;
+goal: below 0.1 on every face). Then the ARKit keys Bake ARKit Shape Keys makes on those faces against the
+scans of those shapes (issue 19: cosine ≥ 0.90).
 """
 from _common import REPO, ict_facekit, table  # noqa: E402  (sets the thread count first)
 
@@ -82,15 +82,8 @@ def _measure(S, ict, v):
     matches = [S.Match(c, *S.compare(fields[c], S.scan_field(ict, c))) for c in fields]
     ours, scan = v + fields["mouth"], v + ict.expressions["jawOpen"]
     return matches, (S.folds(ict, v, ours), S.folds(ict, v, scan), S.visible_folds(ict, v, ours),
-                     S.visible_folds(ict, v, scan), _upper_lip_share(ict, fields["mouth"]),
-                     _upper_lip_share(ict, ict.expressions["jawOpen"])), S.baked_keys(ict, v, driver=driver)
-
-
-def _upper_lip_share(ict, offsets):
-    """How far an open jaw's ``offsets`` move the upper lip's inner edge (ICT landmark 62) against the
-    chin (landmark 8)."""
-    moved = np.linalg.norm(offsets[ict.landmarks68[[62, 8]]], axis=1)
-    return float(moved[0] / moved[1])
+                     S.visible_folds(ict, v, scan), S.upper_lip_share(ict, fields["mouth"]),
+                     S.upper_lip_share(ict, ict.expressions["jawOpen"])), S.baked_keys(ict, v, driver=driver)
 
 
 def _folds(folds):

@@ -216,6 +216,13 @@ def visible_folds(ict: ICT, rest: np.ndarray, moved: np.ndarray, seen=None) -> t
     return flipped, float(np.abs(bend(n1) - bend(n0)).max())
 
 
+def upper_lip_share(ict: ICT, offsets: np.ndarray) -> float:
+    """How far an open jaw's ``offsets`` (N, 3) move the upper lip's inner edge (ICT landmark 62) against
+    the chin (landmark 8): issue 16's goal is below 0.1 (the scan's own jawOpen moves it about 0.06)."""
+    moved = np.linalg.norm(offsets[ict.landmarks68[[62, 8]]], axis=1)
+    return float(moved[0] / moved[1])
+
+
 def _ids(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))

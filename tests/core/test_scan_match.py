@@ -156,34 +156,50 @@ def test_the_open_jaw_bends_the_face_as_a_real_one(jaw_folds):
         assert newest[0] <= f["scan"][0] and newest[1] <= 30.0, (face, f)
 
 
-def _seen_folds(ict, faces):
+def _open_jaws(ict, faces):
+    """Face → (its vertices, FaceDrive's offsets with the mouth curve at 1 alone)."""
+    import scan_match as S
+
+    return {face: (v, S.channel_fields(ict, v)["mouth"]) for face, v in faces.items()}
+
+
+@pytest.fixture(scope="module")
+def open_jaws(shared_data):
+    """:func:`_open_jaws` on the neutral and every identity the rig was not fitted on."""
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    return ict, _open_jaws(ict, {face: ict.face(face) for face in HELD_OUT})
+
+
+@pytest.fixture(scope="module")
+def sampled_open_jaws(shared_data):
+    """:func:`_open_jaws` on the sampled faces."""
+    from ict import ICT
+
+    ict = ICT(shared_data / "ict_facekit")
+    return ict, _open_jaws(ict, {seed: ict.sampled_face(seed) for seed in SAMPLED})
+
+
+def _seen_folds(ict, jaws):
     """Face → (FaceDrive's, the scan's jawOpen) :func:`scan_match.visible_folds` on the face that the
     front view shows at rest (the inner lips, hidden behind the outer ones, left out)."""
     import scan_match as S
 
-    out = {}
-    for face, v in faces.items():
-        out[face] = (S.visible_folds(ict, v, v + S.channel_fields(ict, v)["mouth"]),
-                     S.visible_folds(ict, v, v + ict.expressions["jawOpen"]))
-    return out
+    return {face: (S.visible_folds(ict, v, v + off), S.visible_folds(ict, v, v + ict.expressions["jawOpen"]))
+            for face, (v, off) in jaws.items()}
 
 
 @pytest.fixture(scope="module")
-def seen_folds(shared_data):
+def seen_folds(open_jaws):
     """:func:`_seen_folds` on the neutral and every identity the rig was not fitted on."""
-    from ict import ICT
-
-    ict = ICT(shared_data / "ict_facekit")
-    return _seen_folds(ict, {face: ict.face(face) for face in HELD_OUT})
+    return _seen_folds(*open_jaws)
 
 
 @pytest.fixture(scope="module")
-def sampled_seen_folds(shared_data):
+def sampled_seen_folds(sampled_open_jaws):
     """:func:`_seen_folds` on the sampled faces."""
-    from ict import ICT
-
-    ict = ICT(shared_data / "ict_facekit")
-    return _seen_folds(ict, {seed: ict.sampled_face(seed) for seed in SAMPLED})
+    return _seen_folds(*sampled_open_jaws)
 
 
 def test_the_open_jaw_turns_no_triangle_of_the_face_that_is_seen_over(seen_folds, sampled_seen_folds):
@@ -209,38 +225,27 @@ def test_the_open_jaw_bends_no_edge_of_faces_nobody_scanned_more_than_30_degrees
     assert all(b <= 30.0 for b in bends.values()), bends
 
 
-def _upper_lip_shares(ict, faces):
-    """Face → how far the open jaw moves the upper lip's inner edge (ICT landmark 62) against the chin
-    (landmark 8)."""
+def _upper_lip_shares(ict, jaws):
+    """Face → :func:`scan_match.upper_lip_share` of its open jaw."""
     import scan_match as S
 
-    out = {}
-    for face, v in faces.items():
-        off = np.linalg.norm(S.channel_fields(ict, v)["mouth"], axis=1)
-        out[face] = round(float(off[ict.landmarks68[62]] / off[ict.landmarks68[8]]), 3)
-    return out
+    return {face: round(S.upper_lip_share(ict, off), 3) for face, (_, off) in jaws.items()}
 
 
-def test_the_upper_lip_stays_as_the_jaw_opens_on_every_held_out_identity(shared_data):
+def test_the_upper_lip_stays_as_the_jaw_opens_on_every_held_out_identity(open_jaws):
     """Issue 16, item 3: the lips part, the upper one staying (its inner edge moves less than a tenth of
     the chin's motion; the scan's own jawOpen moves it 0.06). Rig version 7 took the upper lip's edge for
     the lower's where the lips' edges curl round each other, and moved it 0.11 of the chin (0.14 at
     worst) on these faces; tests/blender/test_imported_head.py checks the imported neutral."""
-    from ict import ICT
-
-    ict = ICT(shared_data / "ict_facekit")
-    shares = _upper_lip_shares(ict, {face: ict.face(face) for face in HELD_OUT})
+    shares = _upper_lip_shares(*open_jaws)
     assert max(shares.values()) < 0.1, shares
 
 
-def test_the_upper_lip_stays_as_the_jaw_opens_on_faces_nobody_scanned(shared_data):
+def test_the_upper_lip_stays_as_the_jaw_opens_on_faces_nobody_scanned(sampled_open_jaws):
     """The same on the sampled faces (rig version 7: up to 0.19, median 0.10). On sampled face 14 the lips
     join close behind their edges, and the joins' smoothing drew the upper lip's edge down by 0.13 of the
     chin until the seam's middle kept each lip's own weight (JawDef.seam_hold)."""
-    from ict import ICT
-
-    ict = ICT(shared_data / "ict_facekit")
-    shares = _upper_lip_shares(ict, {seed: ict.sampled_face(seed) for seed in SAMPLED})
+    shares = _upper_lip_shares(*sampled_open_jaws)
     assert max(shares.values()) < 0.1, shares
 
 
