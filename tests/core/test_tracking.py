@@ -229,9 +229,9 @@ def test_eyes_the_cascade_misses_are_found_as_pupils(fgnet):
     assert np.median(np.linalg.norm(det.points - gt, axis=1)) < np.median(np.linalg.norm(on_box - gt, axis=1))
 
 
-HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.093, a smile whose mouth corners are found "
-                       "inside the lips' ends (0.069 against this copy's markup moved by the 3.5 px that "
-                       "bench/bench_markup.py finds it off its video)")
+HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.063, the first (a turned, rolled head: the "
+                       "brow middle P12 0.12 off, a mouth corner 0.09), 0.050 against this copy's markup moved by "
+                       "the 3.5 px that bench/bench_markup.py finds it off its video")
 
 
 @pytest.mark.parametrize("split", ["dev", pytest.param("dev2", marks=pytest.mark.xfail(strict=True,
@@ -271,6 +271,21 @@ def test_automatic_start_finds_the_nose_tip_and_the_lips_middles_on_held_out_fra
     finds 3.5 px off this copy's video: the figure carries it)."""
     err = held_out_placements[:, P.index_of(pid)]
     assert np.median(err) <= POINT_MEDIAN_MAX, (pid, np.round(err, 3))
+
+
+CORNER_INSIDE = 0.1
+"""A mouth corner found where the slit it follows fades inside the mouth (a broad smile's lower lip against
+the teeth) sits 0.15–0.35 eye distances from the mouth's end."""
+
+
+@pytest.mark.parametrize("pid", ["P3", "P4"])
+def test_automatic_start_finds_a_smiles_mouth_corners_at_the_mouths_ends(held_out_placements, pid):
+    """In a broad smile the slit followed from the middle is the lower lip's edge against the teeth, which
+    ends short of the mouth's dark corners: the corner is looked for beyond it (detect.CORNER_REACH, chosen
+    on dev). Over every 50th held-out frame, nine in ten of each corner within what a corner found at the
+    teeth's end is off (before: the 90th percentiles 0.12 and 0.26; the markup's 3.5 px offset included)."""
+    err = held_out_placements[:, P.index_of(pid)]
+    assert np.percentile(err, 90) <= CORNER_INSIDE, (pid, np.round(err, 3))
 
 
 def test_automatic_start_places_the_rest_given_hand_placed_points(fgnet):
