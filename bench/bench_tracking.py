@@ -228,6 +228,18 @@ def auto_start(first, lm, every=100, shift_x=0.0):
             f"; no face found on {missed}")
 
 
+def mid_clip_start(first, lm, start, n=300):
+    """Tracked for ``n`` frames from the detector's placement on frame ``start`` (a user whose clip begins
+    there): the median NME and each mouth corner's median error, eye-corner distances."""
+    src = open_source(first)
+    img = next(iter(src.frames(start, start + 1, colour=True)))[1]
+    res = track_clip(src, detect_points(img).points, start=start, stop=min(start + n, len(lm)))
+    gt, e = fgnet_to_points(lm)[start:start + len(res.points)], eye_distance(lm)[start:start + len(res.points)]
+    corners = np.median(np.linalg.norm(res.points[:, 2:4] - gt[:, 2:4], axis=2) / e[:, None], axis=0)
+    return (f"from frame {start}, {len(res.points)} frames: median NME {np.median(nme(res.points, lm[start:start + len(res.points)])):.3f}, "
+            f"mouth corners P3 {corners[0]:.3f}, P4 {corners[1]:.3f}")
+
+
 def main(argv=None):
     from facedrive_addon.core.tracking import CHOSEN_ON, TrackerSettings
 
@@ -238,6 +250,8 @@ def main(argv=None):
     ap.add_argument("--jitter", type=int, default=2,
                     help="extra FaceDrive runs per split from the annotation moved by 0.3 px (Gaussian) per point")
     ap.add_argument("--no-libmv", action="store_true")
+    ap.add_argument("--mid-starts", nargs="*", default=[], metavar="SPLIT:FRAME",
+                    help="also track 300 frames from the automatic placement on these frames (dev2:1750 …)")
     args = ap.parse_args(argv)
     data = shared_data_dir()
     if data is None:
@@ -297,6 +311,11 @@ def main(argv=None):
             from bench_markup import dev2_shift, markup_shift_px
 
             print("  " + auto_start(*splits(data, folder)[split], shift_x=markup_shift_px(*dev2_shift(data))))
+    for item in args.mid_starts:
+        split, frame = item.split(":")
+        first, lm = splits(data, folder)[split]
+        first = first() if callable(first) else first
+        print(f"  {split}, automatic start mid-clip: " + mid_clip_start(first, lm, int(frame)))
     print("\nAccuracy, each tracker from the annotation on the split's first frame "
           f"(goals: {GOALS}; curves r ≥ 0.9 mouth/face/brow, ≥ 0.8 eyes)")
     table(table_rows, ["split", "tracker", "median NME", "p95", "lost", "worst point", "drift",
