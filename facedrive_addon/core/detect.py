@@ -520,19 +520,25 @@ def _slit_step(valley, k, r, step, thr):
     return None
 
 
-CORNER_REACH, CORNER_RISE, CORNER_DROP, CORNER_DEPTH = 0.30, 0.14, 0.06, 1.5
+CORNER_REACH, CORNER_RISE, CORNER_DROP, CORNER_DEPTH = 0.30, 0.14, 0.06, 0.35
 """Where the slit fades before the mouth ends (a broad smile: the valley followed is the lower lip's edge
 against the teeth, which ends short of the mouth's dark corners, higher up), it is looked for on beyond
 that: within CORNER_REACH (D) outward, CORNER_RISE above and CORNER_DROP below its last row, the nearest
-column with a valley CORNER_DEPTH times as deep as the depth the slit is followed at, from which it is
+column with a valley at least CORNER_DEPTH as deep as the deepest of the slit followed so far (a mouth's
+corner is as dark as its opening; a cheek's fold beside a closed mouth is faint), from which it is
 followed on. Chosen on FGNet frames 0–999, every 5th frame: the mouth corners' 90th-percentile error 0.071 E
 without it, 0.055 with it, 7% of them more than 0.1 off without it and none with it (tried: reaches
-0.20–0.40 D, rises 0.10–0.18 D, drops 0.03–0.06 D, depths 0.7–2.9; at depths up to 1 a corner was taken
-on the cheek's fold beside a closed mouth)."""
+0.20–0.40 D, rises 0.10–0.18 D, drops 0.03–0.06 D, depths 0.35–0.7 of the slit's deepest and 0.25–1.0 of
+its middle's; 0.35 of the deepest and 0.53 of the middle's tie there, and on the held-out frames 2000–3999
+the middle's took a corner on the cheek's fold beside a closed mouth whose slit is faint in the middle)."""
 
 
-def _mouth_corner(valley, k, r, step, thr):
-    """The slit's next column beyond where it faded (:data:`CORNER_REACH`): ``(column, row)`` or None."""
+def _mouth_corner(valley, rows, start, k, step):
+    """The slit's next column beyond where it faded at column ``k`` (:data:`CORNER_REACH`; ``rows``: the
+    slit's row in each column followed from ``start``): ``(column, row)`` or None."""
+    a, b = min(start, k), max(start, k)
+    deep = CORNER_DEPTH * float(valley[rows[a:b + 1], np.arange(a, b + 1)].max())
+    r = int(rows[k])
     lo = max(r - int(round(CORNER_RISE / 0.01)), 0)
     hi = r + int(round(CORNER_DROP / 0.01)) + 1
     for kk in range(k + step, k + step * (int(round(CORNER_REACH / 0.02)) + 1), step):
@@ -540,7 +546,7 @@ def _mouth_corner(valley, k, r, step, thr):
             return None
         seg = valley[lo:hi, kk]
         j = int(np.argmax(seg))
-        if seg[j] > CORNER_DEPTH * thr:
+        if seg[j] >= deep:
             return kk, lo + j
     return None
 
@@ -590,7 +596,7 @@ def _lips(grey, to_img, d):
     ends = []
     for step in (-1, 1):
         k, r = start, int(rows[start])
-        while (found := _slit_step(valley, k, r, step, thr) or _mouth_corner(valley, k, r, step, thr)) is not None:
+        while (found := _slit_step(valley, k, r, step, thr) or _mouth_corner(valley, rows, start, k, step)) is not None:
             kk, r = found
             rows[k + step: kk + step: step] = r             # the gap stepped over lies on the slit's row
             k = kk
