@@ -527,10 +527,11 @@ that: within CORNER_REACH (D) outward, CORNER_RISE above and CORNER_DROP below i
 column with a valley at least CORNER_DEPTH as deep as the deepest of the slit followed so far (a mouth's
 corner is as dark as its opening; a cheek's fold beside a closed mouth is faint), from which it is
 followed on. Chosen on FGNet frames 0–999, every 5th frame: the mouth corners' 90th-percentile error 0.071 E
-without it, 0.055 with it, 7% of them more than 0.1 off without it and none with it (tried: reaches
-0.20–0.40 D, rises 0.10–0.18 D, drops 0.03–0.06 D, depths 0.35–0.7 of the slit's deepest and 0.25–1.0 of
-its middle's; 0.35 of the deepest and 0.53 of the middle's tie there, and on the held-out frames 2000–3999
-the middle's took a corner on the cheek's fold beside a closed mouth whose slit is faint in the middle)."""
+without it, 0.055 with it; 7% of them more than 0.1 off without it, one with it (frame 0's, whose markup is
+off its later frames'; so without it too). Tried: reaches 0.20–0.40 D, rises 0.10–0.18 D, drops 0.03–0.06
+D, depths 0.35–0.7 of the slit's deepest and 0.25–1.0 of its middle's; 0.35 of the deepest and 0.53 of the
+middle's tie there, and on the held-out frames 2000–3999 the middle's took a corner on the cheek's fold
+beside a closed mouth whose slit is faint in the middle."""
 
 
 def _mouth_corner(valley, rows, start, k, step):
