@@ -1,6 +1,6 @@
 """Fit the rig definition to real faces: ICT-FaceKit's light-stage scans (issue 16).
 
-    .venv/bin/python scripts/calibrate_rig.py [--channels eyes,mouth,brow,face] [--maxfev 800]
+    .venv/bin/python scripts/calibrate_rig.py [--channels eyes,mouth,brow,face] [--maxfev 800] [--knobs PATH,…]
 
 One definition for every mesh (no per-face tuning): for each channel, the shape knobs of its muscles (or
 lids) are searched (bounded Nelder–Mead) for the largest mean cosine between FaceDrive's offsets at
@@ -440,10 +440,14 @@ def coordinate_search(objective, x, bounds, passes=SEARCH_PASSES):
     return x
 
 
-def fit_channel(ict, faces, definition, channel, maxfev):
+def fit_channel(ict, faces, definition, channel, maxfev, only=None):
     from scipy.optimize import minimize
 
     curve, knobs = CHANNELS[channel]
+    if only:                                # a few knobs searched, the others kept as the definition has them
+        knobs = [k for k in knobs if k.path in only]
+        if not knobs:
+            raise SystemExit(f"none of {sorted(only)} is a knob of the {channel!r} channel")
     extra = {}
     if channel == "mouth":                 # the jaw turns as the scans' teeth do; its weights are fitted
         alpha0 = get_knob(definition, "jaw.alpha_deg")
@@ -485,7 +489,7 @@ def fit_channel(ict, faces, definition, channel, maxfev):
         before = -objective(start)
     else:
         before = fit_contractions(ict, faces, shaped(start), curve)[1]
-    if channel in JOINT_FIRST:
+    if channel in JOINT_FIRST and all(p in [k.path for k in knobs] for p in JOINT_FIRST[channel]):
         start = joint_search(objective, start, bounds, [[k.path for k in knobs].index(p) for p in JOINT_FIRST[channel]])
     start = coordinate_search(objective, start, bounds)
     res = minimize(objective, start, method="Nelder-Mead", bounds=bounds,
@@ -541,6 +545,8 @@ def main(argv=None):
     ap.add_argument("--channels", default="eyes,mouth,brow,face")
     ap.add_argument("--maxfev", type=int, default=800, help="shape evaluations per channel")
     ap.add_argument("--out", type=Path, default=rigdef.FIT_FILE)
+    ap.add_argument("--knobs", default="", help="search only these knobs of the channels (comma-separated paths, "
+                    "e.g. jaw.behind_fade); the others keep the fit file's values")
     ap.add_argument("--contractions-only", action="store_true",
                     help="keep the muscles' shapes as the fit file holds them (rounded as written) and fit "
                          "only the contractions of the given muscle channels (brow, face) again")
@@ -564,7 +570,12 @@ def main(argv=None):
                 print(f"    {name + '.max_contraction':<40} {x:9.4f} E")
             fitted |= {f"{m}.{f}" for m in report[channel]["contractions"] for f in ("max_contraction", "gain")}
             continue
-        definition, report[channel] = fit_channel(ict, faces, definition, channel, a.maxfev)
+        only = set(filter(None, a.knobs.split(",")))
+        earlier = report.get(channel, {})
+        definition, report[channel] = fit_channel(ict, faces, definition, channel, a.maxfev, only=only)
+        if only:                            # what the earlier runs fitted stays on record beside these
+            report[channel]["knobs"] = {**earlier.get("knobs", {}), **report[channel]["knobs"]}
+            report[channel]["refit_knobs"] = sorted(only)
         fitted |= set(report[channel]["knobs"])
         if report[channel]["contractions"]:
             # The file holds the shapes rounded: the contractions are fitted again for those, so that
