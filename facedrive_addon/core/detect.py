@@ -308,6 +308,16 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
                 if tail is not None:
                     pts[ix(end_id)] = tail
                     conf[ix(end_id)] = 1.0
+                    # The brow's middle: toward the middle of its band, between the ends (its inner end
+                    # the band followed toward the nose), not over the pupil (a brow arches over the eye
+                    # by the face's own shape, and a turn shifts it against the pupil).
+                    inner = _brow_tail(grey, to_img, d, -side, pts[ix(mid_id)], limit=0.0, beyond=0.0)
+                    if inner is not None:
+                        u_in, u_out = _across(to_img, inner), _across(to_img, tail) - side * BROW_TAIL_BEYOND
+                        u = (1.0 - BROW_MIDDLE_SHARE) * side * 0.5 + BROW_MIDDLE_SHARE * (u_in + u_out) / 2
+                        found = _darkest_along(grey, to_img(u, -0.55), to_img(u, -0.12), d)
+                        if found is not None:
+                            pts[ix(mid_id)] = found
         # The nose tip: above the middle of the nostrils, the two small dark blobs below the eyes.
         nostrils = _nostrils(grey, to_img, d)
         if nostrils is not None:
@@ -456,13 +466,31 @@ and 0.267 E from the fixed line; 0.066 / 0.097 following to 0.3 of the depth, 0.
 0.055 / 0.086 to 0.1; with 0.2, 0.053 / 0.058 with 0.03 D beyond, 0.062 / 0.051 with 0.05)."""
 
 
-def _brow_tail(grey, to_img, d, side, start):
-    """A brow's outer end: its dark band followed column by column (0.02 D) from ``start`` (its middle)
-    toward ``side`` (±1: image right / left), within two rows of where it was and over gaps of up to two
-    columns, while it stays BROW_TAIL_DEPTH as dark as at the start; or None where there is no band."""
+BROW_MIDDLE_SHARE = 0.75
+"""The brow's middle point is looked for on the column this share of the way from over the pupil (0.5 D out)
+to the middle of the brow's band, between its ends. Chosen on FGNet frames 0–999, every 10th frame (the
+brow middles' median errors 0.048 and 0.041 E over the pupil, 0.036/0.037 at 0.25, 0.028/0.036 at 0.5,
+0.026/0.035 at 0.75, 0.033/0.037 at the band's middle)."""
+
+
+def _across(to_img, p) -> float:
+    """How far across the eye frame (D, image-side) the image point ``p`` lies."""
+    org = to_img(0.0, 0.0)
+    M = np.column_stack([to_img(1.0, 0.0) - org, to_img(0.0, 1.0) - org])
+    return float(np.linalg.solve(M, np.asarray(p, dtype=np.float64) - org)[0])
+
+
+def _brow_tail(grey, to_img, d, side, start, limit=1.25, beyond=None):
+    """A brow's end: its dark band followed column by column (0.02 D) from ``start`` (its middle) toward
+    ``side`` (±1: image right / left) as far as ``limit`` (D across, on that side: 0 stops at the face's
+    middle), within two rows of where it was and over gaps of up to two columns, while it stays
+    BROW_TAIL_DEPTH as dark as at the start; ``beyond`` (D, default BROW_TAIL_BEYOND) past the last column
+    so followed; or None where there is no band."""
     org, ex, ey = to_img(0.0, 0.0), to_img(1.0, 0.0) - to_img(0.0, 0.0), to_img(0.0, 1.0) - to_img(0.0, 0.0)
     rel = np.linalg.solve(np.column_stack([ex, ey]), np.asarray(start, dtype=np.float64) - org)
-    us = np.arange(side * rel[0], 1.25, 0.02)               # distance across, outward from the start
+    us = np.arange(side * rel[0], limit, 0.02)              # distance across, toward ``side`` from the start
+    if len(us) < 2:
+        return None
     vs = np.arange(-0.75, 0.15 + 1e-9, 0.01)
     valley = _valleys(_window(grey, to_img, side * us, vs, max(d / 50.0, 0.8)), 8)    # 0.08 D
     r = int(np.argmin(np.abs(vs - rel[1])))
@@ -483,7 +511,7 @@ def _brow_tail(grey, to_img, d, side, start):
             break
     if last is None:
         return None
-    return to_img(side * (us[last[0]] + BROW_TAIL_BEYOND), vs[last[1]])
+    return to_img(side * (us[last[0]] + (BROW_TAIL_BEYOND if beyond is None else beyond)), vs[last[1]])
 
 
 def _lids(grey, pupil, d, down):

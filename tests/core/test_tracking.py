@@ -229,9 +229,9 @@ def test_eyes_the_cascade_misses_are_found_as_pupils(fgnet):
     assert np.median(np.linalg.norm(det.points - gt, axis=1)) < np.median(np.linalg.norm(on_box - gt, axis=1))
 
 
-HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.063, the first (a turned, rolled head: the "
-                       "brow middle P12 0.12 off, a mouth corner 0.09), 0.050 against this copy's markup moved by "
-                       "the 3.5 px that bench/bench_markup.py finds it off its video")
+HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.062 (frame 600: the upper lip's middle and "
+                       "a brow's outer end 0.10-0.11 off; 0.034 against this copy's markup moved by the 3.5 px that "
+                       "bench/bench_markup.py finds it off its video)")
 
 
 @pytest.mark.parametrize("split", ["dev", pytest.param("dev2", marks=pytest.mark.xfail(strict=True,
