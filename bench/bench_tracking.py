@@ -234,9 +234,10 @@ def mid_clip_start(first, lm, start, n=300):
     src = open_source(first)
     img = next(iter(src.frames(start, start + 1, colour=True)))[1]
     res = track_clip(src, detect_points(img).points, start=start, stop=min(start + n, len(lm)))
-    gt, e = fgnet_to_points(lm)[start:start + len(res.points)], eye_distance(lm)[start:start + len(res.points)]
+    span = slice(start, start + len(res.points))
+    gt, e = fgnet_to_points(lm)[span], eye_distance(lm)[span]
     corners = np.median(np.linalg.norm(res.points[:, 2:4] - gt[:, 2:4], axis=2) / e[:, None], axis=0)
-    return (f"from frame {start}, {len(res.points)} frames: median NME {np.median(nme(res.points, lm[start:start + len(res.points)])):.3f}, "
+    return (f"from frame {start}, {len(res.points)} frames: median NME {np.median(nme(res.points, lm[span])):.3f}, "
             f"mouth corners P3 {corners[0]:.3f}, P4 {corners[1]:.3f}")
 
 

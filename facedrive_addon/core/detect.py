@@ -564,7 +564,8 @@ beside a closed mouth whose slit is faint in the middle."""
 
 def _mouth_corner(valley, rows, start, k, step):
     """The slit's next column beyond where it faded at column ``k`` (:data:`CORNER_REACH`; ``rows``: the
-    slit's row in each column followed from ``start``): ``(column, row)`` or None."""
+    slit's row in each column followed from ``start``; the mouth window's columns are 0.02 D apart, its rows
+    0.01 D): ``(column, row)`` or None."""
     a, b = min(start, k), max(start, k)
     deep = CORNER_DEPTH * float(valley[rows[a:b + 1], np.arange(a, b + 1)].max())
     r = int(rows[k])
@@ -598,8 +599,8 @@ frames 0–999, every 10th frame (the signed height error's median −0.022 E wi
 def _lips(grey, to_img, d):
     """The mouth from its slit: top, bottom, image-left end, image-right end.
 
-    The slit is the darkest valley running across the mouth; its ends (where the valley fades) are
-    the corners. Halfway between them, each lip's middle is at the lip's highlight: the brightest row
+    The slit is the darkest valley running across the mouth; its ends (where the valley fades, and no
+    deep valley lies just beyond: :data:`CORNER_REACH`) are the corners. Halfway between them, each lip's middle is at the lip's highlight: the brightest row
     next to the slit (the lips' outer borders, red against skin, are too faint a signal in compressed
     chroma: they put the lips' middles 0.05–0.06 E off on FGNet's frames).
     """
@@ -625,7 +626,8 @@ def _lips(grey, to_img, d):
     ends = []
     for step in (-1, 1):
         k, r = start, int(rows[start])
-        while (found := _slit_step(valley, k, r, step, thr) or _mouth_corner(valley, rows, start, k, step)) is not None:
+        while (found := _slit_step(valley, k, r, step, thr)
+               or _mouth_corner(valley, rows, start, k, step)) is not None:
             kk, r = found
             rows[k + step: kk + step: step] = r             # the gap stepped over lies on the slit's row
             k = kk
