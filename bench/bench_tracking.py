@@ -17,8 +17,8 @@ its prediction), point-frames lost, the worst point's median error, drift (the l
 NME over the first 100's), and the five curves from the track against the curves from the annotation
 (same fit): Pearson r, as the paper fits them (its scale, from frame 1) and as a new fit does by default
 (the calibrated scale, from the neutral frame each picks). The tracker's path depends on sub-pixel detail, so one run is one
-draw: ``--jitter`` extra FaceDrive runs start from the annotation moved by 0.3 px (Gaussian) per point,
-and their spread is printed.
+draw: ``--jitter`` extra FaceDrive runs start from the annotation, and from the automatic start, moved by
+0.3 px (Gaussian) per point, and their spread is printed.
 
 Speed: frames per second at 360×288, 720×576 and 1920×1080 (frames 0–299 rescaled, a JPEG sequence),
 FaceDrive against libmv (LocScale) on the same frames, best of --repeat alternating runs, and FaceDrive's
@@ -241,6 +241,28 @@ def mid_clip_start(first, lm, start, n=300):
             f"mouth corners P3 {corners[0]:.3f}, P4 {corners[1]:.3f}")
 
 
+def over_starts(first, n, lm, init, first_run, jitter):
+    """The spread of FaceDrive's figures over ``jitter`` more starts from ``init`` moved by 0.3 px (Gaussian)
+    per point, beside ``first_run`` (its points and lost flags from ``init`` itself)."""
+    meds, drifts, rs = [], [], []
+    for seed in range(jitter + 1):
+        if seed:
+            x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
+            p_j, l_j, _ = ours(first, n, x0)
+        else:
+            p_j, l_j = first_run
+        e_j = nme(p_j, lm)
+        meds.append(np.median(e_j))
+        drifts.append(np.median(e_j[-100:]) / np.median(e_j[:100]))
+        rs.append([curves_r(p_j, l_j, lm, scale) for scale in SCALES])
+    lo, hi = np.min(rs, axis=0), np.max(rs, axis=0)
+    return (f"median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, min {min(meds):.4f}, max {max(meds):.4f}; "
+            f"drift {min(drifts):.2f}–{max(drifts):.2f}"
+            + "".join(f"; curves r ({scale.lower()}), lowest–highest: "
+                      + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo[j], hi[j]))
+                      for j, scale in enumerate(SCALES)))
+
+
 def main(argv=None):
     from facedrive_addon.core.tracking import CHOSEN_ON, TrackerSettings
 
@@ -249,7 +271,8 @@ def main(argv=None):
     ap.add_argument("--speed-frames", type=int, default=300, help="0: accuracy only")
     ap.add_argument("--repeat", type=int, default=3, help="speed runs per tracker and size (best counts)")
     ap.add_argument("--jitter", type=int, default=2,
-                    help="extra FaceDrive runs per split from the annotation moved by 0.3 px (Gaussian) per point")
+                    help="extra FaceDrive runs per split from the annotation, and from the automatic start, "
+                         "moved by 0.3 px (Gaussian) per point")
     ap.add_argument("--no-libmv", action="store_true")
     ap.add_argument("--mid-starts", nargs="*", default=[], metavar="SPLIT:FRAME",
                     help="also track 300 frames from the automatic placement on these frames (dev2:1750 …)")
@@ -275,27 +298,13 @@ def main(argv=None):
         init = fgnet_to_points(lm)[0]
         pts, lost, dt = ours(first, n, init)
         table_rows.append([split, "FaceDrive"] + score(pts, lost, lm, dt))
-        meds, drifts, rs = [], [], []
-        for seed in range(args.jitter + 1):
-            if seed:
-                x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
-                p_j, l_j, _ = ours(first, n, x0)
-            else:
-                p_j, l_j = pts, lost
-            e_j = nme(p_j, lm)
-            meds.append(np.median(e_j))
-            drifts.append(np.median(e_j[-100:]) / np.median(e_j[:100]))
-            rs.append([curves_r(p_j, l_j, lm, scale) for scale in SCALES])
-        lo, hi = np.min(rs, axis=0), np.max(rs, axis=0)
-        spread.append(f"{split}: FaceDrive median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, "
-                      f"min {min(meds):.4f}, max {max(meds):.4f}; drift {min(drifts):.2f}–{max(drifts):.2f}"
-                      + "".join(f"; curves r ({scale.lower()}), lowest–highest: "
-                                + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo[j], hi[j]))
-                                for j, scale in enumerate(SCALES)))
+        spread.append(f"{split}: FaceDrive " + over_starts(first, n, lm, init, (pts, lost), args.jitter))
         # As a user without markers runs it: started from the automatic placement on the first frame.
         placed = detect_points(next(iter(open_source(first).frames(0, 1, colour=True)))[1]).points
         p_a, l_a, t_a = ours(first, n, placed)
         table_rows.append([split, "FaceDrive, automatic start"] + score(p_a, l_a, lm, t_a))
+        spread.append(f"{split}: FaceDrive from the automatic start " + over_starts(first, n, lm, placed, (p_a, l_a),
+                                                                                     args.jitter))
         p_lk, l_lk, t_lk = plain_lk(frame_files(first, n), init)
         table_rows.append([split, "plain LK (21 px, 3 levels)"] + score(p_lk, l_lk, lm, t_lk))
         if not args.no_libmv:
