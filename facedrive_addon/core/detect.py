@@ -313,7 +313,8 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
                     # by the face's own shape, and a turn shifts it against the pupil).
                     inner = _brow_tail(grey, to_img, d, -side, pts[ix(mid_id)], limit=0.0, beyond=0.0)
                     if inner is not None:
-                        u_in, u_out = _across(to_img, inner), _across(to_img, tail) - side * BROW_TAIL_BEYOND
+                        u_in = _in_eye_frame(to_img, inner)[0]
+                        u_out = _in_eye_frame(to_img, tail)[0] - side * BROW_TAIL_BEYOND
                         u = (1.0 - BROW_MIDDLE_SHARE) * side * 0.5 + BROW_MIDDLE_SHARE * (u_in + u_out) / 2
                         found = _darkest_along(grey, to_img(u, -0.55), to_img(u, -0.12), d)
                         if found is not None:
@@ -473,11 +474,11 @@ brow middles' median errors 0.048 and 0.041 E over the pupil, 0.036/0.037 at 0.2
 0.026/0.035 at 0.75, 0.033/0.037 at the band's middle)."""
 
 
-def _across(to_img, p) -> float:
-    """How far across the eye frame (D, image-side) the image point ``p`` lies."""
+def _in_eye_frame(to_img, p) -> np.ndarray:
+    """The image point ``p`` in the eye frame of ``to_img``: (across, down), D units (image-side across)."""
     org = to_img(0.0, 0.0)
     M = np.column_stack([to_img(1.0, 0.0) - org, to_img(0.0, 1.0) - org])
-    return float(np.linalg.solve(M, np.asarray(p, dtype=np.float64) - org)[0])
+    return np.linalg.solve(M, np.asarray(p, dtype=np.float64) - org)
 
 
 def _brow_tail(grey, to_img, d, side, start, limit=1.25, beyond=None):
@@ -486,8 +487,7 @@ def _brow_tail(grey, to_img, d, side, start, limit=1.25, beyond=None):
     middle), within two rows of where it was and over gaps of up to two columns, while it stays
     BROW_TAIL_DEPTH as dark as at the start; ``beyond`` (D, default BROW_TAIL_BEYOND) past the last column
     so followed; or None where there is no band."""
-    org, ex, ey = to_img(0.0, 0.0), to_img(1.0, 0.0) - to_img(0.0, 0.0), to_img(0.0, 1.0) - to_img(0.0, 0.0)
-    rel = np.linalg.solve(np.column_stack([ex, ey]), np.asarray(start, dtype=np.float64) - org)
+    rel = _in_eye_frame(to_img, start)
     us = np.arange(side * rel[0], limit, 0.02)              # distance across, toward ``side`` from the start
     if len(us) < 2:
         return None
@@ -562,16 +562,16 @@ middle's tie there, and on the held-out frames 2000–3999 the middle's took a c
 beside a closed mouth whose slit is faint in the middle."""
 
 
-def _mouth_corner(valley, rows, start, k, step):
+def _mouth_corner(valley, rows, start, k, step, du, dv):
     """The slit's next column beyond where it faded at column ``k`` (:data:`CORNER_REACH`; ``rows``: the
-    slit's row in each column followed from ``start``; the mouth window's columns are 0.02 D apart, its rows
-    0.01 D): ``(column, row)`` or None."""
+    slit's row in each column followed from ``start``; the mouth window's columns ``du`` D apart, its rows
+    ``dv``): ``(column, row)`` or None."""
     a, b = min(start, k), max(start, k)
     deep = CORNER_DEPTH * float(valley[rows[a:b + 1], np.arange(a, b + 1)].max())
     r = int(rows[k])
-    lo = max(r - int(round(CORNER_RISE / 0.01)), 0)
-    hi = r + int(round(CORNER_DROP / 0.01)) + 1
-    for kk in range(k + step, k + step * (int(round(CORNER_REACH / 0.02)) + 1), step):
+    lo = max(r - int(round(CORNER_RISE / dv)), 0)
+    hi = r + int(round(CORNER_DROP / dv)) + 1
+    for kk in range(k + step, k + step * (int(round(CORNER_REACH / du)) + 1), step):
         if not 0 <= kk < valley.shape[1]:
             return None
         seg = valley[lo:hi, kk]
@@ -600,9 +600,10 @@ def _lips(grey, to_img, d):
     """The mouth from its slit: top, bottom, image-left end, image-right end.
 
     The slit is the darkest valley running across the mouth; its ends (where the valley fades, and no
-    deep valley lies just beyond: :data:`CORNER_REACH`) are the corners. Halfway between them, each lip's middle is at the lip's highlight: the brightest row
-    next to the slit (the lips' outer borders, red against skin, are too faint a signal in compressed
-    chroma: they put the lips' middles 0.05–0.06 E off on FGNet's frames).
+    deep valley lies just beyond: :data:`CORNER_REACH`) are the corners. Halfway between them, each lip's
+    middle is at the lip's highlight: the brightest row next to the slit (the lips' outer borders, red
+    against skin, are too faint a signal in compressed chroma: they put the lips' middles 0.05–0.06 E off
+    on FGNet's frames).
     """
     # Rectified mouth window in the eye frame: columns along u, rows along v.
     us = np.linspace(-0.75, 0.75, 76)
@@ -627,7 +628,7 @@ def _lips(grey, to_img, d):
     for step in (-1, 1):
         k, r = start, int(rows[start])
         while (found := _slit_step(valley, k, r, step, thr)
-               or _mouth_corner(valley, rows, start, k, step)) is not None:
+               or _mouth_corner(valley, rows, start, k, step, us[1] - us[0], vs[1] - vs[0])) is not None:
             kk, r = found
             rows[k + step: kk + step: step] = r             # the gap stepped over lies on the slit's row
             k = kk
