@@ -18,7 +18,10 @@ NME over the first 100's), and the five curves from the track against the curves
 (same fit): Pearson r, as the paper fits them (its scale, from frame 1) and as a new fit does by default
 (the calibrated scale, from the neutral frame each picks). The tracker's path depends on sub-pixel detail, so one run is one
 draw: ``--jitter`` extra FaceDrive runs start from the annotation, and from the automatic start, moved by
-0.3 px (Gaussian) per point, and their spread is printed.
+0.3 px (Gaussian) per point, and their spread is printed. Then, per split, how much of the calibrated
+curves goes with the head's nod in the markup and in the track, and their r with the nod's share taken out
+of both (``tests/fixtures/fgnet.curves_and_nod``): a curve whose expression hardly moves on a split reads
+mostly what taking out the pose leaves of the nod, and its r there says how alike the two leave it.
 
 Speed: frames per second at 360×288, 720×576 and 1920×1080 (frames 0–299 rescaled, a JPEG sequence),
 FaceDrive against libmv (LocScale) on the same frames, best of --repeat alternating runs, and FaceDrive's
@@ -44,7 +47,7 @@ from facedrive_addon.core.tracking import track_clip
 from facedrive_addon.core.video import open_source
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.fixtures.fgnet import curves_r, eye_distance, fgnet_to_points, nme  # noqa: E402
+from tests.fixtures.fgnet import curves_and_nod, curves_r, eye_distance, fgnet_to_points, nme  # noqa: E402
 
 
 def plain_lk(files, init):
@@ -143,6 +146,17 @@ def score(pts, lost, gt68, dt):
     return [f"{np.median(e):.3f}", f"{np.percentile(e, 95):.3f}", f"{100 * lost.mean():.1f}%",
             f"{P.POINTS[worst].id} {per[worst]:.3f}", f"{np.median(e[-100:]) / np.median(e[:100]):.2f}",
             *(" ".join(f"{x:.2f}" for x in r_s) for r_s in r), f"{len(pts) / dt:.0f}"]
+
+
+def nod_line(split, pts, lost, lm):
+    """How much of the calibrated curves' agreement with the markup's goes with the head's nod (a brow that
+    barely moves reads mostly the nod's share that taking out the pose leaves, in the markup as in the track)."""
+    c = curves_and_nod(pts, lost, lm)
+    f = lambda xs: " ".join(f"{x:+.2f}" for x in xs)                  # noqa: E731
+    g = lambda xs: " ".join(f"{x:.2f}" for x in xs)                   # noqa: E731
+    return (f"  {split}: r with the nod, markup {f(c['markup'])}, FaceDrive {f(c['ours'])}; r between the two with "
+            f"the nod's share out of both {f(c['beyond'])}; the markup curves' spread {g(c['spread'])}, without the "
+            f"nod's share {g(c['spread_beyond'])}")
 
 
 def scaled_sequence(files, size, folder):
@@ -291,6 +305,7 @@ def main(argv=None):
     folder = Path(tmp.name)
     table_rows = []
     spread = []
+    nods = []
     for split in args.splits:
         first, lm = splits(data, folder)[split]
         first = first() if callable(first) else first
@@ -299,6 +314,7 @@ def main(argv=None):
         pts, lost, dt = ours(first, n, init)
         table_rows.append([split, "FaceDrive"] + score(pts, lost, lm, dt))
         spread.append(f"{split}: FaceDrive " + over_starts(first, n, lm, init, (pts, lost), args.jitter))
+        nods.append(nod_line(split, pts, lost, lm))
         # As a user without markers runs it: started from the automatic placement on the first frame.
         placed = detect_points(next(iter(open_source(first).frames(0, 1, colour=True)))[1]).points
         p_a, l_a, t_a = ours(first, n, placed)
@@ -331,6 +347,11 @@ def main(argv=None):
     table(table_rows, ["split", "tracker", "median NME", "p95", "lost", "worst point", "drift",
                        "curves r, paper's scale (mouth eyeL eyeR face brow)", "curves r, calibrated", "fps"])
     for line in spread:
+        print(line)
+    print("\nThe calibrated curves and the head's nod (the nose tip's height between the eye corners, from the "
+          "markup: a nod moves it, no expression does), FaceDrive from the annotation; per curve (mouth eyeL eyeR "
+          "face brow):")
+    for line in nods:
         print(line)
 
     if args.speed_frames <= 0:
