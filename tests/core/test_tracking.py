@@ -93,7 +93,9 @@ def test_curves_from_tracks_follow_the_annotation_curves(fgnet_track, fgnet, k):
 
 DEV_BROW_CALIBRATED = ("issue 15 open: r 0.48: in the head turn at frames 280–310 the tracked brows read 0.25 of a "
                        "full raise where the annotation's read 0.05, and in the raises at frames 755 and 915 they "
-                       "read 0.1 where the annotation's read 0.3–0.4")
+                       "read 0.1 where the annotation's read 0.3–0.4; the annotation's brow curve goes with the "
+                       "head's nod (r −0.52), and with the nod's share out of both the two agree at r 0.44 "
+                       "(bench_tracking.py's lines on the nod)")
 
 
 @pytest.mark.parametrize("k", _open(reasons={4: DEV_BROW_CALIBRATED}), ids=CURVES)
@@ -182,7 +184,9 @@ HELD_OUT_CALIBRATED = {
     2: "issue 15 open: r 0.47: as the left eye's (frame 3: 0.72 of a blink, the markup's 0.15), and in the closing "
        "laugh the tracked right lid reads shut (frame 1995: 0.92, the markup's 0.35)",
     4: "issue 15 open: r 0.47: over frames 0–500 the tracked brows sit 0.14 of a full raise (median) above the "
-       "neutral frame the track picks (1427), where the annotation's stay at 0 above its own (1116)",
+       "neutral frame the track picks (1427), where the annotation's stay at 0 above its own (1116); the "
+       "annotation's brow curve goes with the head's nod (r −0.77), and with the nod's share out of both the two "
+       "agree at r 0.12: the clip holds no brow raise beyond it (bench_tracking.py's lines on the nod)",
 }
 
 
