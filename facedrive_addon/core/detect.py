@@ -400,7 +400,9 @@ def _profile(grey, a, b, n, width_px):
 
 
 def _darkest_along(grey, a, b, d):
-    """Where the segment a → b crosses the darkest band (a brow), or None if there is no clear band."""
+    """Where the segment a → b crosses the darkest band (a brow), or None if there is no clear band: the
+    middle of the band at :data:`BROW_BAND_LEVEL` of its depth, between the rows where it is that dark
+    (a brow darkens toward its lower edge, so its darkest row lies below the middle of the band)."""
     vals, line = _profile(grey, a, b, 40, 0.15 * d)
     from scipy.ndimage import uniform_filter1d
 
@@ -408,7 +410,26 @@ def _darkest_along(grey, a, b, d):
     k = int(np.argmin(vals[2:-2])) + 2
     if vals.max() - vals[k] < 12.0:                  # no band darker than its surroundings
         return None
-    return line[k]
+    level = vals[k] + BROW_BAND_LEVEL * (min(vals[:k + 1].max(), vals[k:].max()) - vals[k])
+    t = []
+    for step in (-1, 1):                             # the band's edges at that level, interpolated
+        j = k
+        while 0 <= j + step < len(vals) and vals[j + step] < level:
+            j += step
+        n = j + step
+        inside = 0 <= n < len(vals) and vals[n] > vals[j]
+        t.append(j + step * (level - vals[j]) / (vals[n] - vals[j]) if inside else float(j))
+    m = 0.5 * (t[0] + t[1])
+    i = min(int(m), len(line) - 2)
+    return line[i] + (m - i) * (line[i + 1] - line[i])
+
+
+BROW_BAND_LEVEL = 0.5
+"""A brow's band is taken between the rows where it is this share of its depth dark (its darkest row
+plus this share of the way to the lighter of the skin above and below). Chosen on FGNet frames 0–999,
+every 10th frame: the brow middles' median errors 0.026 / 0.035 E at the darkest row, 0.019 / 0.031 at
+0.3, 0.017 / 0.029 at 0.5, 0.016 / 0.027 at 0.7 and 0.017 / 0.027 at 0.85 (0.5–0.85 within 0.002, the
+usual half depth taken)."""
 
 
 def _window(grey, to_img, us, vs, blur_px):

@@ -234,7 +234,7 @@ def test_eyes_the_cascade_misses_are_found_as_pupils(fgnet):
 
 
 HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.062 (frame 600: the upper lip's middle and "
-                       "a brow's outer end 0.10-0.11 off; 0.034 against this copy's markup moved by the 3.5 px that "
+                       "a brow's outer end 0.10-0.11 off; 0.032 against this copy's markup moved by the 3.5 px that "
                        "bench/bench_markup.py finds it off its video)")
 
 
