@@ -222,10 +222,10 @@ def frame_files(first, n):
 
 def auto_start(first, lm, every=100, shift_x=0.0):
     """The detector's placement on every ``every``-th frame of a split, against the annotation (moved by
-    ``shift_x`` pixels)."""
+    ``shift_x`` pixels): the median over the points per frame, and each point's median over the frames."""
     gt = fgnet_to_points(lm) + np.array([shift_x, 0.0])
     e = eye_distance(lm)
-    med, mean, missed = [], [], 0
+    med, mean, per, missed = [], [], [], 0
     for i, img in open_source(first).frames(0, len(lm), colour=True):
         if i % every:
             continue
@@ -236,10 +236,12 @@ def auto_start(first, lm, every=100, shift_x=0.0):
             continue
         med.append(np.median(err))
         mean.append(err.mean())
+        per.append(err)
     moved = f" (the markup moved by {shift_x:+.1f} px)" if shift_x else ""
+    each = " ".join(f"{p.id} {v:.3f}" for p, v in zip(P.POINTS, np.median(per, axis=0)))
     return (f"{first.split('/')[-1] if isinstance(first, str) else first}{moved}: {len(med)} frames, median over the "
             f"points {np.median(med):.3f} (worst frame {max(med):.3f}), mean over the points {np.median(mean):.3f}"
-            f"; no face found on {missed}")
+            f"; no face found on {missed}\n    each point's median over those frames: {each}")
 
 
 def mid_clip_start(first, lm, start, n=300):
@@ -288,6 +290,9 @@ def main(argv=None):
                     help="extra FaceDrive runs per split from the annotation, and from the automatic start, "
                          "moved by 0.3 px (Gaussian) per point")
     ap.add_argument("--no-libmv", action="store_true")
+    ap.add_argument("--auto-every", type=int, default=100, metavar="N",
+                    help="the automatic placement is scored on every N-th frame (the goal's 100; 10 and 50 "
+                         "were the detector's constants' choosing and checking steps)")
     ap.add_argument("--mid-starts", nargs="*", default=[], metavar="SPLIT:FRAME",
                     help="also track 300 frames from the automatic placement on these frames (dev2:1750 …)")
     args = ap.parse_args(argv)
@@ -328,15 +333,16 @@ def main(argv=None):
             table_rows.append([split, "libmv LocScale 21/71 px"] + score(p_mv, l_mv, lm, t_mv))
         print(f"... {split} done", flush=True)
     print("\nAutomatic start (facedrive_addon.core.detect on single frames; goal: the median over the points "
-          "within 0.05 eye-corner distances, on every 100th frame):")
+          f"within 0.05 eye-corner distances, on every 100th frame; here every {args.auto_every}th):")
     for split in [sp for sp in args.splits if sp in ("dev", "dev2")]:
-        print("  " + auto_start(*splits(data, folder)[split]))
+        print("  " + auto_start(*splits(data, folder)[split], every=args.auto_every))
         if split == "dev2":
             # The held-out copy's markup is offset from its video (bench/bench_markup.py measures it from the
             # face's outline and the pupils): the same placement against the markup moved by that offset.
             from bench_markup import dev2_shift, markup_shift_px
 
-            print("  " + auto_start(*splits(data, folder)[split], shift_x=markup_shift_px(*dev2_shift(data))))
+            print("  " + auto_start(*splits(data, folder)[split], every=args.auto_every,
+                                    shift_x=markup_shift_px(*dev2_shift(data))))
     for item in args.mid_starts:
         split, frame = item.split(":")
         first, lm = splits(data, folder)[split]
