@@ -11,8 +11,9 @@ rotation the pinhole pose (focal length known) recovers from the tracked points 
 the largest calibrated curve over the film from its first frame, the head's pose taken out with the lens
 and as from afar (a turn alone should move none).
 The films are rendered once into ``--out`` (about 40 s each) and reused.
-Goals: issue 15's (median NME ≤ 0.030, no point's median above 0.05) and issue 18's (rotation within 2°,
-every curve below 0.1).
+Then the automatic placement on every other frame of each film against its true points (a start from a
+turned head). Goals: issue 15's (median NME ≤ 0.030, no point's median above 0.05; the placement within
+0.05) and issue 18's (rotation within 2°, every curve below 0.1).
 """
 from _common import REPO, shared_data_dir, table  # noqa: E402  (sets the thread count first)
 
@@ -127,7 +128,34 @@ def main(argv=None):
                  "rotation error median / worst", "largest curve, with the lens / from afar"])
     print("\nEach point's median error (tracker's settings, median over the starts)")
     table(per_point, ["face"] + [p.id for p in P.POINTS])
+    print("\nThe automatic placement (facedrive_addon.core.detect) on every other frame of the films, against the "
+          "true points: each point's median error over the frames it found a face on")
+    table(placements(folders), ["face", "frames"] + [p.id for p in P.POINTS])
     return 0
+
+
+def placements(folders):
+    """A row per film: how many of its every-other frames got a face, and each point's median placement
+    error there (eye distances)."""
+    import cv2
+
+    from facedrive_addon.core import points as P
+    from facedrive_addon.core.detect import NoFaceError, detect_points
+
+    rows = []
+    for name, d in folders.items():
+        truth = truth_of(d)
+        errs = []
+        for f in range(0, len(truth), 2):
+            try:
+                found = detect_points(cv2.imread(str(d / f"ict_{f + 1:04d}.png"))).points
+            except NoFaceError:
+                continue
+            e = np.linalg.norm(truth[f, P.index_of("P9")] - truth[f, P.index_of("P10")])
+            errs.append(np.linalg.norm(found - truth[f], axis=1) / e)
+        med = np.median(errs, axis=0) if errs else np.full(P.N_POINTS, np.nan)
+        rows.append([name, f"{len(errs)} of {len(range(0, len(truth), 2))}"] + [f"{v:.3f}" for v in med])
+    return rows
 
 
 if __name__ == "__main__":
