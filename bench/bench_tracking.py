@@ -257,10 +257,11 @@ def mid_clip_start(first, lm, start, n=300):
             f"mouth corners P3 {corners[0]:.3f}, P4 {corners[1]:.3f}")
 
 
-def over_starts(first, n, lm, init, first_run, jitter):
+def over_starts(first, n, lm, init, first_run, jitter, shift_x=0.0):
     """The spread of FaceDrive's figures over ``jitter`` more starts from ``init`` moved by 0.3 px (Gaussian)
-    per point, beside ``first_run`` (its points and lost flags from ``init`` itself)."""
-    meds, drifts, rs = [], [], []
+    per point, beside ``first_run`` (its points and lost flags from ``init`` itself); with ``shift_x``, the
+    median NME against the markup moved by that many pixels too."""
+    meds, drifts, rs, moved = [], [], [], []
     for seed in range(jitter + 1):
         if seed:
             x0 = init + np.random.default_rng(seed).normal(0.0, 0.3, init.shape)
@@ -269,11 +270,15 @@ def over_starts(first, n, lm, init, first_run, jitter):
             p_j, l_j = first_run
         e_j = nme(p_j, lm)
         meds.append(np.median(e_j))
+        if shift_x:
+            moved.append(np.median(nme(p_j, lm + np.array([shift_x, 0.0]))))
         drifts.append(np.median(e_j[-100:]) / np.median(e_j[:100]))
         rs.append([curves_r(p_j, l_j, lm, scale) for scale in SCALES])
     lo, hi = np.min(rs, axis=0), np.max(rs, axis=0)
-    return (f"median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, min {min(meds):.4f}, max {max(meds):.4f}; "
-            f"drift {min(drifts):.2f}–{max(drifts):.2f}"
+    against = (f" (against the markup moved by {shift_x:+.1f} px: median {np.median(moved):.4f}, min {min(moved):.4f}, "
+               f"max {max(moved):.4f})") if shift_x else ""
+    return (f"median NME over {len(meds)} starts: mean {np.mean(meds):.4f}, median {np.median(meds):.4f}, min "
+            f"{min(meds):.4f}, max {max(meds):.4f}{against}; drift {min(drifts):.2f}–{max(drifts):.2f}"
             + "".join(f"; curves r ({scale.lower()}), lowest–highest: "
                       + ", ".join(f"{c} {a:.2f}–{b:.2f}" for c, a, b in zip(CURVE_NAMES, lo[j], hi[j]))
                       for j, scale in enumerate(SCALES)))
@@ -318,14 +323,19 @@ def main(argv=None):
         init = fgnet_to_points(lm)[0]
         pts, lost, dt = ours(first, n, init)
         table_rows.append([split, "FaceDrive"] + score(pts, lost, lm, dt))
-        spread.append(f"{split}: FaceDrive " + over_starts(first, n, lm, init, (pts, lost), args.jitter))
+        shift = 0.0
+        if split == "dev2":
+            from bench_markup import dev2_shift, markup_shift_px
+
+            shift = markup_shift_px(*dev2_shift(data))
+        spread.append(f"{split}: FaceDrive " + over_starts(first, n, lm, init, (pts, lost), args.jitter, shift))
         nods.append(nod_line(split, pts, lost, lm))
         # As a user without markers runs it: started from the automatic placement on the first frame.
         placed = detect_points(next(iter(open_source(first).frames(0, 1, colour=True)))[1]).points
         p_a, l_a, t_a = ours(first, n, placed)
         table_rows.append([split, "FaceDrive, automatic start"] + score(p_a, l_a, lm, t_a))
         spread.append(f"{split}: FaceDrive from the automatic start " + over_starts(first, n, lm, placed, (p_a, l_a),
-                                                                                     args.jitter))
+                                                                                     args.jitter, shift))
         p_lk, l_lk, t_lk = plain_lk(frame_files(first, n), init)
         table_rows.append([split, "plain LK (21 px, 3 levels)"] + score(p_lk, l_lk, lm, t_lk))
         if not args.no_libmv:
