@@ -282,7 +282,6 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
 
     to_img = lambda tx, ty: mid + tx * d * ux + ty * d * vy     # noqa: E731 (image-side tx)
     ix = P.index_of
-    midline = None                                              # across the face below the nostrils
     if base_conf == 0.5:
         # Lids: grey-level edges above and below each pupil.
         for c, (up, lo) in ((eye_b, ("P5", "P7")), (eye_a, ("P6", "P8"))):
@@ -325,9 +324,8 @@ def detect_points(image: np.ndarray, mirrored: bool = False, frame_label: str = 
         if nostrils is not None:
             pts[ix("N")] = nostrils.mean(axis=0) - NOSE_ABOVE_NOSTRILS * d * vy
             conf[ix("N")] = 1.0
-            midline = _in_eye_frame(to_img, nostrils.mean(axis=0))[0]
-    # Lips from the slit between them (the upper lip's middle toward the face's midline below the nose).
-    lips = _lips(grey, to_img, d, midline)
+    # Lips from the slit between them.
+    lips = _lips(grey, to_img, d)
     if lips is None:
         notes.append("no slit between the lips was found: the mouth points are placed from the rest "
                      "of the face")
@@ -556,17 +554,6 @@ FGNet frames 0–999, every 10th frame: the lips were found on 97, 98, 100 and 1
 2, 4 and 6)."""
 
 
-LIP_MIDLINE_SHARE, LIP_MIDLINE_REACH = 0.5, 0.15
-"""The upper lip's middle is looked for on the column LIP_MIDLINE_SHARE of the way from the slit's middle
-to below the nostrils' middle; where those two are more than LIP_MIDLINE_REACH (D) apart the nostrils
-found are taken as wrong (a turned head hides one) and the slit's middle is kept. Chosen on FGNet frames
-0–999, every 10th frame: the upper lip's median error 0.021 E on the slit's middle, 0.012 at 0.4 of the
-way, 0.009 at 0.5, 0.010 at 0.6, 0.018 below the nostrils (1.0); with the share 0.5, reaches of 0.06,
-0.10, 0.15 D and none read 0.014, 0.010, 0.009 and 0.009, and without one the frames 230–250 (a turned
-head, its nostril pair found on one nostril and a fold) put the upper lip 0.11–0.16 E off, 0.01–0.03
-with it."""
-
-
 def _slit_step(valley, k, r, step, thr):
     """The slit's next column from column ``k`` at row ``r`` going ``step`` (±1): ``(column, row)`` of the
     first of the next ``SLIT_GAP + 1`` columns whose deepest valley within three rows of ``r`` is deeper
@@ -630,15 +617,14 @@ frames 0–999, every 10th frame (the signed height error's median −0.022 E wi
 −0.001 with 0.03 D, +0.006 with 0.04 D)."""
 
 
-def _lips(grey, to_img, d, midline=None):
+def _lips(grey, to_img, d):
     """The mouth from its slit: top, bottom, image-left end, image-right end.
 
     The slit is the darkest valley running across the mouth; its ends (where the valley fades, and no
-    deep valley lies just beyond: :data:`CORNER_REACH`) are the corners. Halfway between them (the upper
-    lip's: toward below the nostrils' middle ``midline``, the eye frame's across in D, where given:
-    :data:`LIP_MIDLINE_SHARE`), each lip's middle is at the lip's highlight: the brightest row next to the
-    slit (the lips' outer borders, red against skin, are too faint a signal in compressed chroma: they put
-    the lips' middles 0.05–0.06 E off on FGNet's frames).
+    deep valley lies just beyond: :data:`CORNER_REACH`) are the corners. Halfway between them, each lip's
+    middle is at the lip's highlight: the brightest row next to the slit (the lips' outer borders, red
+    against skin, are too faint a signal in compressed chroma: they put the lips' middles 0.05–0.06 E off
+    on FGNet's frames).
     """
     # Rectified mouth window in the eye frame: columns along u, rows along v.
     us = np.linspace(-0.75, 0.75, 76)
@@ -671,41 +657,30 @@ def _lips(grey, to_img, d, midline=None):
     if us[ends[1]] - us[ends[0]] < 0.35:
         return None
     mid = (ends[0] + ends[1]) // 2                        # the lips' middle: halfway between the slit's ends
+    slit_v = vs[rows[mid - 2: mid + 3]].mean()
+    kr = int(np.argmin(np.abs(vs - slit_v)))
+    # The lips' middles: the brightest rows of the lips' middle column next to the slit (each lip's
+    # highlight), within LIP_REACH of it; the upper lip's point sits UPPER_LIP_BELOW_HIGHLIGHT under its own.
+    col = g[:, mid - 2: mid + 3].mean(axis=1)
     step = vs[1] - vs[0]
+    # Where teeth show, the slit found may be the edge of either lip against them: the lip beyond the
+    # teeth starts at the other edge, a valley of its own past the teeth, which are brighter than it.
+    vcol = valley[:, mid - 2: mid + 3].mean(axis=1)
     reach, m = int(round(TEETH_REACH / step)), int(round(LIP_REACH[0] / step))
-
-    def middles(mid):
-        """Each lip's highlight row on the column ``mid``: (upper lip's row, lower lip's row)."""
-        slit_v = vs[rows[mid - 2: mid + 3]].mean()
-        kr = int(np.argmin(np.abs(vs - slit_v)))
-        # The lips' middles: the brightest rows of the lips' middle column next to the slit (each lip's
-        # highlight), within LIP_REACH of it; the upper lip's point sits UPPER_LIP_BELOW_HIGHLIGHT under its own.
-        col = g[:, mid - 2: mid + 3].mean(axis=1)
-        # Where teeth show, the slit found may be the edge of either lip against them: the lip beyond the
-        # teeth starts at the other edge, a valley of its own past the teeth, which are brighter than it.
-        vcol = valley[:, mid - 2: mid + 3].mean(axis=1)
-        deep = lambda k: (vcol[k] > TEETH_EDGE_DEPTH * vcol[kr] and vcol[k] >= vcol[k - 1]  # noqa: E731
-                          and vcol[k] >= vcol[k + 1])
-        kr_up = next((k for k in range(kr - 3, max(kr - reach, 1), -1)
-                      if deep(k) and col[k + 1: kr].max() > col[max(k - m, 0): k].max(initial=0)), kr)
-        kr_dn = next((k for k in range(kr + 3, min(kr + reach, len(vs) - 2))
-                      if deep(k) and col[kr + 1: k].max() > col[k + 1: k + 1 + m].max(initial=0)), kr)
-        up_lo = max(kr_up - m, 0)
-        k_up = up_lo + int(np.argmax(col[up_lo: max(kr_up - 1, up_lo + 1)]))
-        dn_hi = min(kr_dn + int(round(LIP_REACH[1] / step)), len(vs) - 1)
-        k_dn = kr_dn + 2 + int(np.argmax(col[kr_dn + 2: dn_hi + 1])) if dn_hi > kr_dn + 2 else kr_dn
-        return k_up, k_dn
+    deep = lambda k: (vcol[k] > TEETH_EDGE_DEPTH * vcol[kr] and vcol[k] >= vcol[k - 1]  # noqa: E731
+                      and vcol[k] >= vcol[k + 1])
+    kr_up = next((k for k in range(kr - 3, max(kr - reach, 1), -1)
+                  if deep(k) and col[k + 1: kr].max() > col[max(k - m, 0): k].max(initial=0)), kr)
+    kr_dn = next((k for k in range(kr + 3, min(kr + reach, len(vs) - 2))
+                  if deep(k) and col[kr + 1: k].max() > col[k + 1: k + 1 + m].max(initial=0)), kr)
+    up_lo = max(kr_up - m, 0)
+    k_up = up_lo + int(np.argmax(col[up_lo: max(kr_up - 1, up_lo + 1)]))
+    dn_hi = min(kr_dn + int(round(LIP_REACH[1] / step)), len(vs) - 1)
+    k_dn = kr_dn + 2 + int(np.argmax(col[kr_dn + 2: dn_hi + 1])) if dn_hi > kr_dn + 2 else kr_dn
 
     def img(ku, kv):
         return to_img(us[ku], vs[kv])
 
-    # The upper lip's middle is on the face's midline, under the nose (the philtrum): where the nostrils
-    # were found, partway from the slit's middle toward below theirs (a smile or a jaw's sideways motion
-    # moves the slit's middle with the mouth corners and the lower lip; the upper lip's middle stays).
-    top_col = mid
-    if midline is not None and abs(midline - us[mid]) <= LIP_MIDLINE_REACH:
-        u = us[mid] + LIP_MIDLINE_SHARE * (midline - us[mid])
-        top_col = int(np.clip(np.argmin(np.abs(us - u)), ends[0] + 2, ends[1] - 2))
-    top = to_img(us[top_col], vs[middles(top_col)[0]] + UPPER_LIP_BELOW_HIGHLIGHT)
-    bottom = img(mid, middles(mid)[1])
+    top = to_img(us[mid], vs[k_up] + UPPER_LIP_BELOW_HIGHLIGHT)
+    bottom = img(mid, k_dn)
     return top, bottom, img(ends[0], rows[ends[0]]), img(ends[1], rows[ends[1]])

@@ -233,8 +233,8 @@ def test_eyes_the_cascade_misses_are_found_as_pupils(fgnet):
     assert np.median(np.linalg.norm(det.points - gt, axis=1)) < np.median(np.linalg.norm(on_box - gt, axis=1))
 
 
-HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.061 (frame 500: the lower lip's middle and "
-                       "a brow's outer end 0.11-0.12 off; 0.032 against this copy's markup moved by the 3.5 px that "
+HELD_OUT_AUTO_START = ("issue 15 open: the worst held-out frame reads 0.062 (frame 600: the upper lip's middle and "
+                       "a brow's outer end 0.10-0.11 off; 0.032 against this copy's markup moved by the 3.5 px that "
                        "bench/bench_markup.py finds it off its video)")
 
 
