@@ -313,6 +313,14 @@ def main(argv=None):
             print(f"  {name}: {where}")
     tmp = tempfile.TemporaryDirectory()
     folder = Path(tmp.name)
+    # The held-out copy's markup is offset from its video (bench/bench_markup.py measures it from the face's
+    # outline and the pupils, reading the clips once): its figures are also given against the markup moved
+    # by that offset.
+    shift_dev2 = 0.0
+    if "dev2" in args.splits:
+        from bench_markup import dev2_shift, markup_shift_px
+
+        shift_dev2 = markup_shift_px(*dev2_shift(data))
     table_rows = []
     spread = []
     nods = []
@@ -323,11 +331,7 @@ def main(argv=None):
         init = fgnet_to_points(lm)[0]
         pts, lost, dt = ours(first, n, init)
         table_rows.append([split, "FaceDrive"] + score(pts, lost, lm, dt))
-        shift = 0.0
-        if split == "dev2":
-            from bench_markup import dev2_shift, markup_shift_px
-
-            shift = markup_shift_px(*dev2_shift(data))
+        shift = shift_dev2 if split == "dev2" else 0.0
         spread.append(f"{split}: FaceDrive " + over_starts(first, n, lm, init, (pts, lost), args.jitter, shift))
         nods.append(nod_line(split, pts, lost, lm))
         # As a user without markers runs it: started from the automatic placement on the first frame.
@@ -346,13 +350,8 @@ def main(argv=None):
           f"within 0.05 eye-corner distances, on every 100th frame; here every {args.auto_every}th):")
     for split in [sp for sp in args.splits if sp in ("dev", "dev2")]:
         print("  " + auto_start(*splits(data, folder)[split], every=args.auto_every))
-        if split == "dev2":
-            # The held-out copy's markup is offset from its video (bench/bench_markup.py measures it from the
-            # face's outline and the pupils): the same placement against the markup moved by that offset.
-            from bench_markup import dev2_shift, markup_shift_px
-
-            print("  " + auto_start(*splits(data, folder)[split], every=args.auto_every,
-                                    shift_x=markup_shift_px(*dev2_shift(data))))
+        if split == "dev2":                 # the same placement against the markup moved by its offset
+            print("  " + auto_start(*splits(data, folder)[split], every=args.auto_every, shift_x=shift_dev2))
     for item in args.mid_starts:
         split, frame = item.split(":")
         first, lm = splits(data, folder)[split]
