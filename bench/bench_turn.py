@@ -1,7 +1,8 @@
 """Tracking through head turns: rendered ICT-FaceKit faces (MIT; the neutral and two faces sampled from its
 identity shapes) that keep a neutral expression and turn ±25° and nod ±15° about the neck in two seconds
 (``scripts/film_ict.py --turn --still``, 240 px, the eye corners about 93 px apart), tracked from their
-true points on the first frame, as the tracker's settings are and with the head as a similarity only.
+true points on the first frame, as the tracker's settings are, with the head followed as a rigid face turning
+in 3D (``TrackerSettings.head_model``), and with the head as a similarity only.
 
     .venv/bin/python bench/bench_turn.py [--starts 3] [--out out/bench_turn] [--fresh]
 
@@ -95,6 +96,7 @@ def main(argv=None):
 
     folders = films(Path(args.out), args.fresh)
     settings = {"tracker's settings": TrackerSettings(),
+                "turning head model": dataclasses.replace(TrackerSettings(), head_model="turning"),
                 "similarity only": dataclasses.replace(TrackerSettings(), affine_gain=float("inf"))}
     rows, per_point = [], []
     for name, d in folders.items():

@@ -16,10 +16,12 @@ keeps points honest with four mechanisms, each cheap:
    close it replaces the estimate, which removes the slow drift that chained flow accumulates. The
    lids and mouth corners, whose look changes with the expression, take a far correction only where
    the match looks as much like the first frame as the rigid face's matches do.
-4. **The face's own geometry.** The head's motion is followed as a similarity, or an affine map where a
-   turn foreshortens the face (RANSAC on each frame's motion of helper features on the rigid parts of the
-   face, composed over the clip); it carries the patch offsets, re-seeds failed patches and predicts lost
-   points. The lids keep their neutral place across the face (they move up and down it), and the lips'
+4. **The face's own geometry.** The head's motion is followed as a rigid face turning in front of the
+   camera (RANSAC on each frame's motion of helper features on the rigid parts of the face, each at its
+   depth on a real face's surface laid onto the points, composed over the clip): a turn moves the nose
+   tip farther across the image than the eye corners and the cheeks, as a map of the image plane cannot.
+   It carries the patch offsets, re-seeds failed patches, and carries each point's rest place and its
+   prediction where it is lost by the point's own depth. The lids keep their neutral place across the face (they move up and down it), and the lips'
    middles are held about the mouth's midline between the corners, which a head turn shifts by the
    face's depths (the lower lip on it, the upper within the scans' reach of it).
 5. **Edges measured again.** Flow does not follow what changes fastest: an opening mouth leaves the
@@ -110,7 +112,7 @@ class TrackerSettings:
     lost_below : float
         A point whose confidence (share of its patches that voted) is below this is flagged lost.
     n_helpers : int
-        Helper features on the rigid parts of the face, for the head's map (similarity or affine).
+        Helper features on the rigid parts of the face, for the head's map (a rigid face turning).
     flat_frame_std : float
         A frame whose grey-level standard deviation is below this carries no image (grey/black).
     rest_share : float
@@ -159,9 +161,19 @@ class TrackerSettings:
     shape_points : tuple of str
         The points the shape check may move (those whose slides it tells, tests/core/test_shape.py).
     affine_gain : float
-        The head's frame-to-frame motion is taken as an affine map (a face turned out of the image plane,
-        foreshortened) instead of a similarity where the affine map's RANSAC fit holds more of the rigid
-        face's patches by at least this share of them.
+        With ``head_model`` "image", the head's frame-to-frame motion is taken as an affine map (a face
+        turned out of the image plane, foreshortened) instead of a similarity where the affine map's RANSAC
+        fit holds more of the rigid face's patches by at least this share of them.
+    head_model : str
+        ``"image"``: the head's motion is a map of the image plane (``affine_gain``). ``"turning"``: it is
+        fitted as a rigid face turning in 3D (scaled orthographic, each patch at its depth: the points' from
+        their shape, the helpers' on a real face's surface laid onto them), so that a turn moves the nose
+        tip farther than the eye corners, and each point's rest place and prediction are carried by its own
+        depth. Not the default yet: ``CHOSEN_ON`` says what each reads where.
+    head_pull : float
+        With ``head_model`` "turning", each frame's motion is measured from where the last frame's patches
+        were drawn by this share toward where the head's map puts them (composed over a five-minute clip,
+        the turn otherwise walks off: its last 498 frames 1.66× the first's error at 0, 1.00× at 0.3).
     """
 
     work_eye_px: float = 100.0
@@ -193,6 +205,8 @@ class TrackerSettings:
     shape_follow: bool = True
     shape_points: tuple = ("P5", "P6", "P7", "P8", "P9", "P10", "P11", "P12", "P13", "P14")
     affine_gain: float = 0.05
+    head_model: str = "image"
+    head_pull: float = 0.3
 
 
 CHOSEN_ON = {
@@ -239,10 +253,12 @@ CHOSEN_ON = {
                   "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
     "shape_follow": "speed: a fresh fit each frame gives the same figures (compared on dev2, where the check "
                     "acts) at four times the cost",
-    "affine_gain": "dev (0–0.15 tie) and rendered ICT-FaceKit heads turning ±25° and nodding ±15° (bench/"
-                   "bench_turn.py: the neutral and sampled faces 3 and 5, three starts each): "
-                   "median NME 0.087 with the similarity alone, 0.083 at 0, 0.081 at 0.02, 0.076 at 0.05, 0.102 "
-                   "at 0.1; the sample's closed loop is the same at every value (its head keeps still)",
+    "head_model": "rendered ICT-FaceKit heads turning ±25° and nodding ±15° (bench/bench_turn.py: the neutral and "
+                  "sampled faces 3 and 5, three starts each; median NME 0.035, 0.026, 0.042 turning, 0.081, 0.071, "
+                  "0.072 with the similarity alone; before, a similarity or an affine map of the image plane: 0.063, "
+                  "0.051, 0.047); dev and dev2 tie (over four starts each, dev 0.0283-0.0289 against 0.0282-0.0288, "
+                  "dev2 0.0335-0.0371 against 0.0335-0.0363); the flocks at their points' depths, not at the "
+                  "surface's under each patch (the films 0.040, 0.033, 0.036 that way; dev2 ties)",
     "shape_points": "ICT-FaceKit's scans (tests/core/test_shape.py: the points whose slides the shape tells); on "
                     "dev, moving the mouth points too costs the mouth curve (r against the annotation's)",
 }
@@ -311,7 +327,7 @@ class _Frame:
 
     grey: np.ndarray                       # this frame
     before: np.ndarray                     # (P, 2) patch positions in the last frame
-    head_before: np.ndarray                # (2, 3) the head's map (neutral → last frame)
+    head_before: "_Head"                   # the head's map (neutral → last frame)
     at: np.ndarray | None = None           # (P, 2) patch estimates in this frame
     ok: np.ndarray | None = None           # (P,) trusted estimates
     neutral: np.ndarray | None = None      # (P, 2) each patch matched to the neutral frame from its estimate
@@ -320,6 +336,7 @@ class _Frame:
     moved: np.ndarray | None = None        # (P,) how far each neutral match is from its estimate
     rest_rows: np.ndarray | None = None    # (15·K,) flock patches looked for at their rest places
     rest_from: np.ndarray | None = None    # their neutral-frame positions
+    rest_z: np.ndarray | None = None       # and depths
     at_rest: np.ndarray | None = None      # where they were found in this frame
     at_rest_ok: np.ndarray | None = None
     anchored: np.ndarray | None = None     # (P,) re-anchored to the neutral appearance
@@ -413,6 +430,14 @@ class FaceTracker:
         h = np.zeros((0, 2)) if h is None else h.reshape(-1, 2).astype(np.float64)
         self.n_helpers = len(h)
         self.patch0 = np.vstack([h, (x0[:, None, :] + self.offsets).reshape(-1, 2)]).astype(np.float32)
+        # Every patch's depth toward the camera (working pixels), for the head's map: the points' from this
+        # face's shape (pose.face_depth), and their flocks' with them (the surface under a flock that
+        # reaches past an eye corner falls away steeply, and the flock votes for its point); the helpers'
+        # from a real face's surface laid onto the points.
+        depth = face_depth(x0 * (1.0, -1.0))
+        self._zpt = depth * e
+        field = _depth_field(x0, self._zpt) if settings.head_model == "turning" else lambda q: np.zeros(len(q))
+        self._zp = np.concatenate([field(h), np.repeat(self._zpt, self.n_patches)])
         # Rigid points' patches join the helpers in the head estimate (needed on a textureless face).
         rigid = [ix("N"), ix("P9"), ix("P10")]
         self._head_rows = np.concatenate([np.arange(self.n_helpers)] + [
@@ -422,7 +447,6 @@ class FaceTracker:
         # The lips' middles on the mouth's midline: how far along the corners' line each sits at rest, how
         # much farther per turn of the head (the nose tip's share along the eye corners' line: a lip's middle
         # lies nearer the camera than the corners, by this face's depths), and how far off it may go.
-        depth = face_depth(x0 * (1.0, -1.0))
         eye = x0[ix("P9")] - x0[ix("P10")]
         self._midline_points = (j, ix("P3"), ix("P10"), ix("P9"))
         self._nose_along = float((x0[P.NOSE] - x0[ix("P10")]) @ eye / (eye @ eye))
@@ -472,7 +496,7 @@ class FaceTracker:
         self.g0 = g0  # (OpenCV's Python binding cannot take prebuilt pyramids: opencv#4777)
         self._prev = g0
         self._cur = self.patch0.copy()
-        self._head = np.hstack([np.eye(2), np.zeros((2, 1))])
+        self._head = _Head(x0[P.NOSE])
         self._aligned = x0.copy()               # each point in neutral-aligned coordinates, last trusted
         self.points = x0.copy()
 
@@ -508,8 +532,8 @@ class FaceTracker:
             return q + o, st[:, 0] == 1, err[:, 0]
         return q + o, st[:, 0] == 1
 
-    def _apply(self, pts):
-        return pts @ self._head[:, :2].T + self._head[:, 2]
+    def _apply(self, pts, z):
+        return self._head.apply(pts, z)
 
     def hint(self, hints: np.ndarray) -> None:
         """Take hand-placed positions as truth now: ``(15, 2)`` working pixels, NaN where none."""
@@ -518,9 +542,8 @@ class FaceTracker:
         if not have.any():
             return
         self.points[have] = h[have]
-        A = self._head[:, :2]
-        Ainv = np.linalg.inv(A)
-        self._aligned[have] = (h[have] - self._head[:, 2]) @ Ainv.T
+        A = self._head.A
+        self._aligned[have] = self._head.unapply(h[have], self._zpt[have])
         sub = self._cur[self.n_helpers:].reshape(P.N_POINTS, self.n_patches, 2)
         sub[have] = (h[have][:, None, :] + self.offsets[have] @ A.T).astype(np.float32)
 
@@ -551,11 +574,12 @@ class FaceTracker:
                                              ransacReprojThreshold=self.tol)
         if R is None or not np.all(np.isfinite(R)):
             return False
-        self._head = R.astype(np.float64)
-        A = self._head[:, :2]
-        est = self._apply(self.x0)
+        self._head = _Head.from_similarity(self.x0[P.NOSE], R.astype(np.float64))
+        A = self._head.A
+        est = self._apply(self.x0, self._zpt)
         sub = (est[:, None, :] + self.offsets @ A.T).reshape(-1, 2)
-        cur = np.vstack([self._apply(self.patch0[:self.n_helpers].astype(np.float64)), sub])
+        cur = np.vstack([self._apply(self.patch0[:self.n_helpers].astype(np.float64), self._zp[:self.n_helpers]),
+                         sub])
         cur[ok] = m[ok]
         self.points = est
         self._aligned = self.x0.copy()
@@ -606,9 +630,11 @@ class FaceTracker:
         shift = np.median(q[:nh][hok] - cur[:nh][hok], axis=0) if hok.sum() >= 3 else np.zeros(2, np.float32)
         # Return to rest is looked for only where a point is farther from its rest place (carried by
         # the head) than re-anchoring reaches: nearer, re-anchoring corrects it by itself.
-        f.rest_rows = np.repeat(np.linalg.norm(self.points - self._apply(self.x0), axis=1) > self._reach_pt, K)
+        f.rest_rows = np.repeat(np.linalg.norm(self.points - self._apply(self.x0, self._zpt), axis=1)
+                                > self._reach_pt, K)
         f.rest_from = self.patch0[nh:][f.rest_rows]
-        rest_guess = (self._apply(f.rest_from.astype(np.float64)) + shift).astype(np.float32)
+        f.rest_z = self._zp[nh:][f.rest_rows]
+        rest_guess = (self._apply(f.rest_from.astype(np.float64), f.rest_z) + shift).astype(np.float32)
         src = np.vstack([self.patch0, f.rest_from])
         m, stm, res = self._lk(self.g0, f.grey, src, np.vstack([q, rest_guess]), 1, residual=True)
         na = len(self.patch0)
@@ -644,11 +670,23 @@ class FaceTracker:
     def _follow_head(self, f: "_Frame") -> None:
         """The head's motion since the last frame, composed onto the last estimate: a similarity, or an
         affine map where that explains ``affine_gain`` more of the rigid face's patches (a turn or a nod
-        foreshortens the face; on a still head the extra freedom only fits noise). (Fitting neutral →
-        now directly is unstable: after a while expressions and out-of-plane turns leave few helpers
-        consistent with one map, and RANSAC's pick jumps between frames.)"""
+        foreshortens the face; on a still head the extra freedom only fits noise); or, with ``head_model``
+        "turning", a rigid face turning in 3D, each patch moving by its depth (:class:`_Head`,
+        :func:`_fit_motion`). (Fitting neutral → now directly is unstable: after a while expressions leave
+        few helpers consistent with one map, and RANSAC's pick jumps between frames: on the held-out FGNet
+        frames 5–10% of the point-frames were lost that way with the turning face.)"""
         rows = self._head_rows[f.ok[self._head_rows]]
-        if len(rows) >= 3:
+        if self.settings.head_model == "turning":
+            if len(rows) >= 6:
+                # The motion from where the last frame's patches were, drawn a little toward where the head's
+                # map puts them (``head_pull``): a turn composed over thousands of frames otherwise walks off.
+                k = self.settings.head_pull
+                before = (1.0 - k) * f.before[rows] + k * f.head_before.apply(self.patch0[rows], self._zp[rows])
+                new, _ = _fit_motion(f.head_before, self.patch0[rows], self._zp[rows],
+                                     f.at[rows].astype(np.float64) - before, True, self.fb_max)
+                if np.isfinite(new.L).all() and np.isfinite(new.b).all() and new.s > 0:
+                    self._head = new
+        elif len(rows) >= 3:
             cv2 = self._cv2
             a, b = f.before[rows], f.at[rows]
             D, sim = cv2.estimateAffinePartial2D(a, b, method=cv2.RANSAC, ransacReprojThreshold=self.fb_max)
@@ -658,13 +696,12 @@ class FaceTracker:
             if A is not None and (D is None or aff.sum() > sim.sum() + self.settings.affine_gain * len(rows)):
                 D = A
             if D is not None and np.all(np.isfinite(D)):
-                old = f.head_before
-                self._head = np.hstack([D[:, :2] @ old[:, :2], (D[:, :2] @ old[:, 2] + D[:, 2])[:, None]])
+                self._head = f.head_before.composed(D)
 
     def _vote_points(self, f: "_Frame") -> None:
         """Each point: the median of its patches' votes through their offsets carried by the head."""
         n, K = P.N_POINTS, self.n_patches
-        f.offsets = self.offsets @ self._head[:, :2].T                  # (15, K, 2)
+        f.offsets = self.offsets @ self._head.A.T                       # (15, K, 2)
         f.flock = f.at[self.n_helpers:].reshape(n, K, 2).astype(np.float64)
         f.flock_ok = f.ok[self.n_helpers:].reshape(n, K)
         f.votes = f.flock - f.offsets
@@ -674,7 +711,7 @@ class FaceTracker:
         """Where the neutral appearance is found again at a point's rest place (carried by the head),
         the point is there: this undoes drift larger than re-anchoring may correct."""
         n, K, tol = P.N_POINTS, self.n_patches, self.tol
-        at_rest = self._apply(f.rest_from.astype(np.float64))
+        at_rest = self._apply(f.rest_from.astype(np.float64), f.rest_z)
         rok = np.zeros(n * K, bool)
         rok[f.rest_rows] = f.at_rest_ok & (np.linalg.norm(f.at_rest - at_rest, axis=1) < tol)
         rok = rok.reshape(n, K)
@@ -698,16 +735,17 @@ class FaceTracker:
         the head, within its reach from its rest place (an upper lid's own rows, its skin and margin, too:
         closing, the lid covers the eye below its margin); an upper lid never below its lower lid."""
         cv2 = self._cv2
-        A, t = self._head[:, :2], self._head[:, 2]
-        Ainv = np.linalg.inv(A)
+        head, zpt = self._head, self._zpt
+        A = head.A
         f.edge_found = np.zeros(P.N_POINTS, bool)
         sc = self._edge_scale
         for i, (tmpls, hw, top, lo, hi, side, ref, keep_across, jump) in self._edges.items():
             tmpl = tmpls[0]
             # In canonical pixels from the point's rest place, which moves with a nearby rigid point (a
             # nod moves the eyes against the face's similarity, which helpers all over the face set).
-            rest = self.x0[i] + (f.est[ref] - t) @ Ainv.T - self.x0[ref]
-            u = ((f.est[i] - t) @ Ainv.T - rest) / sc
+            t = head.shift(zpt[i])
+            rest = self.x0[i] + head.unapply(f.est[ref], zpt[ref]) - self.x0[ref]
+            u = (head.unapply(f.est[i], zpt[i]) - rest) / sc
             # Never outside its reach (flow that slipped onto the brow in a blink comes back).
             u[1] = min(max(u[1], lo), hi)
             f.est[i] = A @ (rest + sc * u) + t
@@ -757,17 +795,17 @@ class FaceTracker:
         # lower (a blink is the upper lid's: in the scans' eyeBlink the lower lid rises a seventh as far),
         # which stays where its own evidence put it.
         for up, low in self._lid_pairs:
-            uu, ul = (f.est[[up, low]] - t) @ Ainv.T
+            uu, ul = head.unapply(f.est[[up, low]], zpt[[up, low]])
             if ul[1] < uu[1]:
                 uu[1] = ul[1]
-                f.est[up] = A @ uu + t
+                f.est[up] = head.apply(uu, zpt[up])
 
     def _constrain(self, f: "_Frame") -> None:
         """Lost points where too few patches agree (put at the head's prediction), the lower lip on the
         mouth's midline, the lids at their neutral place across the face, points off the image lost."""
         est, conf = f.est, f.conf
         lost = conf < self.settings.lost_below
-        pred = self._apply(self._aligned)
+        pred = self._apply(self._aligned, self._zpt)
         est[lost] = pred[lost]
         # The lips' middles stay on the mouth's midline (the lips' texture lets them slide sideways): the
         # lower lip on it, the upper lip within the scans' reach of it (SCAN_ACROSS; it has flow's place
@@ -784,17 +822,16 @@ class FaceTracker:
                 at = (est[lip] - est[right]) @ ax / (ax @ ax)
                 est[lip] += (min(max(at, mid - band), mid + band) - at) * ax
         # The lids move up and down the face: in head-aligned coordinates they keep their neutral x.
-        Ainv = np.linalg.inv(self._head[:, :2])
         vert = self._vert[~f.edge_found[self._vert]]
-        u = (est[vert] - self._head[:, 2]) @ Ainv.T
+        u = self._head.unapply(est[vert], self._zpt[vert])
         u[:, 0] = self.x0[vert, 0]
-        est[vert] = self._apply(u)
+        est[vert] = self._apply(u, self._zpt[vert])
         h, w = self.shape
         inside = (est[:, 0] >= 0) & (est[:, 0] <= w - 1) & (est[:, 1] >= 0) & (est[:, 1] <= h - 1)
         lost |= ~inside
         conf[~inside] = 0.0
         good = ~lost
-        self._aligned[good] = (est[good] - self._head[:, 2]) @ Ainv.T
+        self._aligned[good] = self._head.unapply(est[good], self._zpt[good])
         f.lost = lost
 
     def _check_shape(self, f: "_Frame") -> None:
@@ -824,21 +861,148 @@ class FaceTracker:
         point, a lost point's carried by the head, failed helpers put back by the head."""
         nh, n, K = self.n_helpers, P.N_POINTS, self.n_patches
         est, flock, lost, q = f.est, f.flock, f.lost, f.at
-        A = self._head[:, :2]
+        A = self._head.A
         far = ~f.flock_ok | (np.linalg.norm(f.votes - est[:, None, :], axis=2) > self.tol)
         flock[far] = (est[:, None, :] + f.offsets)[far]
         # A lost point's patches are not re-seeded on the prediction (a poor head estimate would
         # then be locked in): they stay where they were, carried by this frame's head motion.
         if lost.any():
-            old = f.head_before
-            prev = f.before[nh:].reshape(n, K, 2)[lost].astype(np.float64)
-            flock[lost] = (prev - old[:, 2]) @ np.linalg.inv(old[:, :2]).T @ A.T + self._head[:, 2]
+            prev = f.before[nh:].reshape(n, K, 2)[lost].astype(np.float64).reshape(-1, 2)
+            z = self._zp[nh:].reshape(n, K)[lost].reshape(-1)
+            flock[lost] = self._apply(f.head_before.unapply(prev, z), z).reshape(-1, K, 2)
         q[nh:] = flock.reshape(-1, 2)
         hbad = ~f.ok[:nh]
-        q[:nh][hbad] = self._apply(self.patch0[:nh][hbad].astype(np.float64))
+        q[:nh][hbad] = self._apply(self.patch0[:nh][hbad].astype(np.float64), self._zp[:nh][hbad])
         self._cur = q.astype(np.float32)
         self._prev = f.grey
         self.points = est
+
+
+class _Head:
+    """The head's map from the neutral frame to the current one, for a neutral point at ``p`` on the
+    neutral frame and ``z`` toward the camera: ``x = L·p + b + z·m``.
+
+    Two ways to follow it (``TrackerSettings.head_model``): as a map of the image plane (a similarity,
+    or an affine map: ``m`` stays 0, depth changes nothing), or as a rigid face turning in front of the
+    camera, ``x = s·(R·X)[:2] + t`` for ``X = (p − centre, z)``, a scaled orthographic view, which moves
+    each point by how near the camera it lies (a turn carries the nose tip farther across the image than
+    the eye corners). ``A`` maps offsets on the face at one depth; ``shift(z)`` is the translation of
+    the points at depth ``z`` (working pixels, toward the camera positive)."""
+
+    __slots__ = ("L", "b", "m", "R", "s", "centre")
+
+    def __init__(self, centre, L=None, b=None, R=None, s=1.0):
+        self.centre = np.asarray(centre, dtype=np.float64)
+        self.L = np.eye(2) if L is None else L
+        self.b = np.zeros(2) if b is None else np.asarray(b, dtype=np.float64)
+        self.R = np.eye(3) if R is None else R
+        self.s = float(s)
+        self.m = np.zeros(2) if R is None else self.s * self.R[:2, 2]
+
+    @property
+    def A(self) -> np.ndarray:
+        return self.L
+
+    def shift(self, z) -> np.ndarray:
+        """The translation of the points at depths ``z`` ((N,) → (N, 2); a number → (2,))."""
+        return self.b + np.multiply.outer(np.asarray(z, dtype=np.float64), self.m)
+
+    def apply(self, pts, z) -> np.ndarray:
+        return np.asarray(pts, dtype=np.float64) @ self.L.T + self.shift(z)
+
+    def unapply(self, x, z) -> np.ndarray:
+        """Where on the neutral frame the points at ``x``, of depths ``z``, were."""
+        return (np.asarray(x, dtype=np.float64) - self.shift(z)) @ np.linalg.inv(self.L).T
+
+    def composed(self, D) -> "_Head":
+        """The map after a motion ``D`` (2, 3) of the image plane."""
+        return _Head(self.centre, D[:, :2] @ self.L, D[:, :2] @ self.b + D[:, 2])
+
+    def turned(self, omega, sigma, tau) -> "_Head":
+        """The map after a small turn ``omega`` (rotation vector) about the centre, a scale change by
+        ``exp(sigma)`` and a shift ``tau`` of the image (the rigid face's motion)."""
+        R, s = _rotation(omega) @ self.R, self.s * np.exp(sigma)
+        t = self.b + self.L @ self.centre + tau                    # where the centre goes
+        L = s * R[:2, :2]
+        return _Head(self.centre, L, t - L @ self.centre, R, s)
+
+    def rotated(self, pts, z) -> np.ndarray:
+        """(N, 3) the neutral points turned by R (before the scale and the translation)."""
+        X = np.c_[np.asarray(pts, dtype=np.float64) - self.centre, z]
+        return X @ self.R.T
+
+    @classmethod
+    def from_similarity(cls, centre, D) -> "_Head":
+        """The map that a similarity of the image plane ``D`` (2, 3) is: a turn about the view axis."""
+        s = float(np.sqrt(abs(np.linalg.det(D[:, :2]))))
+        R = np.eye(3)
+        R[:2, :2] = D[:, :2] / s
+        head = cls(centre, D[:, :2].copy(), D[:, 2].copy(), R, s)
+        head.m = np.zeros(2)
+        return head
+
+
+def _rotation(omega) -> np.ndarray:
+    """Rodrigues: the rotation matrix of the rotation vector ``omega``."""
+    w = np.asarray(omega, dtype=np.float64)
+    a = float(np.linalg.norm(w))
+    if a < 1e-12:
+        return np.eye(3)
+    k = w / a
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * K @ K
+
+
+def _fit_motion(head: _Head, X2, z, flow, turn: bool, scale_px: float, tries: int = 64):
+    """The head's motion in one frame from patches on the rigid face: their neutral places ``X2`` (N, 2)
+    and depths ``z`` (N,), and how far each moved since the last frame (``flow``, N × 2) against where
+    ``head`` maps them. A small motion is nearly linear in its parameters (a turn, a scale change, a
+    shift), so it is found by RANSAC over minimal sets of patches of the linear model (a patch on skin
+    that an expression moves is out), then fitted to those within ``scale_px`` of the best by
+    Gauss–Newton. With ``turn`` False only a turn about the view axis, a scale and a shift (a
+    similarity). Returns the new map and which patches it explains."""
+    cols = [0, 1, 2, 3, 4, 5] if turn else [2, 3, 4, 5]
+    target = head.apply(X2, z) + np.asarray(flow, dtype=np.float64)
+
+    def jacobian(h):
+        Y = h.rotated(X2, z) * h.s
+        J = np.zeros((len(Y), 2, 6))
+        J[:, 0, 1], J[:, 0, 2], J[:, 0, 3], J[:, 0, 4] = Y[:, 2], -Y[:, 1], Y[:, 0], 1.0
+        J[:, 1, 0], J[:, 1, 2], J[:, 1, 3], J[:, 1, 5] = -Y[:, 2], Y[:, 0], Y[:, 1], 1.0
+        return J[:, :, cols]
+
+    def step(h, delta):
+        full = np.zeros(6)
+        full[cols] = delta
+        return h.turned(full[:3], full[3], full[4:])
+
+    J = jacobian(head)
+    b = target - head.apply(X2, z)
+    n, m = len(b), (len(cols) + 1) // 2                       # patches, patches in a minimal set
+    rng = np.random.default_rng(n)                             # the same frame, the same answer
+    sets = np.array([rng.choice(n, m, replace=False) for _ in range(tries)])
+    Js = J[sets].reshape(tries, 2 * m, len(cols))
+    bs = b[sets].reshape(tries, 2 * m)
+    Jt = Js.transpose(0, 2, 1)
+    ok = np.abs(np.linalg.det(Jt @ Js)) > 1e-9
+    deltas = np.zeros((tries, len(cols)))
+    if ok.any():
+        deltas[ok] = np.linalg.solve(Jt[ok] @ Js[ok], Jt[ok] @ bs[ok][..., None])[..., 0]
+    resid = np.linalg.norm(b[None] - np.einsum("nkc,tc->tnk", J, deltas), axis=2)     # (tries, n)
+    inl = (resid < scale_px) & ok[:, None]
+    best = inl[np.argmax(inl.sum(axis=1))]
+    if best.sum() < m + 1:
+        best = np.ones(n, bool)
+    new = head
+    for _ in range(3):                         # Gauss–Newton on the inliers, which are then taken again
+        r = target - new.apply(X2, z)
+        Jn = jacobian(new)
+        delta = np.linalg.lstsq(Jn[best].reshape(-1, len(cols)), r[best].reshape(-1), rcond=None)[0]
+        new = step(new, delta)
+        near = np.linalg.norm(target - new.apply(X2, z), axis=1) < scale_px
+        if near.sum() >= m + 1:
+            best = near
+    return new, best
 
 
 @dataclass(frozen=True)
@@ -892,6 +1056,39 @@ room it keeps about the mouth's midline. ``scripts/derive_scan_reach.py`` comput
 
 EDGE_EYE_PX = 160.0
 """The canonical scale of the edge search (eye distance in pixels): every frame size runs the same search."""
+
+
+def _depth_field(x0: np.ndarray, z: np.ndarray):
+    """Depth toward the camera over the face seen on the neutral frame: a real face's surface
+    (ICT-FaceKit's mean face, ``mesh_landmarks.TEMPLATE_FILE``) laid onto the points ``x0`` (15, 2, image
+    pixels, y down) by a similarity, its depths then tilted and shifted by the plane that best takes them
+    to the points' own ``z`` (15,). Returns positions (N, 2) → depths (N,), the nearest surface point's
+    outside the surface."""
+    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+
+    from .mesh_landmarks import TEMPLATE_FILE
+
+    with np.load(TEMPLATE_FILE) as tz:
+        surf, marks = tz["points"].astype(np.float64), tz["landmarks"][:P.N_POINTS].astype(np.float64)
+    src = marks[:, :2] * (1.0, -1.0)
+    sm, dm = src.mean(axis=0), x0.mean(axis=0)
+    a, b = src - sm, x0 - dm
+    U, S, Vt = np.linalg.svd(b.T @ a)
+    Rm = U @ np.diag([1.0, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+    k = S.sum() / (a ** 2).sum()
+    where = (surf[:, :2] * (1.0, -1.0) - sm) @ Rm.T * k + dm
+    zs = surf[:, 2] * k
+    lin, near = LinearNDInterpolator(where, zs), NearestNDInterpolator(where, zs)
+
+    def raw(q):
+        v = lin(q)
+        bad = ~np.isfinite(v)
+        if bad.any():
+            v[bad] = near(q[bad])
+        return v
+
+    plane = np.linalg.lstsq(np.c_[np.ones(len(x0)), x0], z - raw(x0), rcond=None)[0]
+    return lambda q: raw(q) + np.c_[np.ones(len(q)), q] @ plane
 
 
 def _parabola(s, k):
