@@ -83,6 +83,15 @@ class FaceDriveSceneSettings(bpy.types.PropertyGroup):
                                             "tracked frame (0 = the first)")
     mirrored: BoolProperty(name="Mirrored video", default=False,
                            description="Selfie footage: the subject's left is on the image's left")
+    head_model: EnumProperty(
+        name="Head Model", default="IMAGE",
+        items=(("IMAGE", "Image Plane", "Track the head's motion as a turn, scale and shift of the image (or an "
+                "affine map where the face is foreshortened): for clips where the head keeps mostly facing the "
+                "camera"),
+               ("TURNING", "Turning Head", "Track the head as a rigid face turning in 3D, each point carried by how "
+                "near the camera it lies (the nose tip moves farther in a turn than the eye corners): for clips "
+                "where the head turns or nods a lot")),
+        description="How the tracker follows the head's own motion between frames")
     stabilise: BoolProperty(name="Stabilise", default=False,
                             description="Clip Maximum scale: remove in-plane head rotation and scale (from the "
                                         "eye corners) so that head moves do not read as expression (the "

@@ -77,6 +77,11 @@ def load_clip(path: str):
 
 # ---- tracking ------------------------------------------------------------------------------------
 
+def tracker_settings(scene) -> TrackerSettings:
+    """The tracker's settings as the scene's FaceDrive settings choose them (the head model)."""
+    return TrackerSettings(head_model=scene.facedrive.head_model.lower())
+
+
 @dataclass
 class TrackJob:
     """Tracking a clip, one frame at a time (the modal operator calls :meth:`advance` on a timer).
@@ -661,7 +666,7 @@ class TrackAndDriveJob:
             plan_drive(obj, self.rig.driver)
         plan_settings(self.scene)
         self.fps, self.fps_note = plan_scene(self.scene, clip)
-        self.track = TrackJob(clip, mirrored=self.scene.facedrive.mirrored)
+        self.track = TrackJob(clip, mirrored=self.scene.facedrive.mirrored, settings=tracker_settings(self.scene))
         plan_settings(self.scene, self.track.total)
         self.total = self.track.total
 

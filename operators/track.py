@@ -39,7 +39,8 @@ class FACEDRIVE_OT_track_clip(ModalJobMixin, bpy.types.Operator):
         return True
 
     def make_job(self, context):
-        return workflow.TrackJob(active_clip(context), mirrored=context.scene.facedrive.mirrored)
+        return workflow.TrackJob(active_clip(context), mirrored=context.scene.facedrive.mirrored,
+                                 settings=workflow.tracker_settings(context.scene))
 
     def finish(self, context, job):
         warnings = job.check(context.scene.facedrive.max_lost)

@@ -19,19 +19,21 @@ def _truth(n=FRAMES):
     return YAW * np.sin(2 * np.pi * t), PITCH * np.sin(4 * np.pi * t)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 15 open: the tracker lets the points slide in the turns: the pose "
-                   "from the tracked points is 8.6° off (median; 12.5° worst), the curves reach 0.24-0.97; "
-                   "from this clip's true points the pinhole pose is within 0.5° (bench/bench_turn.py measures the "
-                   "same on ICT faces)")
-def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl, tmp_path):
+@pytest.fixture(scope="module")
+def turn_film(addon, tmp_path_factory):
+    """The film rendered once, saved as a .blend with the head at rest again (the turn lives in the video
+    only) and the clip carrying the first frame's points: (its path, the head's true rotation per frame,
+    the landmarks' true places per frame in the clip's normalised coordinates)."""
+    import bpy
     from bpy_extras.object_utils import world_to_camera_view
     from mathutils import Euler, Vector
 
     from facedrive.facedrive_addon import rig_io, sample
     from facedrive.facedrive_addon.core import points as P
 
-    bl.ops.wm.read_factory_settings(use_empty=True)
-    scene = bl.context.scene
+    tmp_path = tmp_path_factory.mktemp("turn")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
     head = sample.add_sample_head(scene.collection)
     sample.add_studio(scene, SIZE, SIZE)
     scene.cycles.samples = 8
@@ -41,44 +43,72 @@ def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl,
     # The neck: 1.2 eye distances behind the nose tip and 1.5 below it, in the head's own frame.
     nose = head.matrix_world @ Vector(landmarks["N"])
     e = (Vector(landmarks["P9"]) - Vector(landmarks["P10"])).length * head.matrix_world.to_scale()[0]
-    neck = bl.data.objects.new("neck", None)
+    neck = bpy.data.objects.new("neck", None)
     scene.collection.objects.link(neck)
     neck.location = nose + Vector((0.0, 1.2 * e, -1.5 * e))
-    bl.context.view_layer.update()
+    bpy.context.view_layer.update()
     head.parent = neck
     head.matrix_parent_inverse = neck.matrix_world.inverted()
     yaw, pitch = _truth()
     for f, (y, p) in enumerate(zip(yaw, pitch), start=1):
         neck.rotation_euler = Euler((np.radians(p), 0.0, np.radians(y)), "ZXY")
         neck.keyframe_insert("rotation_euler", frame=f)
-    truth = []
+    truth, seen = [], []
     for f in range(1, FRAMES + 1):
         scene.frame_set(f)
         truth.append(np.array(head.matrix_world.to_3x3()))
+        seen.append([tuple(world_to_camera_view(scene, scene.camera, head.matrix_world @ Vector(landmarks[p.id])))[:2]
+                     for p in P.POINTS])
 
     r = scene.render
     if hasattr(r.image_settings, "media_type"):
         r.image_settings.media_type = "IMAGE"
     r.image_settings.file_format = "PNG"
     r.filepath = str(tmp_path / "turn_")
-    bl.ops.render.render(animation=True)
-    # The head at rest again (the turn lives in the video only), the clip with the first frame's points.
+    bpy.ops.render.render(animation=True)
     neck.animation_data_clear()
     neck.rotation_euler = (0.0, 0.0, 0.0)
     scene.frame_set(1)
-    rest = np.array(head.matrix_world.to_3x3())
-    clip = bl.data.movieclips.load(str(tmp_path / "turn_0001.png"))
+    clip = bpy.data.movieclips.load(str(tmp_path / "turn_0001.png"))
     scene.active_clip = clip
     # The camera as a careful user sets it in the Clip Editor (Track ▸ Camera): the lens it was filmed with.
     clip.tracking.camera.sensor_width = scene.camera.data.sensor_width
     clip.tracking.camera.focal_length = scene.camera.data.lens
-    for p in P.POINTS:
+    for p, co in zip(P.POINTS, seen[0]):
         t = clip.tracking.tracks.new(name=P.track_name(p), frame=1)
-        co = world_to_camera_view(scene, scene.camera, head.matrix_world @ Vector(landmarks[p.id]))
-        t.markers.find_frame(1).co = (co.x, co.y)
+        t.markers.find_frame(1).co = co
     scene.facedrive.curve_scale = "CALIBRATED"
     scene.facedrive.head_motion = True
+    path = tmp_path / "turn.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path, truth, np.array(seen)
+
+
+def _open(bl, path, head_model):
+    bl.ops.wm.open_mainfile(filepath=str(path))
+    scene = bl.context.scene
+    scene.facedrive.head_model = head_model
+    head = bl.data.objects["FaceDrive head"]
     bl.context.view_layer.objects.active = head
+    return scene, head
+
+
+NOT_MET = {
+    "IMAGE": "issue 15 open: the tracker lets the points slide in the turns: the pose from the tracked points is "
+             "8.6-13.5° off (median; 12.5-20.7° worst), the curves reach 0.24-0.98; from this clip's true points the "
+             "pinhole pose is within 0.5° (bench/bench_turn.py measures the same on ICT faces)",
+    "TURNING": "issue 15 open: with the head followed as a face turning in 3D the points still lag the turns (the "
+               "nose tip by about 0.05 eye distances at 25°, its flow and the helpers' follow the shading as much as "
+               "the skin): the pose 6.4° off (median; 13.8° worst), the eye curves up to 0.79",
+}
+
+
+@pytest.mark.parametrize("head_model", [pytest.param(m, marks=pytest.mark.xfail(strict=True, reason=NOT_MET[m]))
+                                        for m in ("IMAGE", "TURNING")])
+def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl, turn_film, head_model):
+    path, truth, _ = turn_film
+    scene, head = _open(bl, path, head_model)
+    rest = np.array(head.matrix_world.to_3x3())
     assert bl.ops.facedrive.track_and_drive() == {"FINISHED"}
     props = ("fd_mouth", "fd_eye_l", "fd_eye_r", "fd_face", "fd_brow")
     curves, errors = [], []
@@ -95,3 +125,37 @@ def test_a_rendered_head_that_only_turns_moves_no_curve_and_turns_the_object(bl,
     print(note)
     assert errors.max() <= 2.0, note
     assert curves.max() < 0.1, note
+
+
+def _tracked(clip):
+    """(F, 15, 2) the markers the tracker wrote, in the clip's normalised coordinates."""
+    from facedrive.facedrive_addon.core import points as P
+
+    tracks = clip.tracking.tracks
+    return np.array([[tuple(tracks[P.track_name(p)].markers.find_frame(f).co) for p in P.POINTS]
+                     for f in range(1, FRAMES + 1)])
+
+
+def test_the_turning_head_model_keeps_the_points_nearer_a_turning_head(bl, turn_film):
+    """The Head Model setting reaches the tracker, and its Turning Head follows this turning head more closely
+    than the image plane's map does (median NME over the film against the landmarks' true places)."""
+    from facedrive.facedrive_addon.core import points as P
+
+    path, _, seen = turn_film
+    e = np.linalg.norm(seen[:, P.index_of("P9")] - seen[:, P.index_of("P10")], axis=1)
+    nme = {}
+    for model in ("IMAGE", "TURNING"):
+        runs = []
+        for start in range(3):              # the first frame's markers as placed, then moved by 0.3 px
+            scene, _ = _open(bl, path, model)
+            if start:
+                moved = np.random.default_rng(start).normal(0.0, 0.3 / SIZE, (P.N_POINTS, 2))
+                for p, d in zip(P.POINTS, moved):
+                    m = scene.active_clip.tracking.tracks[P.track_name(p)].markers.find_frame(1)
+                    m.co = (m.co[0] + d[0], m.co[1] + d[1])
+            assert bl.ops.facedrive.track_clip() == {"FINISHED"}
+            err = np.linalg.norm(_tracked(scene.active_clip) - seen, axis=2).mean(axis=1) / e
+            runs.append(float(np.median(err)))
+        nme[model] = runs
+    print(nme)
+    assert np.median(nme["TURNING"]) < np.median(nme["IMAGE"]), nme
