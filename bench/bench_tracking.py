@@ -116,10 +116,16 @@ def libmv(first_file, n, init, model, pattern=21, search=71):
     return pts, lost, dt
 
 
+HEAD_MODEL = None
+"""``--head-model``: the tracker's head model for every FaceDrive run (None: the default settings')."""
+
+
 def ours(first_file, n, init, settings=None):
     from facedrive_addon.core.tracking import TrackerSettings
 
-    res = track_clip(open_source(first_file), init, stop=n, settings=settings or TrackerSettings())
+    if settings is None:
+        settings = TrackerSettings() if HEAD_MODEL is None else TrackerSettings(head_model=HEAD_MODEL)
+    res = track_clip(open_source(first_file), init, stop=n, settings=settings)
     return res.points, res.lost, res.seconds
 
 
@@ -295,12 +301,16 @@ def main(argv=None):
                     help="extra FaceDrive runs per split from the annotation, and from the automatic start, "
                          "moved by 0.3 px (Gaussian) per point")
     ap.add_argument("--no-libmv", action="store_true")
+    ap.add_argument("--head-model", choices=("image", "turning"), default=None,
+                    help="FaceDrive's head model (TrackerSettings.head_model; default: its settings')")
     ap.add_argument("--auto-every", type=int, default=100, metavar="N",
                     help="the automatic placement is scored on every N-th frame (the goal's 100; 10 and 50 "
                          "were the detector's constants' choosing and checking steps)")
     ap.add_argument("--mid-starts", nargs="*", default=[], metavar="SPLIT:FRAME",
                     help="also track 300 frames from the automatic placement on these frames (dev2:1750 …)")
     args = ap.parse_args(argv)
+    global HEAD_MODEL
+    HEAD_MODEL = args.head_model
     data = shared_data_dir()
     if data is None:
         print("bench_tracking: ../shared/data is not here; nothing to measure")

@@ -4,7 +4,10 @@ identity shapes) that keep a neutral expression and turn ±25° and nod ±15° a
 true points on the first frame, as the tracker's settings are, with the head followed as a rigid face turning
 in 3D (``TrackerSettings.head_model``), and with the head as a similarity only.
 
-    .venv/bin/python bench/bench_turn.py [--starts 3] [--out out/bench_turn] [--fresh]
+    .venv/bin/python bench/bench_turn.py [--starts 3] [--out out/bench_turn] [--fresh] [--new-seed]
+
+``--new-seed``: the films rendered with a new noise seed every frame, as a camera's noise changes (the
+neutral and sampled face 3; into ``--out``'s ``_new_seed`` sibling), which no constant was chosen on.
 
 Per face and setting: median NME over the starts (the first start from the true points, the others moved
 by 0.3 px, Gaussian, per point), the share of point-frames lost, each point's median error, the head
@@ -32,11 +35,13 @@ FRAMES, SIZE, SAMPLES = 50, 240, 8
 FOCAL_PX = 85.0 / 36.0 * SIZE     # the studio's 85 mm lens (sample.add_studio) on Blender's 36 mm sensor
 
 
-def films(out: Path, fresh: bool):
+def films(out: Path, fresh: bool, new_seed: bool = False):
     """Face name → the film's folder, rendered where it is not there yet."""
     data = shared_data_dir()
     folders = {}
     for name, seed in FACES.items():
+        if new_seed and name == "sampled 5":
+            continue
         d = out / name.replace(" ", "_")
         if fresh or not (d / "true_points.csv").is_file():
             import subprocess
@@ -45,6 +50,8 @@ def films(out: Path, fresh: bool):
                    "--size", str(SIZE), "--samples", str(SAMPLES), "--turn", "--still"]
             if seed is not None:
                 cmd += ["--face", str(seed)]
+            if new_seed:
+                cmd += ["--new-seed"]
             cmd += ["--data", str(data / "ict_facekit")]
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         folders[name] = d
@@ -86,6 +93,7 @@ def main(argv=None):
     ap.add_argument("--starts", type=int, default=3)
     ap.add_argument("--out", default=str(REPO / "out" / "bench_turn"))
     ap.add_argument("--fresh", action="store_true", help="render the films again")
+    ap.add_argument("--new-seed", action="store_true", help="the films with a new render noise every frame")
     args = ap.parse_args(argv)
     if shared_data_dir() is None:
         print("bench_turn: ../shared/data is not here; nothing to measure")
@@ -94,7 +102,8 @@ def main(argv=None):
     from facedrive_addon.core.tracking import TrackerSettings, track_clip
     from facedrive_addon.core.video import open_source
 
-    folders = films(Path(args.out), args.fresh)
+    out = Path(args.out)
+    folders = films(out.with_name(out.name + "_new_seed") if args.new_seed else out, args.fresh, args.new_seed)
     settings = {"tracker's settings": TrackerSettings(),
                 "turning head model": dataclasses.replace(TrackerSettings(), head_model="turning"),
                 "similarity only": dataclasses.replace(TrackerSettings(), affine_gain=float("inf"))}
@@ -125,7 +134,8 @@ def main(argv=None):
                          " / ".join(f"{v:.3f}" for v in np.median(cmax, axis=0))])
             if label == "tracker's settings":
                 per_point.append([name] + [f"{v:.3f}" for v in per])
-    print(f"Head turns, {FRAMES} frames at {SIZE} px, {args.starts} starts per face")
+    print(f"Head turns, {FRAMES} frames at {SIZE} px, {args.starts} starts per face"
+          + (", a new render noise every frame" if args.new_seed else ""))
     table(rows, ["face", "tracked with", "median NME (range over starts)", "lost", "worst point (median)",
                  "rotation error median / worst", "largest curve, with the lens / from afar"])
     print("\nEach point's median error (tracker's settings, median over the starts)")

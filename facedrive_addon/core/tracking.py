@@ -253,12 +253,13 @@ CHOSEN_ON = {
                   "tie; at 0.025 the sample's closed loop misses its goal on the right eye",
     "shape_follow": "speed: a fresh fit each frame gives the same figures (compared on dev2, where the check "
                     "acts) at four times the cost",
-    "head_model": "rendered ICT-FaceKit heads turning ±25° and nodding ±15° (bench/bench_turn.py: the neutral and "
-                  "sampled faces 3 and 5, three starts each; median NME 0.035, 0.026, 0.042 turning, 0.081, 0.071, "
-                  "0.072 with the similarity alone; before, a similarity or an affine map of the image plane: 0.063, "
-                  "0.051, 0.047); dev and dev2 tie (over four starts each, dev 0.0283-0.0289 against 0.0282-0.0288, "
-                  "dev2 0.0335-0.0371 against 0.0335-0.0363); the flocks at their points' depths, not at the "
-                  "surface's under each patch (the films 0.040, 0.033, 0.036 that way; dev2 ties)",
+    "head_model": "the image plane's map stays the default (affine_gain, chosen on dev); the turning head, with the "
+                  "flocks at their points' depths (at the surface's under each patch the turn films and dev2 tie), "
+                  "was built on the rendered ICT-FaceKit heads of bench/bench_turn.py and "
+                  "reads better there and on the held-out films (--new-seed) and the sample head's turn film, about "
+                  "the same on dev and a little worse on dev2 (the README's Head turns, measured)",
+    "head_pull": "the five-minute clip of tests/core/test_long_clip.py (its last frames against its first: 1.66x at "
+                 "0, 0.99x at 0.1, 1.00x at 0.3) and the turn films of bench/bench_turn.py (0.1 and 0.3 tie)",
     "shape_points": "ICT-FaceKit's scans (tests/core/test_shape.py: the points whose slides the shape tells); on "
                     "dev, moving the mouth points too costs the mouth curve (r against the annotation's)",
 }
