@@ -118,7 +118,7 @@ def draw_panel(layout, context):
         row.operator("facedrive.goto_neutral", text="", icon="TIME")
         row.operator("facedrive.set_neutral", text="", icon="PINNED")
     col.prop(s, "mirrored")
-    col.prop(s, "head_model")
+    col.prop(s, "head_model", text="Head")
     col.prop(s, "curve_scale", text="Scale")
     if s.curve_scale == "CLIP_MAX":
         col.prop(s, "stabilise")
