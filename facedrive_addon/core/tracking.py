@@ -685,7 +685,7 @@ class FaceTracker:
                 before = (1.0 - k) * f.before[rows] + k * f.head_before.apply(self.patch0[rows], self._zp[rows])
                 new, _ = _fit_motion(f.head_before, self.patch0[rows], self._zp[rows],
                                      f.at[rows].astype(np.float64) - before, True, self.fb_max)
-                if np.isfinite(new.L).all() and np.isfinite(new.b).all() and new.s > 0:
+                if np.isfinite(new.L).all() and np.isfinite(new.b).all() and abs(np.linalg.det(new.L)) > 1e-9:
                     self._head = new
         elif len(rows) >= 3:
             cv2 = self._cv2
@@ -881,24 +881,23 @@ class FaceTracker:
 
 class _Head:
     """The head's map from the neutral frame to the current one, for a neutral point at ``p`` on the
-    neutral frame and ``z`` toward the camera: ``x = L·p + b + z·m``.
+    neutral frame and ``z`` toward the camera: ``x = L·p + b + z·m``, i.e. ``x = M·(p − centre, z) + t``
+    with ``M = [L | m]`` and ``t`` where the centre goes (an affine camera's view of the face).
 
-    Two ways to follow it (``TrackerSettings.head_model``): as a map of the image plane (a similarity,
-    or an affine map: ``m`` stays 0, depth changes nothing), or as a rigid face turning in front of the
-    camera, ``x = s·(R·X)[:2] + t`` for ``X = (p − centre, z)``, a scaled orthographic view, which moves
-    each point by how near the camera it lies (a turn carries the nose tip farther across the image than
-    the eye corners). ``A`` maps offsets on the face at one depth; ``shift(z)`` is the translation of
-    the points at depth ``z`` (working pixels, toward the camera positive)."""
+    Two ways to move it (``TrackerSettings.head_model``): by a map of the image plane (a similarity, or
+    an affine map: ``m`` stays as it is, 0 from the start, so depth changes nothing), or by a turn of the
+    rigid face, ``M → e^σ·M·Rot(ω)``, which moves each point by how near the camera it lies (a turn
+    carries the nose tip farther across the image than the eye corners). ``A`` maps offsets on the face
+    at one depth; ``shift(z)`` is the translation of the points at depth ``z`` (working pixels, toward
+    the camera positive)."""
 
-    __slots__ = ("L", "b", "m", "R", "s", "centre")
+    __slots__ = ("L", "b", "m", "centre")
 
-    def __init__(self, centre, L=None, b=None, R=None, s=1.0):
+    def __init__(self, centre, L=None, b=None, m=None):
         self.centre = np.asarray(centre, dtype=np.float64)
         self.L = np.eye(2) if L is None else L
         self.b = np.zeros(2) if b is None else np.asarray(b, dtype=np.float64)
-        self.R = np.eye(3) if R is None else R
-        self.s = float(s)
-        self.m = np.zeros(2) if R is None else self.s * self.R[:2, 2]
+        self.m = np.zeros(2) if m is None else np.asarray(m, dtype=np.float64)
 
     @property
     def A(self) -> np.ndarray:
@@ -917,30 +916,20 @@ class _Head:
 
     def composed(self, D) -> "_Head":
         """The map after a motion ``D`` (2, 3) of the image plane."""
-        return _Head(self.centre, D[:, :2] @ self.L, D[:, :2] @ self.b + D[:, 2])
+        return _Head(self.centre, D[:, :2] @ self.L, D[:, :2] @ self.b + D[:, 2], D[:, :2] @ self.m)
 
     def turned(self, omega, sigma, tau) -> "_Head":
-        """The map after a small turn ``omega`` (rotation vector) about the centre, a scale change by
-        ``exp(sigma)`` and a shift ``tau`` of the image (the rigid face's motion)."""
-        R, s = _rotation(omega) @ self.R, self.s * np.exp(sigma)
+        """The map after a small turn ``omega`` (rotation vector, the face's own axes) about the centre, a
+        scale change by ``exp(sigma)`` and a shift ``tau`` of the image (the rigid face's motion)."""
+        M = np.exp(sigma) * np.c_[self.L, self.m] @ _rotation(omega)
         t = self.b + self.L @ self.centre + tau                    # where the centre goes
-        L = s * R[:2, :2]
-        return _Head(self.centre, L, t - L @ self.centre, R, s)
-
-    def rotated(self, pts, z) -> np.ndarray:
-        """(N, 3) the neutral points turned by R (before the scale and the translation)."""
-        X = np.c_[np.asarray(pts, dtype=np.float64) - self.centre, z]
-        return X @ self.R.T
+        L = M[:, :2]
+        return _Head(self.centre, L, t - L @ self.centre, M[:, 2])
 
     @classmethod
     def from_similarity(cls, centre, D) -> "_Head":
         """The map that a similarity of the image plane ``D`` (2, 3) is: a turn about the view axis."""
-        s = float(np.sqrt(abs(np.linalg.det(D[:, :2]))))
-        R = np.eye(3)
-        R[:2, :2] = D[:, :2] / s
-        head = cls(centre, D[:, :2].copy(), D[:, 2].copy(), R, s)
-        head.m = np.zeros(2)
-        return head
+        return cls(centre, D[:, :2].copy(), D[:, 2].copy())
 
 
 def _rotation(omega) -> np.ndarray:
@@ -965,11 +954,17 @@ def _fit_motion(head: _Head, X2, z, flow, turn: bool, scale_px: float, tries: in
     cols = [0, 1, 2, 3, 4, 5] if turn else [2, 3, 4, 5]
     target = head.apply(X2, z) + np.asarray(flow, dtype=np.float64)
 
+    X = np.c_[np.asarray(X2, dtype=np.float64) - head.centre, z]          # (N, 3) about the centre
+
     def jacobian(h):
-        Y = h.rotated(X2, z) * h.s
-        J = np.zeros((len(Y), 2, 6))
-        J[:, 0, 1], J[:, 0, 2], J[:, 0, 3], J[:, 0, 4] = Y[:, 2], -Y[:, 1], Y[:, 0], 1.0
-        J[:, 1, 0], J[:, 1, 2], J[:, 1, 3], J[:, 1, 5] = -Y[:, 2], Y[:, 0], Y[:, 1], 1.0
+        M = np.c_[h.L, h.m]
+        Xx = np.zeros((len(X), 3, 3))                          # [X]×, so that ω × X = −[X]× ω
+        Xx[:, 0, 1], Xx[:, 0, 2], Xx[:, 1, 2] = -X[:, 2], X[:, 1], -X[:, 0]
+        Xx -= Xx.transpose(0, 2, 1)
+        J = np.zeros((len(X), 2, 6))
+        J[:, :, :3] = -np.einsum("ij,njk->nik", M, Xx)
+        J[:, :, 3] = X @ M.T
+        J[:, 0, 4] = J[:, 1, 5] = 1.0
         return J[:, :, cols]
 
     def step(h, delta):

@@ -55,7 +55,7 @@ def test_a_small_turn_is_recovered_from_the_patches_motion(face, yaw, pitch):
     flow = now - pts
     moved = rng.random(len(pts)) < 0.2
     flow[moved] += rng.normal(0.0, 3.0, (moved.sum(), 2))
-    head = _Head(centre, R=np.eye(3))
+    head = _Head(centre)
     new, inliers = _fit_motion(head, pts, z, flow, True, 0.5)
     miss = np.linalg.norm(new.apply(pts, z) - now, axis=1)
     assert miss[~moved].max() < 0.1, miss[~moved].max()
@@ -68,7 +68,7 @@ def test_the_map_carries_points_by_their_depth_and_back(face):
     """A turned head's map takes a point at its depth to where it is seen, and back."""
     surf, zs, marks, _ = face
     centre = marks[P.NOSE]
-    head = _Head(centre, R=np.eye(3))
+    head = _Head(centre)
     for _ in range(20):                                         # a 20° turn in one-degree steps
         head = head.turned(np.radians([0.0, 1.0, 0.0]), 0.0, np.zeros(2))
     R = _rotation(np.radians([0.0, 20.0, 0.0]))
