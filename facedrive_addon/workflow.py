@@ -77,6 +77,26 @@ def load_clip(path: str):
 
 # ---- tracking ------------------------------------------------------------------------------------
 
+TURN_HINT = 18.0
+"""Degrees: where the head turns or nods farther than this (its pose from the tracked points) in a tenth of
+the frames, the report suggests the Turning Head model. The pose read so on the talking-face recording,
+whose head mostly faces the camera, passes 13° there (frames 0–999; 7–9° on frames 2000–3999); on the
+rendered heads turning ±25° and nodding ±15° (bench/bench_turn.py), 20–28°."""
+
+
+def _large_turn(points) -> float | None:
+    """The angle the head's turn and nod pass in a tenth of the frames, where it is above TURN_HINT."""
+    from .core.pose import head_pose, turn_degrees
+
+    if len(points) < 2 or not np.isfinite(points).all():
+        return None
+    try:
+        p90 = float(np.percentile(turn_degrees(head_pose(points)), 90))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    return p90 if p90 > TURN_HINT else None
+
+
 def tracker_settings(scene) -> TrackerSettings:
     """The tracker's settings as the scene's FaceDrive settings choose them (the head model)."""
     return TrackerSettings(head_model=scene.facedrive.head_model.lower())
@@ -289,6 +309,11 @@ class TrackJob:
         if self.bad:
             names = ", ".join(self.source.frame_name(i) for i in self.bad[:3])
             warnings.append(f"{len(self.bad)} unreadable or blank frame(s): {names}" + (" …" if len(self.bad) > 3 else ""))
+        if self.settings.head_model == "image":
+            turn = _large_turn(res.points)
+            if turn is not None:
+                warnings.append(f"the head turns or nods by {turn:.0f}° or more in a tenth of '{name}': Head: Turning "
+                                "Head may follow it better (set it and track again)")
         return warnings
 
     def summary(self) -> str:

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import points as P
 
-__all__ = ["FACE_DEPTH", "HeadPose", "depth_features", "face_depth", "fit_pose", "fit_pinhole", "head_pose", "pose_in_object", "smooth_pose"]
+__all__ = ["FACE_DEPTH", "HeadPose", "depth_features", "face_depth", "fit_pose", "fit_pinhole", "head_pose", "pose_in_object", "smooth_pose", "turn_degrees"]
 
 FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
               -0.578, -0.578, 0.0)
@@ -267,6 +267,12 @@ class HeadPose:
     def degrees(self) -> np.ndarray:
         """(F,) how far the head is turned from the neutral frame's pose, degrees."""
         return np.degrees(np.linalg.norm(self.rotvec, axis=1))
+
+
+def turn_degrees(pose: HeadPose) -> np.ndarray:
+    """(F,) how far the head is turned out of the image plane from the neutral frame's pose (its turn and
+    nod together, not its tilt, which the image plane holds), degrees."""
+    return np.degrees(np.hypot(pose.rotvec[:, 0], pose.rotvec[:, 1]))
 
 
 def _bridged(ok, *series):

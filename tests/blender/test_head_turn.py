@@ -159,3 +159,25 @@ def test_the_turning_head_model_keeps_the_points_nearer_a_turning_head(bl, turn_
         nme[model] = runs
     print(nme)
     assert np.median(nme["TURNING"]) < np.median(nme["IMAGE"]), nme
+
+
+def _warnings(clip, scene):
+    from facedrive.facedrive_addon import workflow
+
+    job = workflow.TrackJob(clip, settings=workflow.tracker_settings(scene))
+    assert job.advance()
+    return job.check(scene.facedrive.max_lost)
+
+
+def test_the_report_suggests_the_turning_head_where_the_head_turns(bl, turn_film, grid_clip):
+    """Tracked with the image plane's map, a clip whose head turns by 25° says that Turning Head may follow
+    it better; the same clip tracked with it, and a speaker facing the camera (GRID), say nothing of it."""
+    path, _, _ = turn_film
+    scene, _ = _open(bl, path, "IMAGE")
+    assert any("Turning Head" in w for w in _warnings(scene.active_clip, scene))
+    scene, _ = _open(bl, path, "TURNING")
+    assert not any("Turning Head" in w for w in _warnings(scene.active_clip, scene))
+    bl.ops.wm.read_factory_settings(use_empty=True)
+    scene = bl.context.scene
+    scene.active_clip = bl.data.movieclips.load(str(grid_clip))
+    assert not any("Turning Head" in w for w in _warnings(scene.active_clip, scene))
