@@ -8,6 +8,10 @@ in 3D (``TrackerSettings.head_model``), and with the head as a similarity only.
 
 ``--new-seed``: the films rendered with a new noise seed every frame, as a camera's noise changes (the
 neutral and sampled face 3; into ``--out``'s ``_new_seed`` sibling), which no constant was chosen on.
+``--performance``: instead, the neutral and sampled face 3 performing the known weights (jaw, blinks, a
+wink, a smile, raised brows; ``scripts/film_ict.py --turn --new-seed``, 150 frames) while the head turns
+±25° and nods ±15°, which no constant was chosen on either: the calibrated curves (the lens known) from
+the tracked points against the weights, r and RMSE per channel.
 
 Per face and setting: median NME over the starts (the first start from the true points, the others moved
 by 0.3 px, Gaussian, per point), the share of point-frames lost, each point's median error, the head
@@ -94,6 +98,8 @@ def main(argv=None):
     ap.add_argument("--out", default=str(REPO / "out" / "bench_turn"))
     ap.add_argument("--fresh", action="store_true", help="render the films again")
     ap.add_argument("--new-seed", action="store_true", help="the films with a new render noise every frame")
+    ap.add_argument("--performance", action="store_true",
+                    help="the known performance while the head turns: curves against the weights")
     args = ap.parse_args(argv)
     if shared_data_dir() is None:
         print("bench_turn: ../shared/data is not here; nothing to measure")
@@ -103,6 +109,8 @@ def main(argv=None):
     from facedrive_addon.core.video import open_source
 
     out = Path(args.out)
+    if args.performance:
+        return performance(out.with_name(out.name + "_performance"), args.fresh, args.starts)
     folders = films(out.with_name(out.name + "_new_seed") if args.new_seed else out, args.fresh, args.new_seed)
     settings = {"tracker's settings": TrackerSettings(),
                 "turning head model": dataclasses.replace(TrackerSettings(), head_model="turning"),
@@ -143,6 +151,61 @@ def main(argv=None):
     print("\nThe automatic placement (facedrive_addon.core.detect) on every other frame of the films, against the "
           "true points: each point's median error over the frames it found a face on")
     table(placements(folders), ["face", "frames"] + [p.id for p in P.POINTS])
+    return 0
+
+
+PERF_FRAMES = 150
+
+
+def performance(out: Path, fresh: bool, starts: int) -> int:
+    """The ``--performance`` table: per film and head model, the median NME over the starts and each
+    calibrated curve's r and RMSE against the weights it was rendered with (medians over the starts)."""
+    import subprocess
+
+    from facedrive_addon.core import points as P
+    from facedrive_addon.core.curves import CURVES, CurveParams, raw_curves
+    from facedrive_addon.core.tracking import TrackerSettings, track_clip
+    from facedrive_addon.core.video import open_source
+
+    data = shared_data_dir()
+    params = CurveParams(scale="CALIBRATED", noise_floor=0.0, focal_px=FOCAL_PX, centre=(SIZE / 2, SIZE / 2))
+    rows = []
+    for name, seed in (("neutral", None), ("sampled 3", 3)):
+        d = out / name.replace(" ", "_")
+        if fresh or not (d / "weights.csv").is_file():
+            cmd = [sys.executable, str(REPO / "scripts" / "film_ict.py"), "--out", str(d), "--frames", str(PERF_FRAMES),
+                   "--size", str(SIZE), "--samples", str(SAMPLES), "--turn", "--new-seed",
+                   "--data", str(data / "ict_facekit")] + ([] if seed is None else ["--face", str(seed)])
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        truth = truth_of(d)
+        weights = np.genfromtxt(d / "weights.csv", delimiter=",", names=True)
+        want = np.stack([weights[f"fd_{c}"] for c in CURVES], axis=1)
+        e = np.linalg.norm(truth[:, P.index_of("P9")] - truth[:, P.index_of("P10")], axis=1)
+
+        def score(pts):
+            got = raw_curves(pts, params)
+            r = [np.corrcoef(got[:, k], want[:, k])[0, 1] for k in range(len(CURVES))]
+            return np.array(r), np.sqrt(np.mean((got - want) ** 2, axis=0))
+
+        r, rmse = score(truth)
+        rows.append([name, "true points", "0", " ".join(f"{v:.2f}" for v in r), " ".join(f"{v:.3f}" for v in rmse)])
+        for label, st in (("tracker's settings", TrackerSettings()),
+                          ("turning head model", TrackerSettings(head_model="turning"))):
+            meds, rs, rmses = [], [], []
+            for j in range(starts):
+                init = truth[0] + (np.random.default_rng(j).normal(0.0, 0.3, (15, 2)) if j else 0.0)
+                res = track_clip(open_source(d / "ict_0001.png"), init, settings=st)
+                meds.append(np.median((np.linalg.norm(res.points - truth, axis=2) / e[:, None]).mean(axis=1)))
+                r, rmse = score(res.points)
+                rs.append(r)
+                rmses.append(rmse)
+            rows.append([name, label, f"{np.median(meds):.3f} ({min(meds):.3f}–{max(meds):.3f})",
+                         " ".join(f"{v:.2f}" for v in np.median(rs, axis=0)),
+                         " ".join(f"{v:.3f}" for v in np.median(rmses, axis=0))])
+    print(f"The known performance while the head turns, {PERF_FRAMES} frames at {SIZE} px, a new render noise every "
+          f"frame, {starts} starts per face (goals: r ≥ 0.9, RMSE ≤ 0.1 per curve)")
+    table(rows, ["face", "tracked with", "median NME (range over starts)", "curves r (mouth eyeL eyeR face brow)",
+                 "RMSE"])
     return 0
 
 
