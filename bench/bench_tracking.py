@@ -386,20 +386,22 @@ def main(argv=None):
     init = fgnet_to_points(np.load(dev / "landmarks68_frames0000-0999.npy"))[0]
     print(f"\nSpeed, {len(files)} frames (FGNet rescaled, JPEG sequence), one process")
     no_shape = dataclasses.replace(TrackerSettings(), shape_miss=0.0)
+    turning = dataclasses.replace(TrackerSettings(), head_model="turning")
     rows = []
     for size in ((360, 288), (720, 576), (1920, 1080)):
         seq = scaled_sequence(files, size, folder / f"{size[0]}x{size[1]}")
         x0 = init * np.array([size[0] / 720.0, size[1] / 576.0])
         m = len(seq)
-        t_ours = t_libmv = t_plain = float("inf")
+        t_ours = t_libmv = t_plain = t_turn = float("inf")
         for _ in range(args.repeat):        # alternating, best of each: this machine's timing is noisy
             t_ours = min(t_ours, ours(seq[0], m, x0)[2])
             t_plain = min(t_plain, ours(seq[0], m, x0, no_shape)[2])
+            t_turn = min(t_turn, ours(seq[0], m, x0, turning)[2])
             t_libmv = min(t_libmv, libmv(seq[0], m, x0, "LocScale")[2])
         rows.append([f"{size[0]}×{size[1]}", f"{m / t_ours:.0f}", f"{m / t_libmv:.0f}", f"{t_libmv / t_ours:.2f}×",
-                     f"{t_ours / t_plain:.2f}×"])
+                     f"{t_ours / t_plain:.2f}×", f"{t_turn / t_ours:.2f}×"])
     table(rows, ["frame size", "FaceDrive fps", "libmv LocScale fps", "FaceDrive / libmv speed",
-                 "time against no shape check"])
+                 "time against no shape check", "Turning Head's time against it"])
     tmp.cleanup()
     return 0
 

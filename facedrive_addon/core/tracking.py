@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable, Iterable, Iterator
 
 import numpy as np
@@ -943,6 +944,16 @@ def _rotation(omega) -> np.ndarray:
     return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * K @ K
 
 
+@lru_cache(maxsize=256)
+def _minimal_sets(n: int, m: int, tries: int) -> np.ndarray:
+    """(tries, m) RANSAC's minimal sets of ``m`` of ``n`` patches: the same for every frame with as many
+    patches (the same frame, the same answer; drawn once, not every frame)."""
+    rng = np.random.default_rng(n)
+    sets = np.array([rng.choice(n, m, replace=False) for _ in range(tries)])
+    sets.setflags(write=False)
+    return sets
+
+
 def _fit_motion(head: _Head, X2, z, flow, turn: bool, scale_px: float, tries: int = 64):
     """The head's motion in one frame from patches on the rigid face: their neutral places ``X2`` (N, 2)
     and depths ``z`` (N,), and how far each moved since the last frame (``flow``, N × 2) against where
@@ -975,8 +986,7 @@ def _fit_motion(head: _Head, X2, z, flow, turn: bool, scale_px: float, tries: in
     J = jacobian(head)
     b = target - head.apply(X2, z)
     n, m = len(b), (len(cols) + 1) // 2                       # patches, patches in a minimal set
-    rng = np.random.default_rng(n)                             # the same frame, the same answer
-    sets = np.array([rng.choice(n, m, replace=False) for _ in range(tries)])
+    sets = _minimal_sets(n, m, tries)
     Js = J[sets].reshape(tries, 2 * m, len(cols))
     bs = b[sets].reshape(tries, 2 * m)
     Jt = Js.transpose(0, 2, 1)
