@@ -259,6 +259,12 @@ CHOSEN_ON = {
                   "was built on the rendered ICT-FaceKit heads of bench/bench_turn.py and "
                   "reads better there and on the held-out films (--new-seed) and the sample head's turn film, about "
                   "the same on dev and a little worse on dev2 (the README's Head turns, measured)",
+    "turning lids": "with head_model 'turning', the lids' rest places are the head map's, not carried by the eye "
+                    "corners: seen first on the held-out performance film (bench/bench_turn.py --performance, which "
+                    "for this choice no longer counts as held out), then chosen on a performance film of sampled "
+                    "face 5 (scripts/film_ict.py --turn --new-seed --face 5, 150 frames; eye curves r 0.16/0.36 -> "
+                    "0.46/0.46, median NME 0.054 -> 0.049 over six starts); the still turn films tie (0.041, 0.030, "
+                    "0.046 against 0.040, 0.030, 0.045), dev ties",
     "head_pull": "the five-minute clip of tests/core/test_long_clip.py (its last frames against its first: 1.66x at "
                  "0, 0.99x at 0.1, 1.00x at 0.3) and the turn films of bench/bench_turn.py (0.1 and 0.3 tie)",
     "shape_points": "ICT-FaceKit's scans (tests/core/test_shape.py: the points whose slides the shape tells); on "
@@ -739,6 +745,7 @@ class FaceTracker:
         cv2 = self._cv2
         head, zpt = self._head, self._zpt
         A = head.A
+        turning = self.settings.head_model == "turning"
         f.edge_found = np.zeros(P.N_POINTS, bool)
         sc = self._edge_scale
         for i, (tmpls, hw, top, lo, hi, side, ref, keep_across, jump) in self._edges.items():
@@ -746,7 +753,12 @@ class FaceTracker:
             # In canonical pixels from the point's rest place, which moves with a nearby rigid point (a
             # nod moves the eyes against the face's similarity, which helpers all over the face set).
             t = head.shift(zpt[i])
-            rest = self.x0[i] + head.unapply(f.est[ref], zpt[ref]) - self.x0[ref]
+            if turning and i in self._vert:
+                # The lids' rest places where the turning head's map has them: it carries a nod as the
+                # face does, and an eye corner that slides (in a blink during a turn) takes them nowhere.
+                rest = self.x0[i].copy()
+            else:
+                rest = self.x0[i] + head.unapply(f.est[ref], zpt[ref]) - self.x0[ref]
             u = (head.unapply(f.est[i], zpt[i]) - rest) / sc
             # Never outside its reach (flow that slipped onto the brow in a blink comes back).
             u[1] = min(max(u[1], lo), hi)

@@ -99,7 +99,7 @@ NOT_MET = {
              "pinhole pose is within 0.5° (bench/bench_turn.py measures the same on ICT faces)",
     "TURNING": "issue 15 open: with the head followed as a face turning in 3D the points still lag the turns (the "
                "nose tip by about 0.05 eye distances at 25°, its flow and the helpers' follow the shading as much as "
-               "the skin): the pose 6.4° off (median; 13.8° worst), the eye curves up to 0.79",
+               "the skin): the pose 7.4° off (median; 13.9° worst), the face and brow curves up to 0.40",
 }
 
 
