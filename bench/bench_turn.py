@@ -10,8 +10,9 @@ in 3D (``TrackerSettings.head_model``), and with the head as a similarity only.
 neutral and sampled face 3; into ``--out``'s ``_new_seed`` sibling), which no constant was chosen on.
 ``--performance``: instead, the neutral and sampled face 3 performing the known weights (jaw, blinks, a
 wink, a smile, raised brows; ``scripts/film_ict.py --turn --new-seed``, 150 frames) while the head turns
-±25° and nods ±15°, which no constant was chosen on either: the calibrated curves (the lens known) from
-the tracked points against the weights, r and RMSE per channel.
+±25° and nods ±15°, and sampled face 5 doing the same, the film the turning head's lids were chosen on
+(CHOSEN_ON["turning lids"]): the calibrated curves (the lens known) from the tracked points against the
+weights, r and RMSE per channel.
 
 Per face and setting: median NME over the starts (the first start from the true points, the others moved
 by 0.3 px, Gaussian, per point), the share of point-frames lost, each point's median error, the head
@@ -170,8 +171,8 @@ def performance(out: Path, fresh: bool, starts: int) -> int:
     data = shared_data_dir()
     params = CurveParams(scale="CALIBRATED", noise_floor=0.0, focal_px=FOCAL_PX, centre=(SIZE / 2, SIZE / 2))
     rows = []
-    for name, seed in (("neutral", None), ("sampled 3", 3)):
-        d = out / name.replace(" ", "_")
+    for name, seed in (("neutral", None), ("sampled 3", 3), ("sampled 5 (tuning)", 5)):
+        d = out / name.split(" (")[0].replace(" ", "_")
         if fresh or not (d / "weights.csv").is_file():
             cmd = [sys.executable, str(REPO / "scripts" / "film_ict.py"), "--out", str(d), "--frames", str(PERF_FRAMES),
                    "--size", str(SIZE), "--samples", str(SAMPLES), "--turn", "--new-seed",

@@ -262,7 +262,7 @@ CHOSEN_ON = {
     "turning lids": "with head_model 'turning', the lids' rest places are the head map's, not carried by the eye "
                     "corners: seen first on the held-out performance film (bench/bench_turn.py --performance, which "
                     "for this choice no longer counts as held out), then chosen on a performance film of sampled "
-                    "face 5 (scripts/film_ict.py --turn --new-seed --face 5, 150 frames; eye curves r 0.16/0.36 -> "
+                    "face 5 (bench_turn.py --performance, its tuning rows; eye curves r 0.16/0.36 -> "
                     "0.46/0.46, median NME 0.054 -> 0.049 over six starts); the still turn films tie (0.041, 0.030, "
                     "0.046 against 0.040, 0.030, 0.045), dev ties",
     "head_pull": "the five-minute clip of tests/core/test_long_clip.py (its last frames against its first: 1.66x at "
