@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .landmarks import LANDMARK_IDS, face_frame
+from .pose import axis_angle
 
 __all__ = ["FoundLandmarks", "TEMPLATE_FILE", "find_landmarks", "fit_sphere"]
 
@@ -165,15 +166,6 @@ def _rotations() -> list[np.ndarray]:
     return out
 
 
-def _axis_angle(w: np.ndarray) -> np.ndarray:
-    a = float(np.linalg.norm(w))
-    if a < 1e-12:
-        return np.eye(3)
-    k = w / a
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * kx @ kx
-
-
 class _Placement:
     """``y = s R (a ⊙ x) + t`` from the template's face frame into the mesh's space: a similarity after a
     stretch ``a`` along the face's own axes (across, up, out), for faces longer, wider or flatter than
@@ -208,7 +200,7 @@ def _icp(tree, verts, x, normals, pl: _Placement, iterations: int, stretch: bool
         step = np.linalg.lstsq(a, ((z - ym) * n).sum(axis=1), rcond=None)[0]
         if not (np.all(np.isfinite(step)) and np.all(np.abs(step[6:]) < 0.5)):
             return pl, np.inf
-        rw = _axis_angle(step[:3])
+        rw = axis_angle(step[:3])
         if stretch:                      # the axes apart, their ratios held within STRETCH_MAX
             a_new = pl.a * (1.0 + step[6:])
             size = np.cbrt(np.prod(a_new))
@@ -226,7 +218,7 @@ def _place(verts: np.ndarray, tree):
     centre = np.median(verts, axis=0)
     coarse = slice(None, None, 8)
     starts = []
-    for r in (a @ _axis_angle(np.array([0.0, yaw, 0.0])) for a in _rotations() for yaw in YAWS):
+    for r in (a @ axis_angle(np.array([0.0, yaw, 0.0])) for a in _rotations() for yaw in YAWS):
         across, out = r @ [1.0, 0.0, 0.0], r @ [0.0, 0.0, 1.0]
         width = float(np.ptp(verts @ across))
         front = float((verts @ out).max())

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import points as P
 
-__all__ = ["FACE_DEPTH", "HeadPose", "depth_features", "face_depth", "fit_pose", "fit_pinhole", "head_pose", "pose_in_object", "smooth_pose", "turn_degrees"]
+__all__ = ["FACE_DEPTH", "HeadPose", "axis_angle", "depth_features", "face_depth", "fit_pose", "fit_pinhole", "head_pose", "pose_in_object", "smooth_pose", "turn_degrees"]
 
 FACE_DEPTH = (-0.138, -0.17, -0.323, -0.323, -0.406, -0.406, -0.42, -0.42, -0.501, -0.501, -0.37, -0.37,
               -0.578, -0.578, 0.0)
@@ -267,6 +267,17 @@ class HeadPose:
     def degrees(self) -> np.ndarray:
         """(F,) how far the head is turned from the neutral frame's pose, degrees."""
         return np.degrees(np.linalg.norm(self.rotvec, axis=1))
+
+
+def axis_angle(w) -> np.ndarray:
+    """The rotation matrix of one rotation vector ``w`` (3,) (Rodrigues; :func:`rotations` for a clip's)."""
+    w = np.asarray(w, dtype=np.float64)
+    a = float(np.linalg.norm(w))
+    if a < 1e-12:
+        return np.eye(3)
+    k = w / a
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * kx @ kx
 
 
 def turn_degrees(pose: HeadPose) -> np.ndarray:

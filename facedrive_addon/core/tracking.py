@@ -62,7 +62,7 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 
 from . import points as P
-from .pose import face_depth
+from .pose import axis_angle, face_depth
 from .shape import FaceShape
 from .video import read_ahead
 
@@ -934,7 +934,7 @@ class _Head:
     def turned(self, omega, sigma, tau) -> "_Head":
         """The map after a small turn ``omega`` (rotation vector, the face's own axes) about the centre, a
         scale change by ``exp(sigma)`` and a shift ``tau`` of the image (the rigid face's motion)."""
-        M = np.exp(sigma) * np.c_[self.L, self.m] @ _rotation(omega)
+        M = np.exp(sigma) * np.c_[self.L, self.m] @ axis_angle(omega)
         t = self.b + self.L @ self.centre + tau                    # where the centre goes
         L = M[:, :2]
         return _Head(self.centre, L, t - L @ self.centre, M[:, 2])
@@ -943,17 +943,6 @@ class _Head:
     def from_similarity(cls, centre, D) -> "_Head":
         """The map that a similarity of the image plane ``D`` (2, 3) is: a turn about the view axis."""
         return cls(centre, D[:, :2].copy(), D[:, 2].copy())
-
-
-def _rotation(omega) -> np.ndarray:
-    """Rodrigues: the rotation matrix of the rotation vector ``omega``."""
-    w = np.asarray(omega, dtype=np.float64)
-    a = float(np.linalg.norm(w))
-    if a < 1e-12:
-        return np.eye(3)
-    k = w / a
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * K @ K
 
 
 @lru_cache(maxsize=256)

@@ -9,7 +9,8 @@ import pytest
 
 from facedrive_addon.core import points as P
 from facedrive_addon.core.mesh_landmarks import TEMPLATE_FILE
-from facedrive_addon.core.tracking import _depth_field, _fit_motion, _Head, _rotation
+from facedrive_addon.core.pose import axis_angle
+from facedrive_addon.core.tracking import _depth_field, _fit_motion, _Head
 
 E_PX = 90.0
 
@@ -50,7 +51,7 @@ def test_a_small_turn_is_recovered_from_the_patches_motion(face, yaw, pitch):
     pick = rng.choice(len(surf), 120, replace=False)
     pts, z = surf[pick], zs[pick]
     centre = marks[P.NOSE]
-    R = _rotation(np.radians([pitch, yaw, 0.5]))
+    R = axis_angle(np.radians([pitch, yaw, 0.5]))
     now = _seen(R, pts, z, centre, 1.01, (1.5, -0.7))
     flow = now - pts
     moved = rng.random(len(pts)) < 0.2
@@ -71,7 +72,7 @@ def test_the_map_carries_points_by_their_depth_and_back(face):
     head = _Head(centre)
     for _ in range(20):                                         # a 20° turn in one-degree steps
         head = head.turned(np.radians([0.0, 1.0, 0.0]), 0.0, np.zeros(2))
-    R = _rotation(np.radians([0.0, 20.0, 0.0]))
+    R = axis_angle(np.radians([0.0, 20.0, 0.0]))
     seen = _seen(R, surf, zs, centre)
     assert np.abs(head.apply(surf, zs) - seen).max() < 1e-6
     assert np.abs(head.unapply(seen, zs) - surf).max() < 1e-6
