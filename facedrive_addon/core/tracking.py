@@ -691,7 +691,7 @@ class FaceTracker:
                 k = self.settings.head_pull
                 before = (1.0 - k) * f.before[rows] + k * f.head_before.apply(self.patch0[rows], self._zp[rows])
                 new, _ = _fit_motion(f.head_before, self.patch0[rows], self._zp[rows],
-                                     f.at[rows].astype(np.float64) - before, True, self.fb_max)
+                                     f.at[rows].astype(np.float64) - before, self.fb_max)
                 if np.isfinite(new.L).all() and np.isfinite(new.b).all() and abs(np.linalg.det(new.L)) > 1e-9:
                     self._head = new
         elif len(rows) >= 3:
@@ -955,15 +955,13 @@ def _minimal_sets(n: int, m: int, tries: int) -> np.ndarray:
     return sets
 
 
-def _fit_motion(head: _Head, X2, z, flow, turn: bool, scale_px: float, tries: int = 64):
+def _fit_motion(head: _Head, X2, z, flow, scale_px: float, tries: int = 64):
     """The head's motion in one frame from patches on the rigid face: their neutral places ``X2`` (N, 2)
     and depths ``z`` (N,), and how far each moved since the last frame (``flow``, N × 2) against where
     ``head`` maps them. A small motion is nearly linear in its parameters (a turn, a scale change, a
     shift), so it is found by RANSAC over minimal sets of patches of the linear model (a patch on skin
     that an expression moves is out), then fitted to those within ``scale_px`` of the best by
-    Gauss–Newton. With ``turn`` False only a turn about the view axis, a scale and a shift (a
-    similarity). Returns the new map and which patches it explains."""
-    cols = [0, 1, 2, 3, 4, 5] if turn else [2, 3, 4, 5]
+    Gauss–Newton. Returns the new map and which patches it explains."""
     target = head.apply(X2, z) + np.asarray(flow, dtype=np.float64)
 
     X = np.c_[np.asarray(X2, dtype=np.float64) - head.centre, z]          # (N, 3) about the centre
@@ -977,22 +975,20 @@ def _fit_motion(head: _Head, X2, z, flow, turn: bool, scale_px: float, tries: in
         J[:, :, :3] = -np.einsum("ij,njk->nik", M, Xx)
         J[:, :, 3] = X @ M.T
         J[:, 0, 4] = J[:, 1, 5] = 1.0
-        return J[:, :, cols]
+        return J
 
     def step(h, delta):
-        full = np.zeros(6)
-        full[cols] = delta
-        return h.turned(full[:3], full[3], full[4:])
+        return h.turned(delta[:3], delta[3], delta[4:])
 
     J = jacobian(head)
     b = target - head.apply(X2, z)
-    n, m = len(b), (len(cols) + 1) // 2                       # patches, patches in a minimal set
+    n, m = len(b), 3                                          # patches, patches in a minimal set
     sets = _minimal_sets(n, m, tries)
-    Js = J[sets].reshape(tries, 2 * m, len(cols))
+    Js = J[sets].reshape(tries, 2 * m, 6)
     bs = b[sets].reshape(tries, 2 * m)
     Jt = Js.transpose(0, 2, 1)
     ok = np.abs(np.linalg.det(Jt @ Js)) > 1e-9
-    deltas = np.zeros((tries, len(cols)))
+    deltas = np.zeros((tries, 6))
     if ok.any():
         deltas[ok] = np.linalg.solve(Jt[ok] @ Js[ok], Jt[ok] @ bs[ok][..., None])[..., 0]
     resid = np.linalg.norm(b[None] - np.einsum("nkc,tc->tnk", J, deltas), axis=2)     # (tries, n)
@@ -1004,7 +1000,7 @@ def _fit_motion(head: _Head, X2, z, flow, turn: bool, scale_px: float, tries: in
     for _ in range(3):                         # Gauss–Newton on the inliers, which are then taken again
         r = target - new.apply(X2, z)
         Jn = jacobian(new)
-        delta = np.linalg.lstsq(Jn[best].reshape(-1, len(cols)), r[best].reshape(-1), rcond=None)[0]
+        delta = np.linalg.lstsq(Jn[best].reshape(-1, 6), r[best].reshape(-1), rcond=None)[0]
         new = step(new, delta)
         near = np.linalg.norm(target - new.apply(X2, z), axis=1) < scale_px
         if near.sum() >= m + 1:

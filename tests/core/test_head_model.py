@@ -45,7 +45,10 @@ def test_the_depth_field_gives_the_surface_its_depths(face):
 def test_a_small_turn_is_recovered_from_the_patches_motion(face, yaw, pitch):
     """One frame's turn of 2–3°, a 1% scale change and a shift, with a fifth of the patches moved by an
     expression instead: the fitted map puts every rigid patch within a tenth of a pixel, and leaves out the
-    moved ones; a map of the image plane cannot (the nose tip moves farther than the cheeks)."""
+    moved ones; the image plane's affine map (as the default head model fits it) cannot (the nose tip moves
+    farther than the cheeks)."""
+    import cv2
+
     surf, zs, marks, _ = face
     rng = np.random.default_rng(1)
     pick = rng.choice(len(surf), 120, replace=False)
@@ -57,11 +60,13 @@ def test_a_small_turn_is_recovered_from_the_patches_motion(face, yaw, pitch):
     moved = rng.random(len(pts)) < 0.2
     flow[moved] += rng.normal(0.0, 3.0, (moved.sum(), 2))
     head = _Head(centre)
-    new, inliers = _fit_motion(head, pts, z, flow, True, 0.5)
+    new, inliers = _fit_motion(head, pts, z, flow, 0.5)
     miss = np.linalg.norm(new.apply(pts, z) - now, axis=1)
     assert miss[~moved].max() < 0.1, miss[~moved].max()
     assert np.mean(inliers[moved]) < 0.2 and np.mean(inliers[~moved]) > 0.95
-    flat, _ = _fit_motion(head, pts, z, flow, False, 0.5)
+    D, _ = cv2.estimateAffine2D(pts.astype(np.float32), (pts + flow).astype(np.float32), method=cv2.RANSAC,
+                                ransacReprojThreshold=0.5)
+    flat = head.composed(D)
     assert np.linalg.norm(flat.apply(pts, z) - now, axis=1)[~moved].max() > 0.5
 
 
