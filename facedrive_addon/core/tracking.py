@@ -175,6 +175,13 @@ class TrackerSettings:
         With ``head_model`` "turning", each frame's motion is measured from where the last frame's patches
         were drawn by this share toward where the head's map puts them (composed over a five-minute clip,
         the turn otherwise walks off: its last 498 frames 1.66× the first's error at 0, 1.00× at 0.3).
+    open_eye_min : float
+        With ``head_model`` "turning", an upper lid is kept above the middle of the open eye below it (the
+        neutral frame's eye between the margins, ``OPEN_BAND``, looked for within ``OPEN_SEARCH`` of where
+        the head puts it) wherever that eye is seen there with at least this normalised correlation: at a
+        wide turn the far eye's lower margin, foreshortened, matches the upper lid's own rows as well as
+        its closing does, and the lid was put there. A closing lid covers the band, which then matches
+        nothing. 1 turns the check off.
     """
 
     work_eye_px: float = 100.0
@@ -208,9 +215,16 @@ class TrackerSettings:
     affine_gain: float = 0.05
     head_model: str = "image"
     head_pull: float = 0.3
+    open_eye_min: float = 0.8
 
 
 CHOSEN_ON = {
+    "open_eye_min": "the rendered turning heads of bench/bench_turn.py (0.75-0.85 tie; at 0.9 the neutral's right eye "
+                    "reads shut again) and dev in turning mode (0.7 and up tie; at 0.6 a closed eye's lid line matches "
+                    "the open band and a laughing blink at frames 252-276 reads open); OPEN_SEARCH across, 0.04: "
+                    "the turn films tie at 0.02-0.06, and on the held-out film with a new noise seed the neutral's "
+                    "band was found at the edge of 0.02 while the head turned, which for that choice therefore no "
+                    "longer counts as held out",
     "work_eye_px": "dev (over 4 starts 160 has the slightly lower median NME, 100 the lower p95 and eye curves "
                    "nearer the annotation's, at twice the speed)",
     "near_anchor_max_px": "dev, and the sample's closed loop (a wider reach misses its face-curve goal)",
@@ -478,6 +492,7 @@ class FaceTracker:
         # place is taken from.
         self._edge_scale = e / EDGE_EYE_PX          # neutral-frame pixels per canonical pixel
         self._edges = {}
+        self._open_bands = {}
         c = lambda v: int(round(v * EDGE_EYE_PX))                # noqa: E731
         for pid, spec in _EDGE_SPECS.items():
             i = ix(pid)
@@ -497,6 +512,16 @@ class FaceTracker:
                 tmpls.append(tmpl[:max(c(spec.closed_bottom) - top, 1) + 1])
             jump = settings.lip_jump_max * EDGE_EYE_PX if pid in ("P1", "P2") else np.inf
             self._edges[i] = (tmpls, hw, top, lo, hi, c(spec.side), ix(spec.ref), spec.keep_across, jump)
+            # An upper lid's open eye: the neutral frame's eye between its margins, low in the opening (the
+            # iris and the sclera that a closing lid covers last). While it is seen, the lid is not closed.
+            if spec.closes_onto and settings.head_model == "turning" and settings.open_eye_min < 1.0:
+                gap = float(x0[ix(spec.closes_onto), 1] - x0[i, 1]) / e
+                b0, b1 = c(OPEN_BAND[0] * gap), c(OPEN_BAND[1] * gap)
+                if b1 - b0 >= 2:
+                    M = np.array([[sc, 0.0, x0[i, 0] - sc * hw], [0.0, sc, x0[i, 1] + sc * b0]])
+                    band0 = cv2.warpAffine(g0, M, (2 * hw + 1, b1 - b0 + 1),
+                                           flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+                    self._open_bands[i] = (band0, b0, c(OPEN_SEARCH[0]), c(OPEN_SEARCH[1]))
         self._shape = FaceShape(x0)
         self._told = np.zeros(P.N_POINTS, bool)
         self._told[[ix(c) for c in settings.shape_points]] = True
@@ -772,9 +797,15 @@ class FaceTracker:
             # edge_peak_margin of the best, the one nearest the estimate from flow (a short strip scores
             # high by chance more often; closing, the lid covers the eye below its margin, where the whole
             # strip matches nothing, or the crease above).
+            # An upper lid over an eye that is plainly open is above the open eye's band, wherever its
+            # strips match best below it (the lower lid's margin, seen across a turning head, matches an upper
+            # lid's own rows as well as its closing does).
+            below = self._open_below(f.grey, i, rest, cx, A, t) if i in self._open_bands else None
             best, peaks = -np.inf, []
             for tm in tmpls:
                 S_t = cv2.matchTemplate(band, tm, cv2.TM_CCOEFF_NORMED)
+                if below is not None:
+                    S_t[max(below - lo + 1, 0):] = -np.inf
                 jx_t = int(np.argmax(S_t.max(axis=0)))
                 peaks.append((S_t, jx_t))
                 b_t = float(S_t[:, jx_t].max())
@@ -813,6 +844,24 @@ class FaceTracker:
             if ul[1] < uu[1]:
                 uu[1] = ul[1]
                 f.est[up] = head.apply(uu, zpt[up])
+
+    def _open_below(self, grey, i, rest, cx, A, t) -> int | None:
+        """The middle of the open eye below the upper lid ``i`` (its band's middle row, canonical pixels from
+        the lid's rest place) if the neutral frame's eye is seen there (matched within ``OPEN_SEARCH``
+        at ``open_eye_min`` or better); None if it is not (the lid may be closing)."""
+        band0, b0, rx, r = self._open_bands[i]
+        hw = band0.shape[1] // 2
+        sc = self._edge_scale
+        o = rest + sc * np.array([cx - hw - rx, b0 - r])
+        M = np.hstack([A * sc, (A @ o + t)[:, None]])
+        area = self._cv2.warpAffine(grey, M, (band0.shape[1] + 2 * rx, band0.shape[0] + 2 * r),
+                                    flags=self._cv2.INTER_LINEAR | self._cv2.WARP_INVERSE_MAP,
+                                    borderMode=self._cv2.BORDER_REPLICATE)
+        S = self._cv2.matchTemplate(area, band0, self._cv2.TM_CCOEFF_NORMED)
+        if not np.isfinite(S).all() or S.max() < self.settings.open_eye_min:
+            return None
+        k = int(np.unravel_index(np.argmax(S), S.shape)[0])
+        return b0 - r + k + band0.shape[0] // 2
 
     def _constrain(self, f: "_Frame") -> None:
         """Lost points where too few patches agree (put at the head's prediction), the lower lip on the
@@ -1057,6 +1106,13 @@ SCAN_ACROSS = {"P1": 0.07}
 over the same scans (``mouthLeft``/``Right``, which slide the lips across the teeth, the farthest): the
 room it keeps about the mouth's midline. ``scripts/derive_scan_reach.py`` computes it too."""
 
+OPEN_BAND = (0.5, 0.9)
+"""The open eye's band below an upper lid, as shares of the neutral frame's lid opening down from its
+margin (the part that a closing lid covers last)."""
+OPEN_SEARCH = (0.04, 0.02)
+"""How far (eye distances) the open eye's band is looked for about where the head puts it, across the face
+and up and down."""
+
 EDGE_EYE_PX = 160.0
 """The canonical scale of the edge search (eye distance in pixels): every frame size runs the same search."""
 
@@ -1096,7 +1152,7 @@ def _depth_field(x0: np.ndarray, z: np.ndarray):
 
 def _parabola(s, k):
     """Sub-sample offset of the peak of ``s`` at ``k`` (a parabola through it and its neighbours)."""
-    if 0 < k < len(s) - 1:
+    if 0 < k < len(s) - 1 and np.isfinite(s[k - 1]) and np.isfinite(s[k + 1]):
         den = s[k - 1] - 2 * s[k] + s[k + 1]
         if den < 0:
             return float(0.5 * (s[k - 1] - s[k + 1]) / den)

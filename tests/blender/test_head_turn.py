@@ -181,3 +181,55 @@ def test_the_report_suggests_the_turning_head_where_the_head_turns(bl, turn_film
     scene = bl.context.scene
     scene.active_clip = bl.data.movieclips.load(str(grid_clip))
     assert not any("Turning Head" in w for w in _warnings(scene.active_clip, scene))
+
+
+
+@pytest.fixture(scope="module")
+def ict_turn_film(addon, shared_data, tmp_path_factory):
+    """ICT-FaceKit's neutral head, still-faced, turning ±25° and nodding ±15° (scripts/film_ict.py --turn
+    --still, as bench/bench_turn.py renders it): (first frame's path, the fifteen points' true places (F, 15, 2)
+    in pixels)."""
+    import sys
+
+    from tests.blender.conftest import REPO
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    from film_ict import film
+
+    first, _, truth, _ = film(tmp_path_factory.mktemp("ict_turn"), FRAMES, SIZE, 8, folder=shared_data / "ict_facekit",
+                              turn=True, still=True)
+    return first, truth
+
+
+def _half_shut(first, truth, settings, starts=3) -> list[int]:
+    """Per start (the true first-frame points, then moved by 0.3 px): the frames in which either tracked lid
+    opening is under half the true one (the eyes never close in the film)."""
+    from facedrive.facedrive_addon.core import points as P
+    from facedrive.facedrive_addon.core.tracking import track_clip
+    from facedrive.facedrive_addon.core.video import open_source
+
+    pairs = [(P.index_of(u), P.index_of(l)) for u, l in (("P5", "P7"), ("P6", "P8"))]
+    out = []
+    for start in range(starts):
+        init = truth[0] + (np.random.default_rng(start).normal(0.0, 0.3, truth[0].shape) if start else 0.0)
+        pts = track_clip(open_source(first), init, settings=settings).points
+        share = np.stack([np.linalg.norm(pts[:, i] - pts[:, j], axis=1) / np.linalg.norm(truth[:, i] - truth[:, j], axis=1)
+                          for i, j in pairs])
+        out.append(int((share.min(axis=0) < 0.5).sum()))
+    return out
+
+
+def test_open_eyes_of_a_turning_head_are_read_open(ict_turn_film):
+    """The eyes stay open through the turns. At the widest turns the far eye's lower lid margin, foreshortened,
+    matches its upper lid's own rows as well as the lid's closing would, and the upper lid was put there for
+    several frames (the eye curve reading 0.75-1.0, bench/bench_turn.py). With the open eye's check
+    (TrackerSettings.open_eye_min: an upper lid stays above the open eye while the eye is seen open) Turning
+    Head reads fewer frames with an eye half shut (its lids less than half as far apart as the true ones)
+    than without it, over three starts."""
+    from facedrive.facedrive_addon.core.tracking import TrackerSettings
+
+    first, truth = ict_turn_film
+    checked = _half_shut(first, truth, TrackerSettings(head_model="turning"))
+    unchecked = _half_shut(first, truth, TrackerSettings(head_model="turning", open_eye_min=1.0))
+    print({"checked": checked, "unchecked": unchecked})
+    assert sum(checked) < sum(unchecked), (checked, unchecked)
