@@ -3,7 +3,9 @@ by up to ±15° about its neck in front of the camera, rendered, tracked from th
 driven with Head Motion on the calibrated scale. The curves stay near 0 and the face object turns as the
 rendered head did.
 
-Bounds at the issue's goals: every curve below 0.1, the recovered rotation within 2° of the truth.
+Bounds at the issue's goals: every curve below 0.1, the recovered rotation within 2° of the truth. Then
+ICT-FaceKit's neutral head doing the same (bench/bench_turn.py's film), whose eyes Turning Head must read
+open through the turns.
 """
 from __future__ import annotations
 
