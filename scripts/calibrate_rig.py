@@ -235,10 +235,12 @@ browOuterUpLeft/Right each side's frontalis, browInnerUp the medial one), and th
 the expression. Version 6 on, the brow's shapes are fitted to these too, not only to the whole raise:
 fitted to the whole alone, the medial frontalis took some of the outer raise, and its own field, baked as
 browInnerUp, matched that scan less than issue 19 asks."""
-PART_WEIGHT = 1.0
+PART_WEIGHT = 2.0
 """The brow's objective: the whole raise's mean cosine, plus this times the parts' mean cosine (a baked
-part is a key of its own, held to the same goal as the whole; version 6 weighed them half). The fit's
-report in the fit file gives the training figures it reached."""
+part is a key of its own, held to the same goal as the whole; version 6 weighed them half, versions 7
+and 8 as much as the whole, where the inner raise's part reached 0.899 on the training faces; version 9
+twice: 0.903, the outer 0.948, the whole 0.946 against 0.947). The fit's report in the fit file gives the
+training figures it reached."""
 
 
 def part_cosines(ict, faces, definition, curve, columns=None) -> dict[str, float]:

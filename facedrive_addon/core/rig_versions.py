@@ -22,16 +22,18 @@ told apart by reach along the surface (:attr:`.rigdef.JawDef.seam_sides`) and it
 own weight where the joins are smoothed (:attr:`.rigdef.JawDef.seam_hold`): where a scan-based head's lip
 edges curl round each other, version 7 took the upper lip's edge for the lower's, and where they join close
 behind the edges it smoothed the lower lip's weight onto the upper; either way the opening jaw drew the
-upper lip down. Never edit a shipped version: add one.
+upper lip down. Version 9: :data:`.rigdef.DEFAULT_DEFINITION`, version 8 with the brows fitted again,
+each part's own scan weighed twice the whole raise (``scripts/calibrate_rig.py``'s ``PART_WEIGHT``), so that
+the inner raise baked as browInnerUp matches its scan as issue 19 asks. Never edit a shipped version: add one.
 """
 from __future__ import annotations
 
-from .rigdef import (DEFAULT_DEFINITION, FIFTH_DEFINITION, FIRST_DEFINITION, FOURTH_DEFINITION, SECOND_DEFINITION,
+from .rigdef import (DEFAULT_DEFINITION, EIGHTH_DEFINITION, FIFTH_DEFINITION, FIRST_DEFINITION, FOURTH_DEFINITION, SECOND_DEFINITION,
                      SEVENTH_DEFINITION, SIXTH_DEFINITION, THIRD_DEFINITION, RigDefinition)
 
 __all__ = ["RIG_VERSION", "FIRST_DEFINITION", "definition_of"]
 
-RIG_VERSION = 8
+RIG_VERSION = 9
 """The version new rigs get."""
 
 
@@ -52,6 +54,8 @@ def definition_of(version: int) -> RigDefinition:
     if version == 7:
         return SEVENTH_DEFINITION
     if version == 8:
+        return EIGHTH_DEFINITION
+    if version == 9:
         return DEFAULT_DEFINITION
     raise ValueError(f"rig version {version} is not one this FaceDrive knows (1 … {RIG_VERSION}): the file was "
                      "rigged by a newer FaceDrive; update the add-on, or Set Up Rig again")

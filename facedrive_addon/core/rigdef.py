@@ -35,7 +35,7 @@ from .points import mirror_id  # the one mirror rule (re-exported: rigdef.mirror
 from .rig import Eyelid, Jaw, Rig, RigMuscle
 
 __all__ = ["Anchor", "MuscleDef", "JawDef", "LidDef", "RigDefinition", "BASE_DEFINITION", "DEFAULT_DEFINITION",
-           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "FOURTH_DEFINITION", "SIXTH_DEFINITION", "SEVENTH_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
+           "FIT_FILE", "FIT_FILE_V2", "SECOND_DEFINITION", "FOURTH_DEFINITION", "SIXTH_DEFINITION", "SEVENTH_DEFINITION", "EIGHTH_DEFINITION", "CURRENT_BASE", "apply_fit", "lid_weights", "jaw_weights", "mouth_parts",
            "FIRST_DEFINITION", "Regions", "regions", "build_rig", "loose_parts_inside", "part_members", "mirror_id"]
 
 
@@ -377,12 +377,18 @@ SEVENTH_DEFINITION = apply_fit(SEVENTH_BASE, _load_fit(FIT_FILE_V7))
 """Rig version 7, as it shipped: :data:`SEVENTH_BASE` with :data:`FIT_FILE_V7`."""
 
 CURRENT_BASE = replace(SEVENTH_BASE, jaw=replace(SEVENTH_BASE.jaw, seam_sides="reach", seam_hold=True))
-"""What the newest version adds beside the fit: version 7's, with the lips' seam told by reach along the
+"""What version 8 added beside the fit: version 7's, with the lips' seam told by reach along the
 surface (:attr:`JawDef.seam_sides`) and its middle held at each lip's own weight where the joins are
-smoothed (:attr:`JawDef.seam_hold`). The definition the calibration fits; version 8 applies version 7's
-fit unchanged (the README gives what that does to the jaw's figures on the training faces)."""
+smoothed (:attr:`JawDef.seam_hold`). The definition the calibration fits; version 8 applied version 7's
+fit unchanged (the README gives what that does to the jaw's figures on the training faces), version 9
+the brows fitted again on it."""
+FIT_FILE_V8 = Path(__file__).with_name("rig_fit_v8.json")
+"""The fit of rig version 8, kept as it shipped (version 7's; its brows fitted with the parts weighed as
+much as the whole raise, where the inner raise's baked key matched its scan at 0.899)."""
+EIGHTH_DEFINITION = apply_fit(CURRENT_BASE, _load_fit(FIT_FILE_V8))
+"""Rig version 8, as it shipped: :data:`CURRENT_BASE` with :data:`FIT_FILE_V8`."""
 DEFAULT_DEFINITION = apply_fit(CURRENT_BASE, _load_fit())
-"""The rig every mesh gets: :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
+"""The rig every mesh gets (version 9): :data:`CURRENT_BASE` with the scans' fit (:data:`FIT_FILE`)."""
 
 
 @dataclass

@@ -161,10 +161,9 @@ def test_a_key_the_user_already_drives_is_refused_by_name(bl, character, grid_cl
 sys.path.insert(0, str(REPO / "scripts"))
 from scan_match import SCAN_OF_KEY  # noqa: E402  (the baked keys → ICT's scans of those shapes)
 
-NOT_MET = {"browInnerUp": "issue 19 open: the inner brow raise is each side's medial frontalis, whose fields read a "
-                          "cosine of 0.899 against the scan's browInnerUp on this face (rig version 7; version 6's one "
-                          "sheet on the midline read 0.85, raising the nose's bridge; a sheet's shape gets to 0.90 on "
-                          "the training faces fitted to that part alone, a linear muscle's to 0.84)"}
+NOT_MET: dict[str, str] = {}
+"""Keys whose goal is not met yet, with the reason (strict expected failures). browInnerUp read 0.899 up to
+rig version 8 (each side's medial frontalis fitted with the parts weighed as much as the whole raise)."""
 
 
 @pytest.fixture(scope="module")

@@ -114,8 +114,18 @@ REFERENCE_7 = {  # the same figures for version 7 (the medial frontalis on each 
 }
 
 
+REFERENCE_8 = {  # the same figures for version 8 (the lips' seam told by reach), by the rig of commit 8478a42
+    (1, 0, 0, 0, 0): (47.0006627, 1.06031586, -23.2136746),
+    (0, 1, 0, 0, 0): (0.135315831, 0.000517138487, -0.0631560189),
+    (0, 0, 0, 1, 0): (15.4177308, 0.0909597483, 6.41696927),
+    (0, 0, 0, 0, 1): (3.519318, 0.0229883415, 2.67333802),
+    (0.3, 0.5, 0.2, 0.7, 0.4): (19.9576544, 0.0900358103, -0.313310504),
+}
+
+
 @pytest.mark.parametrize("version, reference", [(2, REFERENCE_2), (3, REFERENCE_3), (4, REFERENCE_4),
-                                                (5, REFERENCE_5), (6, REFERENCE_6), (7, REFERENCE_7)])
+                                                (5, REFERENCE_5), (6, REFERENCE_6), (7, REFERENCE_7),
+                                                (8, REFERENCE_8)])
 def test_fitted_versions_deform_as_they_did(small_head, version, reference):
     h, exclude = small_head
     rig = build_rig(h.vertices, h.landmarks, definition_of(version), exclude=exclude, edges=h.edges())
