@@ -192,10 +192,9 @@ def ict_turn_film(addon, shared_data, tmp_path_factory):
     --still, as bench/bench_turn.py renders it): (first frame's path, the fifteen points' true places (F, 15, 2)
     in pixels)."""
     import sys
+    from pathlib import Path
 
-    from tests.blender.conftest import REPO
-
-    sys.path.insert(0, str(REPO / "scripts"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
     from film_ict import film
 
     first, _, truth, _ = film(tmp_path_factory.mktemp("ict_turn"), FRAMES, SIZE, 8, folder=shared_data / "ict_facekit",
