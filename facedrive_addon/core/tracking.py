@@ -504,9 +504,8 @@ class FaceTracker:
             hw, top = c(spec.half_width), c(spec.top)
             bottom = max(c(spec.bottom), top + 2)
             sc = self._edge_scale
-            M = np.array([[sc, 0.0, x0[i, 0] - sc * hw], [0.0, sc, x0[i, 1] + sc * top]])
-            tmpl = cv2.warpAffine(g0, M, (2 * hw + 1, bottom - top + 1),
-                                  flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+            tmpl = self._canonical(g0, np.eye(2), np.zeros(2), x0[i] + sc * np.array([-hw, top]),
+                                   (2 * hw + 1, bottom - top + 1))
             tmpls = [tmpl]
             if spec.closed_bottom is not None:           # the lid's own rows, for when it covers the eye
                 tmpls.append(tmpl[:max(c(spec.closed_bottom) - top, 1) + 1])
@@ -518,9 +517,8 @@ class FaceTracker:
                 gap = float(x0[ix(spec.closes_onto), 1] - x0[i, 1]) / e
                 b0, b1 = c(OPEN_BAND[0] * gap), c(OPEN_BAND[1] * gap)
                 if b1 - b0 >= 2:
-                    M = np.array([[sc, 0.0, x0[i, 0] - sc * hw], [0.0, sc, x0[i, 1] + sc * b0]])
-                    band0 = cv2.warpAffine(g0, M, (2 * hw + 1, b1 - b0 + 1),
-                                           flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+                    band0 = self._canonical(g0, np.eye(2), np.zeros(2), x0[i] + sc * np.array([-hw, b0]),
+                                            (2 * hw + 1, b1 - b0 + 1))
                     self._open_bands[i] = (band0, b0, c(OPEN_SEARCH[0]), c(OPEN_SEARCH[1]))
         self._shape = FaceShape(x0)
         self._told = np.zeros(P.N_POINTS, bool)
@@ -790,9 +788,7 @@ class FaceTracker:
             f.est[i] = A @ (rest + sc * u) + t
             cx = u[0] if keep_across else min(max(int(round(u[0])), -side), side) if side else 0
             o = rest + sc * np.array([cx - hw - side, lo + top])           # the band's corner
-            M = np.hstack([A * sc, (A @ o + t)[:, None]])
-            band = cv2.warpAffine(f.grey, M, (tmpl.shape[1] + 2 * side, tmpl.shape[0] + hi - lo),
-                                  flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+            band = self._canonical(f.grey, A, t, o, (tmpl.shape[1] + 2 * side, tmpl.shape[0] + hi - lo))
             # The whole strip, or an upper lid's own rows: of the peaks of either that score within
             # edge_peak_margin of the best, the one nearest the estimate from flow (a short strip scores
             # high by chance more often; closing, the lid covers the eye below its margin, where the whole
@@ -845,18 +841,24 @@ class FaceTracker:
                 uu[1] = ul[1]
                 f.est[up] = head.apply(uu, zpt[up])
 
+    def _canonical(self, grey, A, t, corner, size):
+        """The part of ``grey`` at the edge search's canonical scale (``EDGE_EYE_PX``) whose top-left corner
+        is ``corner`` (neutral-frame pixels), seen through the head's map ``A`` and shift ``t``; ``size``
+        (width, height) in canonical pixels. The strips' templates (``A`` the identity, on the neutral
+        frame) and the bands they are looked for in are cut the same way."""
+        cv2 = self._cv2
+        M = np.hstack([A * self._edge_scale, (A @ corner + t)[:, None]])
+        return cv2.warpAffine(grey, M, size, flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                              borderMode=cv2.BORDER_REPLICATE)
+
     def _open_below(self, grey, i, rest, cx, A, t) -> int | None:
         """The middle of the open eye below the upper lid ``i`` (its band's middle row, canonical pixels from
         the lid's rest place) if the neutral frame's eye is seen there (matched within ``OPEN_SEARCH``
         at ``open_eye_min`` or better); None if it is not (the lid may be closing)."""
         band0, b0, rx, r = self._open_bands[i]
         hw = band0.shape[1] // 2
-        sc = self._edge_scale
-        o = rest + sc * np.array([cx - hw - rx, b0 - r])
-        M = np.hstack([A * sc, (A @ o + t)[:, None]])
-        area = self._cv2.warpAffine(grey, M, (band0.shape[1] + 2 * rx, band0.shape[0] + 2 * r),
-                                    flags=self._cv2.INTER_LINEAR | self._cv2.WARP_INVERSE_MAP,
-                                    borderMode=self._cv2.BORDER_REPLICATE)
+        area = self._canonical(grey, A, t, rest + self._edge_scale * np.array([cx - hw - rx, b0 - r]),
+                               (band0.shape[1] + 2 * rx, band0.shape[0] + 2 * r))
         S = self._cv2.matchTemplate(area, band0, self._cv2.TM_CCOEFF_NORMED)
         if not np.isfinite(S).all() or S.max() < self.settings.open_eye_min:
             return None

@@ -185,7 +185,6 @@ def test_the_report_suggests_the_turning_head_where_the_head_turns(bl, turn_film
     assert not any("Turning Head" in w for w in _warnings(scene.active_clip, scene))
 
 
-
 @pytest.fixture(scope="module")
 def ict_turn_film(addon, shared_data, tmp_path_factory):
     """ICT-FaceKit's neutral head, still-faced, turning ±25° and nodding ±15° (scripts/film_ict.py --turn
